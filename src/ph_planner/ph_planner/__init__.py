@@ -1,0 +1,1 @@
+"""Curvature-bounded Pythagorean-Hodograph quintic path planner."""

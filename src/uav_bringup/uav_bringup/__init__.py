@@ -1,0 +1,1 @@
+"""Mission orchestrator, bag and topic tools for the UAV guidance stack."""

@@ -1,0 +1,1 @@
+"""Topic names, QoS, environment and message converters shared by the UAV nodes."""

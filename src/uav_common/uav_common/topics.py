@@ -1,0 +1,29 @@
+"""
+Topic names and QoS of the UAV guidance stack, named once for every node.
+
+Names are relative (remappable, namespace-able), except ``/clock``. QoS is described here as
+plain data so that pure code and the README can use it; :mod:`uav_common.qos_ros` turns each
+entry into an ``rclpy`` ``QoSProfile``.
+"""
+
+PLANNED_PATH = 'planned_path'            # nav_msgs/Path, latched
+PLANNED_PATH_PH = 'planned_path/ph'      # std_msgs/Float64MultiArray, latched (exact segments)
+PLANNER_STATUS = 'ph_planner/status'     # diagnostic_msgs/DiagnosticArray
+GOAL_POSE = 'goal_pose'                  # geometry_msgs/PoseStamped
+INTERRUPT_POINT = 'interrupt_point'      # geometry_msgs/PoseStamped, latched
+AVOIDER_STATUS = 'vo_avoider/status'     # diagnostic_msgs/DiagnosticArray
+ODOM = 'uav/odom'                        # nav_msgs/Odometry
+CMD = 'uav/cmd'                          # geometry_msgs/TwistStamped
+TRACKING_ERROR = 'tracker/errors'        # std_msgs/Float64MultiArray
+TRACKER_STATUS = 'tracker/status'        # diagnostic_msgs/DiagnosticArray
+OBSTACLES = 'obstacles'                  # sensor_msgs/PointCloud2 (layout in obstacles.py)
+MARKERS = 'uav_sim/markers'              # visualization_msgs/MarkerArray
+MISSION_STATUS = 'uav_sim/mission_status'  # diagnostic_msgs/DiagnosticArray
+CLOCK = '/clock'                         # rosgraph_msgs/Clock
+
+#: QoS kinds: reliability, durability, depth.
+LATCHED = {'reliability': 'reliable', 'durability': 'transient_local', 'depth': 1}
+STATE = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
+COMMAND = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
+STATUS = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
+SENSOR = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}

@@ -1,0 +1,25 @@
+from setuptools import setup
+
+package_name = 'uav_sim'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=[package_name],
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='UAV guidance maintainers',
+    maintainer_email='uav-guidance@example.com',
+    description='Kinematic fixed-wing UAV and moving-obstacle simulator that owns simulated time.',
+    license='Apache-2.0',
+    extras_require={'test': ['pytest', 'hypothesis']},
+    entry_points={
+        'console_scripts': [
+            'uav_sim_node = uav_sim.sim_node:main'
+        ],
+    },
+)

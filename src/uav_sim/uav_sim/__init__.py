@@ -1,0 +1,1 @@
+"""Kinematic fixed-wing UAV and moving-obstacle simulator that owns simulated time."""

@@ -1,0 +1,1 @@
+"""Velocity-obstacle (collision cone) avoider that publishes interrupt points."""

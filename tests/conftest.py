@@ -1,0 +1,28 @@
+"""
+Test-session set-up: loopback DDS, a private ROS domain and log folder, hypothesis profiles.
+
+This runs before any test module imports rclpy, so every ROS process of the suite (in-process
+nodes and the child processes the tests start) inherits the environment set here and never the
+caller's shell.
+"""
+
+import os
+import random
+import tempfile
+
+from hypothesis import settings
+
+from uav_common.ros_env import MAX_DOMAIN_ID, ros_environment
+
+# Domain ids 1..MAX_DOMAIN_ID-1; a per-session random pick keeps two runs from hearing each
+# other. Set UAV_TEST_DOMAIN_ID to force one.
+_DOMAIN = int(os.environ.get('UAV_TEST_DOMAIN_ID', random.SystemRandom().randint(
+    1, MAX_DOMAIN_ID - 1)))
+_LOG_DIR = tempfile.mkdtemp(prefix='uav-test-roslog-')
+os.environ.clear()
+os.environ.update(ros_environment(dict(os.environ), domain_id=_DOMAIN,
+                                  discovery_range='localhost', log_dir=_LOG_DIR))
+
+settings.register_profile('ci', max_examples=300, deadline=None, derandomize=True)
+settings.register_profile('dev', max_examples=50, deadline=None)
+settings.load_profile(os.getenv('HYPOTHESIS_PROFILE', 'ci' if os.getenv('CI') else 'dev'))

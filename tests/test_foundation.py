@@ -1,0 +1,122 @@
+"""The package set installs, lints and builds like a ROS 2 workspace (issue 2)."""
+
+import configparser
+import os
+from pathlib import Path
+import runpy
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from uav_common.ros_env import ros_environment
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ['uav_common', 'ph_planner', 'vo_avoider', 'backstep_tracker', 'uav_sim',
+            'uav_bringup']
+BIN = Path(sys.executable).parent
+
+
+def _console_scripts(pkg):
+    """Return the console-script names a package's setup.py registers."""
+    text = (ROOT / 'src' / pkg / 'setup.py').read_text()
+    start = text.index("'console_scripts'")
+    block = text[start:text.index(']', start)]
+    return [line.split('=')[0].strip().strip("'") for line in block.splitlines()[1:]
+            if '=' in line]
+
+
+@pytest.mark.parametrize('pkg', PACKAGES)
+def test_package_is_ament_python(pkg):
+    root = ROOT / 'src' / pkg
+    xml = ET.parse(root / 'package.xml').getroot()
+    assert xml.get('format') == '3'
+    assert xml.findtext('name') == pkg
+    assert xml.find('export/build_type').text == 'ament_python'
+    depends = {e.text for e in xml.findall('exec_depend')}
+    assert 'python3-numpy' in depends
+    if pkg != 'uav_common':
+        assert 'rclpy' in depends and 'uav_common' in depends
+    cfg = configparser.ConfigParser()
+    cfg.read(root / 'setup.cfg')
+    assert cfg['install']['install_scripts'] == f'$base/lib/{pkg}'
+    assert (root / 'resource' / pkg).is_file()
+    assert (root / pkg / '__init__.py').is_file()
+
+
+@pytest.mark.parametrize('pkg', [p for p in PACKAGES if p not in ('uav_common', 'uav_bringup')])
+def test_each_node_has_a_console_script_in_the_venv(pkg):
+    scripts = _console_scripts(pkg)
+    assert f'{pkg}_node' in scripts
+    for name in scripts:
+        assert (BIN / name).is_file(), f'{name} is not in {BIN}'
+
+
+def test_environment_defaults_to_loopback_whatever_the_shell_says():
+    env = ros_environment({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET',
+                           'ROS_STATIC_PEERS': '192.0.2.1'}, domain_id=7)
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    assert 'ROS_STATIC_PEERS' not in env
+    assert env['ROS_DOMAIN_ID'] == '7'
+    assert ros_environment({}, discovery_range='subnet')['ROS_AUTOMATIC_DISCOVERY_RANGE'] == \
+        'SUBNET'
+    with pytest.raises(ValueError, match='discovery_range'):
+        ros_environment({}, discovery_range='everywhere')
+    with pytest.raises(ValueError, match='domain_id'):
+        ros_environment({}, domain_id=232)
+
+
+def test_the_test_session_itself_runs_on_loopback_in_a_private_domain():
+    assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    assert 1 <= int(os.environ['ROS_DOMAIN_ID']) <= 100
+    assert Path(os.environ['ROS_LOG_DIR']).is_dir()
+    child = subprocess.run(
+        [sys.executable, '-c', 'import os; print(os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"], '
+         'os.environ["ROS_DOMAIN_ID"])'], capture_output=True, text=True, check=True)
+    assert child.stdout.split() == ['LOCALHOST', os.environ['ROS_DOMAIN_ID']]
+
+
+def test_old_python_is_refused_with_a_clear_message(monkeypatch):
+    monkeypatch.setattr(sys, 'version_info', (3, 10, 12))
+    with pytest.raises(SystemExit) as exc:
+        runpy.run_path(str(ROOT / 'scripts' / 'check_python.py'))
+    assert '3.11 or newer is required' in str(exc.value)
+
+
+def test_lock_file_pins_every_requirement_exactly():
+    lines = [ln.strip() for ln in (ROOT / 'requirements.lock').read_text().splitlines()
+             if ln.strip() and not ln.startswith('#')]
+    names = {ln.split('==')[0].split('[')[0].lower() for ln in lines}
+    assert all('==' in ln for ln in lines), lines
+    for needed in ('ros-jazzy-rclpy', 'ros-jazzy-common-interfaces', 'numpy', 'scipy', 'rosbags',
+                   'mcap', 'mcap-ros2-support', 'matplotlib', 'pyclothoids', 'pytest',
+                   'hypothesis', 'ruff', 'colcon-common-extensions'):
+        assert needed in names
+
+
+def test_ci_runs_exactly_the_readme_test_command():
+    ci = [ln for ln in (ROOT / '.ci' / 'run').read_text().splitlines()
+          if ln.strip() and not ln.startswith('#') and not ln.startswith('set ')
+          and not ln.startswith('cd ')]
+    assert ci == ['make test']
+    assert '```\nmake test\n```' in (ROOT / 'README.md').read_text()
+
+
+def test_colcon_builds_every_package_into_an_install_space(tmp_path):
+    colcon = BIN / 'colcon'
+    ws = tmp_path / 'ws'
+    (ws / 'src').mkdir(parents=True)
+    for pkg in PACKAGES:
+        shutil.copytree(ROOT / 'src' / pkg, ws / 'src' / pkg,
+                        ignore=shutil.ignore_patterns('*.egg-info', '__pycache__'))
+    env = dict(os.environ, COLCON_HOME=str(tmp_path / 'colcon_home'))
+    run = subprocess.run([str(colcon), 'build', '--event-handlers', 'console_cohesion-'],
+                         cwd=ws, env=env, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    for pkg in PACKAGES:
+        assert (ws / 'install' / pkg / 'share' / pkg / 'package.xml').is_file()
+        for script in _console_scripts(pkg):
+            exe = ws / 'install' / pkg / 'lib' / pkg / script
+            assert exe.is_file(), f'{exe} missing'

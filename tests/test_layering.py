@@ -1,0 +1,58 @@
+"""Pure modules never import rclpy or a *_msgs package (HOUSE_STYLE.md rule one)."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / 'src'
+# Node modules, shared ROS helpers (``*_ros.py``) and the orchestration/bag tools may use ROS.
+ROS_PACKAGES = {'uav_bringup'}
+
+
+def _is_ros_module(path):
+    return (path.name.endswith('_node.py') or path.name.endswith('_ros.py')
+            or path.parent.name in ROS_PACKAGES)
+
+
+def _pure_modules():
+    return sorted(p for p in SRC.glob('*/*/*.py') if not _is_ros_module(p))
+
+
+def _ros_imports(path):
+    tree = ast.parse(path.read_text(), filename=str(path))
+    bad = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names = [node.module]
+        else:
+            continue
+        for name in names:
+            top = name.split('.')[0]
+            if top in ('rclpy', 'rosidl_runtime_py', 'rosbags', 'mcap_ros2') or \
+                    top.endswith('_msgs') or top.endswith('_interfaces'):
+                bad.append(f'{path.relative_to(SRC)}:{node.lineno} imports {name}')
+    return bad
+
+
+def test_there_are_pure_modules_to_check():
+    assert len(_pure_modules()) >= 6
+
+
+@pytest.mark.parametrize('path', _pure_modules(), ids=lambda p: str(p.relative_to(SRC)))
+def test_pure_module_has_no_ros_import(path):
+    assert _ros_imports(path) == []
+
+
+def test_checker_catches_a_ros_import(tmp_path):
+    bad = tmp_path / 'pkg' / 'pkg' / 'maths.py'
+    bad.parent.mkdir(parents=True)
+    bad.write_text('import numpy\nfrom nav_msgs.msg import Path\nimport rclpy.node\n')
+    global SRC
+    saved, SRC = SRC, tmp_path
+    try:
+        assert len(_ros_imports(bad)) == 2
+    finally:
+        SRC = saved

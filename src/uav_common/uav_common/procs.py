@@ -1,0 +1,138 @@
+"""
+Start, watch and stop child processes by PID; clean Fast DDS shared memory they leave behind.
+
+Pure stdlib (no ROS import): used by the orchestrator and by the tests that start nodes. Only
+processes started here are ever signalled, by their own PID.
+"""
+
+import fcntl
+import os
+from pathlib import Path
+import signal
+import subprocess
+import threading
+import time
+
+SHM_DIR = Path('/dev/shm')
+
+
+class Child:
+    """
+    One child process whose stdout and stderr are collected line by line.
+
+    Lines go to ``self.lines`` (all of them), to an optional log file and to an optional
+    ``echo(name, line)`` callback (the orchestrator prefixes them with the node's name).
+
+    """
+
+    def __init__(self, name, argv, env, log_path=None, echo=None, cwd=None):
+        self.name = name
+        self.argv = list(argv)
+        self.lines = []
+        self._echo = echo
+        self._log = open(log_path, 'a', buffering=1) if log_path else None  # noqa: SIM115
+        self._lock = threading.Lock()
+        self.proc = subprocess.Popen(
+            self.argv, env=env, cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT, text=True, bufsize=1, start_new_session=True)
+        self.started = time.monotonic()
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    @property
+    def pid(self):
+        return self.proc.pid
+
+    def _read(self):
+        for raw in self.proc.stdout:
+            line = raw.rstrip('\n')
+            with self._lock:
+                self.lines.append(line)
+            if self._log:
+                self._log.write(line + '\n')
+            if self._echo:
+                self._echo(self.name, line)
+
+    def output(self):
+        """Return everything printed so far, as one string."""
+        with self._lock:
+            return '\n'.join(self.lines)
+
+    def tail(self, n=20):
+        with self._lock:
+            return self.lines[-n:]
+
+    def poll(self):
+        return self.proc.poll()
+
+    def wait_for_line(self, predicate, timeout):
+        """Wait until a printed line satisfies ``predicate``; return it, or None at timeout."""
+        deadline = time.monotonic() + timeout
+        seen = 0
+        while time.monotonic() < deadline:
+            with self._lock:
+                new = self.lines[seen:]
+                seen = len(self.lines)
+            for line in new:
+                if predicate(line):
+                    return line
+            if self.proc.poll() is not None and seen == len(self.lines):
+                self._reader.join(timeout=1.0)
+                with self._lock:
+                    if seen == len(self.lines):
+                        return None
+            time.sleep(0.02)
+        return None
+
+    def stop(self, grace=5.0):
+        """
+        SIGINT, wait ``grace`` seconds, then SIGTERM, then SIGKILL. Return the exit code.
+
+        Only this child's PID is signalled. Shared memory a killed child left is removed.
+
+        """
+        if self.proc.poll() is None:
+            for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0),
+                              (signal.SIGKILL, 5.0)):
+                try:
+                    self.proc.send_signal(sig)
+                except ProcessLookupError:
+                    break
+                try:
+                    self.proc.wait(timeout=wait)
+                    break
+                except subprocess.TimeoutExpired:
+                    continue
+        code = self.proc.wait()
+        self._reader.join(timeout=2.0)
+        if self._log:
+            self._log.close()
+            self._log = None
+        if code == -signal.SIGKILL:
+            clean_orphan_shm()
+        return code
+
+
+def clean_orphan_shm(shm_dir=SHM_DIR):
+    """
+    Remove Fast DDS segments in ``shm_dir`` whose owner is dead; return how many were removed.
+
+    A segment ``fastrtps_X`` has a lock file ``fastrtps_X_el``; if that file can be locked
+    exclusively no live process holds it (TOOLCHAIN.md), so both files can go.
+
+    """
+    removed = 0
+    for lock in Path(shm_dir).glob('fastrtps_*_el'):
+        try:
+            with open(lock, 'rb') as fh:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                segment = lock.with_name(lock.name[:-3])
+                for path in (segment, lock):
+                    try:
+                        os.unlink(path)
+                        removed += 1
+                    except FileNotFoundError:
+                        pass
+        except OSError:
+            continue
+    return removed

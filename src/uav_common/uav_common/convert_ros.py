@@ -1,0 +1,161 @@
+"""
+Message <-> numpy converters shared by every node (the only place these layouts are coded).
+
+Layouts
+-------
+- Pose yaw: a planar pose's heading ψ [rad] (REP-103: from +x, anticlockwise) is the
+  quaternion (0, 0, sin ψ/2, cos ψ/2).
+- ``planned_path/ph`` (std_msgs/Float64MultiArray): the exact PH quintic segments as Bézier
+  control points, shape (n_segments, 6, 2), row-major; ``layout.dim`` labels are
+  ``segments``, ``control_points``, ``xy``.
+- ``tracker/errors`` and other flat records (std_msgs/Float64MultiArray): one row of named
+  values; ``layout.dim[0].label`` holds the comma-separated names.
+"""
+
+import math
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped, Quaternion
+from nav_msgs.msg import Path
+import numpy as np
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+
+def yaw_to_quaternion(yaw):
+    q = Quaternion()
+    q.z = math.sin(0.5 * yaw)
+    q.w = math.cos(0.5 * yaw)
+    return q
+
+
+def quaternion_to_yaw(q):
+    """Return the yaw [rad] of a quaternion (any roll/pitch is ignored)."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def stamp_to_seconds(stamp):
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def seconds_to_stamp(seconds):
+    t = Time()
+    ns = int(round(seconds * 1e9))
+    t.sec, t.nanosec = divmod(ns, 1_000_000_000)
+    return t
+
+
+def pose_stamped(x, y, yaw, stamp, frame_id='map'):
+    msg = PoseStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.pose.position.x = float(x)
+    msg.pose.position.y = float(y)
+    msg.pose.orientation = yaw_to_quaternion(float(yaw))
+    return msg
+
+
+def pose_stamped_to_array(msg):
+    """Return (x, y, yaw) of a PoseStamped as a float array."""
+    p = msg.pose.position
+    return np.array([p.x, p.y, quaternion_to_yaw(msg.pose.orientation)])
+
+
+def odometry_to_state(msg):
+    """
+    Return (t, x, y, yaw, speed, yaw_rate) of a nav_msgs/Odometry.
+
+    The speed is the norm of the body-frame linear twist; t is the header stamp [s].
+
+    """
+    p = msg.pose.pose.position
+    v = msg.twist.twist.linear
+    return np.array([stamp_to_seconds(msg.header.stamp), p.x, p.y,
+                     quaternion_to_yaw(msg.pose.pose.orientation), math.hypot(v.x, v.y),
+                     msg.twist.twist.angular.z])
+
+
+def path_message(samples, stamp, frame_id='map'):
+    """Build a nav_msgs/Path from an (N, >=3) array of x, y, heading rows."""
+    msg = Path()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    poses = []
+    for x, y, yaw in np.asarray(samples, dtype=float)[:, :3]:
+        poses.append(pose_stamped(x, y, yaw, stamp, frame_id))
+    msg.poses = poses
+    return msg
+
+
+def path_to_array(msg):
+    """Return the (N, 3) array of x, y, yaw of a nav_msgs/Path."""
+    out = np.empty((len(msg.poses), 3))
+    for i, ps in enumerate(msg.poses):
+        out[i] = pose_stamped_to_array(ps)
+    return out
+
+
+def array_to_multiarray(array, labels):
+    """Pack an n-d float array into Float64MultiArray with one label per dimension."""
+    array = np.ascontiguousarray(array, dtype=float)
+    if array.ndim != len(labels):
+        raise ValueError(f'labels={labels!r} does not match an array of shape {array.shape}')
+    msg = Float64MultiArray()
+    stride = array.size
+    dims = []
+    for label, size in zip(labels, array.shape, strict=True):
+        dims.append(MultiArrayDimension(label=label, size=int(size), stride=int(stride)))
+        stride = stride // size if size else 0
+    msg.layout.dim = dims
+    msg.data = array.ravel().tolist()
+    return msg
+
+
+def multiarray_to_array(msg, labels=None):
+    """
+    Unpack a Float64MultiArray to an n-d array; check the labels when given.
+
+    Raises
+    ------
+    ValueError
+        The labels or the sizes do not match the data.
+
+    """
+    shape = tuple(d.size for d in msg.layout.dim)
+    got = [d.label for d in msg.layout.dim]
+    if labels is not None and got != list(labels):
+        raise ValueError(f'layout labels {got} are not the expected {list(labels)}')
+    data = np.asarray(msg.data, dtype=float)
+    if int(np.prod(shape)) != data.size:
+        raise ValueError(f'layout {shape} does not hold {data.size} values')
+    return data.reshape(shape)
+
+
+PH_SEGMENT_LABELS = ('segments', 'control_points', 'xy')
+
+
+def segments_to_msg(control_points):
+    """Pack PH control points, shape (n, 6, 2), for ``planned_path/ph``."""
+    cp = np.asarray(control_points, dtype=float)
+    if cp.ndim != 3 or cp.shape[1:] != (6, 2):
+        raise ValueError(f'control_points must have shape (n, 6, 2), got {cp.shape}')
+    return array_to_multiarray(cp, PH_SEGMENT_LABELS)
+
+
+def msg_to_segments(msg):
+    """Unpack ``planned_path/ph`` into control points, shape (n, 6, 2)."""
+    cp = multiarray_to_array(msg, PH_SEGMENT_LABELS)
+    if cp.shape[1:] != (6, 2):
+        raise ValueError(f'PH segments must have shape (n, 6, 2), got {cp.shape}')
+    return cp
+
+
+def record_to_msg(names, values):
+    """Pack one row of named values (e.g. tracking errors) into a Float64MultiArray."""
+    msg = array_to_multiarray(np.asarray([values], dtype=float)[0], [','.join(names)])
+    return msg
+
+
+def msg_to_record(msg):
+    """Return a dict of the named values packed by :func:`record_to_msg`."""
+    names = msg.layout.dim[0].label.split(',')
+    return dict(zip(names, msg.data, strict=True))

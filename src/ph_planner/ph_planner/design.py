@@ -1,0 +1,280 @@
+"""
+Curvature-bounded PH design: tangent lengths (eps_s, eps_f) with max|kappa| <= kappa_max.
+
+The paper (end of section 2.2) says only "through adjusting eps_s, eps_f, the flyable trajectory
+that satisfies the performance constraints can be given". This module completes it (ERRATA 2.2,
+"Tangent lengths"): max|kappa| is U-shaped in each eps, not monotone, so a bisection is wrong. We
+search the box [eps_min, eps_max]^2 in two dimensions:
+
+1. a log-spaced grid of G x G candidates, all constructed and measured at once with the batch
+   API (exact max|kappa| from polynomial roots, exact length);
+2. three zoom levels of a 7 x 7 grid around the best candidate, each a third of the previous
+   step.
+
+The objective among feasible candidates is the **length** by default: the shortest flyable path
+is the usual planning cost (time and fuel at constant speed) and it is what Dubins-type planners
+minimize; ``objective='bending_energy'`` is the alternative, which gives rounder, less
+aggressive paths that keep curvature away from the bound. Every candidate that is returned has
+been measured exactly, so the bound holds by construction: no returned curve breaks it.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from ph_planner.quintic import (
+    _GL_T,
+    _GL_W,
+    DegenerateCurveError,
+    PHQuintic,
+    _batch_curvature_polys,
+    _polyval_rows,
+    batch_max_abs_curvature,
+    candidates,
+    ph_hermite_batch,
+)
+
+OBJECTIVES = ('length', 'bending_energy')
+
+
+class InfeasibleCurvatureError(ValueError):
+    """
+    No tangent lengths in the search box give max|kappa| <= kappa_max.
+
+    Attributes
+    ----------
+    best_curvature : float
+        Smallest max|kappa| reached [1/m].
+    kappa_max : float
+        The bound asked for [1/m].
+    eps : tuple of float
+        (eps_s, eps_f) that reached ``best_curvature`` [m].
+
+    """
+
+    def __init__(self, best_curvature, kappa_max, eps, reason=''):
+        self.best_curvature = float(best_curvature)
+        self.kappa_max = float(kappa_max)
+        self.eps = tuple(float(e) for e in eps)
+        radius = 1.0 / self.best_curvature if self.best_curvature > 0 else math.inf
+        super().__init__(
+            f'no tangent lengths reach max|kappa| <= {self.kappa_max:.6g} 1/m (turn radius '
+            f'>= {1.0 / self.kappa_max:.4g} m): the best is {self.best_curvature:.6g} 1/m '
+            f'(radius {radius:.4g} m) at eps=({self.eps[0]:.4g}, {self.eps[1]:.4g}) m. '
+            + (reason or 'The goal is too close, or needs too sharp a turn, for this bound.'))
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """
+    A curvature-bounded segment and how it was found.
+
+    Attributes
+    ----------
+    curve : PHQuintic
+        The segment; ``curve.max_abs_curvature()[0] <= kappa_max``.
+    eps_start, eps_goal : float
+        Tangent lengths chosen [m].
+    max_curvature : float
+        Exact max|kappa| of ``curve`` [1/m].
+    length : float
+        Exact length [m].
+    evaluations : int
+        Candidates measured by the search.
+
+    """
+
+    curve: PHQuintic
+    eps_start: float
+    eps_goal: float
+    max_curvature: float
+    length: float
+    evaluations: int
+
+
+def batch_bending_energy(w0, w1, w2):
+    """Bending energy [1/m] of many segments (48-point Gauss-Legendre; inf at a cusp)."""
+    num, sig = _batch_curvature_polys(np.asarray(w0), np.asarray(w1), np.asarray(w2))
+    t = np.broadcast_to(_GL_T, (num.shape[0], _GL_T.size))
+    s = _polyval_rows(sig, t)
+    n = _polyval_rows(num, t)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        e = np.sum(_GL_W * n ** 2 / s ** 3, axis=1)
+    return np.where(np.min(s, axis=1) > 0, e, np.inf)
+
+
+def _validate(start, goal, kappa_max, eps_bounds):
+    start = np.asarray(start, dtype=float).reshape(-1)
+    goal = np.asarray(goal, dtype=float).reshape(-1)
+    if start.shape != (3,) or goal.shape != (3,):
+        raise ValueError(f'start and goal must be (x, y, heading), got {start.shape}, '
+                         f'{goal.shape}')
+    if not (np.all(np.isfinite(start)) and np.all(np.isfinite(goal))):
+        raise ValueError(f'start={start.tolist()} and goal={goal.tolist()} must be finite')
+    if not (math.isfinite(kappa_max) and kappa_max > 0):
+        raise ValueError(f'kappa_max={kappa_max!r} must be a finite value > 0 [1/m]')
+    chord = math.hypot(goal[0] - start[0], goal[1] - start[1])
+    if chord <= 0.0:
+        raise DegenerateCurveError(f'start and goal coincide at ({start[0]}, {start[1]}); '
+                                   'a PH segment needs distinct end points')
+    lo, hi = eps_bounds if eps_bounds is not None else (0.1 * chord, 3.0 * chord)
+    lo, hi = float(lo), float(hi)
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        raise ValueError(f'eps_bounds=({lo}, {hi}) must satisfy 0 < eps_min < eps_max [m]')
+    return start, goal, lo, hi
+
+
+def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', grid=24,
+                   zoom_levels=3):
+    """
+    Return the best PH quintic from ``start`` to ``goal`` with max|kappa| <= ``kappa_max``.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (3,)
+        Poses (x [m], y [m], heading [rad]).
+    kappa_max : float
+        Curvature bound [1/m], > 0 (v^2 / (g tan(bank_max)) is the turn radius it inverts).
+    eps_bounds : (float, float), optional
+        Search box for both tangent lengths [m]; default (0.1, 3.0) x the chord length.
+    objective : {'length', 'bending_energy'}
+        What to minimize among feasible candidates.
+    grid : int
+        Coarse grid size per axis (>= 4).
+    zoom_levels : int
+        Refinement levels around the best coarse candidate.
+
+    Returns
+    -------
+    DesignResult
+
+    Raises
+    ------
+    InfeasibleCurvatureError
+        No candidate meets the bound; carries the best max|kappa| reached.
+    ValueError
+        Bad input (named in the message).
+
+    """
+    if objective not in OBJECTIVES:
+        raise ValueError(f'objective={objective!r} is not one of {OBJECTIVES}')
+    if int(grid) < 4:
+        raise ValueError(f'grid={grid} must be >= 4')
+    start, goal, lo, hi = _validate(start, goal, float(kappa_max), eps_bounds)
+    llo, lhi = math.log(lo), math.log(hi)
+
+    def measure(le_s, le_f):
+        es, ef = np.exp(le_s), np.exp(le_f)
+        n = es.size
+        batch = ph_hermite_batch(np.broadcast_to(start, (n, 3)), np.broadcast_to(goal, (n, 3)),
+                                 es, ef)
+        kmax = batch_max_abs_curvature(batch.w0, batch.w1, batch.w2)
+        if objective == 'length':
+            cost = batch.lengths
+        else:
+            cost = batch_bending_energy(batch.w0, batch.w1, batch.w2)
+        return batch, kmax, cost
+
+    axis = np.linspace(llo, lhi, int(grid))
+    gs, gf = np.meshgrid(axis, axis, indexing='ij')
+    le_s, le_f = gs.ravel(), gf.ravel()
+    batch, kmax, cost = measure(le_s, le_f)
+    evaluations = le_s.size
+    bound = float(kappa_max)
+
+    def pick(kmax, cost):
+        feas = kmax <= bound
+        if np.any(feas):
+            return int(np.argmin(np.where(feas, cost, np.inf))), True
+        return int(np.argmin(kmax)), False
+
+    i, ok = pick(kmax, cost)
+    best = (batch[i], float(le_s[i]), float(le_f[i]), float(kmax[i]), float(cost[i]), ok)
+    step = (lhi - llo) / (int(grid) - 1)
+    offsets = np.linspace(-1.0, 1.0, 7)
+    for _ in range(int(zoom_levels)):
+        cs = np.clip(best[1] + step * offsets, llo, lhi)
+        cf = np.clip(best[2] + step * offsets, llo, lhi)
+        zs, zf = np.meshgrid(cs, cf, indexing='ij')
+        zs, zf = zs.ravel(), zf.ravel()
+        b2, k2, c2 = measure(zs, zf)
+        evaluations += zs.size
+        j, ok2 = pick(k2, c2)
+        better = (ok2 and (not best[5] or c2[j] < best[4])) or \
+            (not ok2 and not best[5] and k2[j] < best[3])
+        if better:
+            best = (b2[j], float(zs[j]), float(zf[j]), float(k2[j]), float(c2[j]), ok2)
+        step /= 3.0
+    curve, ls_, lf_, km, _, ok = best
+    if not ok:
+        raise InfeasibleCurvatureError(km, bound, (math.exp(ls_), math.exp(lf_)))
+    return DesignResult(curve, math.exp(ls_), math.exp(lf_), km, curve.length, evaluations)
+
+
+def start_curvature(curve):
+    """Return kappa(0) = 4 Im(conj(w0) w1) / |w0|^4 [1/m] (from kappa = 2 Im(conj(w) w')/|w|^4)."""
+    return 4.0 * (curve.w0.conjugate() * curve.w1).imag / abs(curve.w0) ** 4
+
+
+def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
+                      objective='length', grid=24):
+    """
+    Like :func:`design_segment`, with the extra condition kappa(0) = ``kappa_start``.
+
+    This makes the join with a path the UAV is already turning on curvature continuous (G2),
+    which the paper's G1 joins are not. Of the two tangent lengths, eps_f is solved for each
+    eps_s on a grid so that kappa(0) matches (sign changes along eps_f, then a Brent root), and
+    the feasible solution of least cost is kept.
+
+    Returns
+    -------
+    DesignResult or None
+        None when no tangent lengths in the box give G2 within the bound; the caller then
+        falls back to G1 and reports the curvature jump.
+
+    """
+    from scipy.optimize import brentq
+
+    if not math.isfinite(kappa_start):
+        raise ValueError(f'kappa_start={kappa_start!r} must be finite [1/m]')
+    start, goal, lo, hi = _validate(start, goal, float(kappa_max), eps_bounds)
+    if abs(kappa_start) > kappa_max:
+        return None
+    p0 = complex(start[0], start[1])
+    p5 = complex(goal[0], goal[1])
+    d0u = complex(math.cos(start[2]), math.sin(start[2]))
+    d1u = complex(math.cos(goal[2]), math.sin(goal[2]))
+    axis = np.exp(np.linspace(math.log(lo), math.log(hi), int(grid)))
+    gs, gf = np.meshgrid(axis, axis, indexing='ij')
+    n = gs.size
+    batch = ph_hermite_batch(np.broadcast_to(start, (n, 3)), np.broadcast_to(goal, (n, 3)),
+                             gs.ravel(), gf.ravel())
+    k0 = (4.0 * (np.conj(batch.w0) * batch.w1).imag / np.abs(batch.w0) ** 4).reshape(gs.shape)
+    g = k0 - kappa_start
+
+    def curve_for(es, ef):
+        from ph_planner.quintic import select_interpolant
+        return select_interpolant(candidates(p0, es * d0u, p5, ef * d1u))
+
+    found = []
+    for i in range(int(grid)):
+        for j in range(int(grid) - 1):
+            if g[i, j] == 0.0 or g[i, j] * g[i, j + 1] < 0:
+                es = axis[i]
+                try:
+                    ef = brentq(lambda e, es=es: start_curvature(curve_for(es, e)) - kappa_start,
+                                axis[j], axis[j + 1], xtol=1e-12, rtol=1e-14)
+                except ValueError:   # the selected interpolant switched inside the bracket
+                    continue
+                c = curve_for(es, ef)
+                if abs(start_curvature(c) - kappa_start) > 1e-9 * max(1.0, abs(kappa_start)):
+                    continue
+                km = c.max_abs_curvature()[0]
+                if km <= kappa_max:
+                    cost = c.length if objective == 'length' else c.bending_energy
+                    found.append((cost, es, ef, km, c))
+    if not found:
+        return None
+    cost, es, ef, km, c = min(found, key=lambda f: f[0])
+    return DesignResult(c, es, ef, km, c.length, n + 60 * len(found))

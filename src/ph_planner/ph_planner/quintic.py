@@ -1,0 +1,704 @@
+"""
+Planar Pythagorean-Hodograph (PH) quintics in complex form, one at a time or in batches.
+
+Symbols follow the paper (section 2.2) and ERRATA.md: points are complex numbers z = x + iy, the
+hodograph is r'(t) = w(t)^2 with w(t) = w0 (1-t)^2 + 2 w1 (1-t) t + w2 t^2, the parametric speed
+is sigma(t) = |w(t)|^2, and the curve is the Bézier quintic (2) with control points P0..P5.
+
+Every quantity here is closed form: length and arc length are polynomials, curvature is a ratio
+of polynomials, and its extrema are the real roots of a quintic. The only iterative step is the
+inverse arc-length map t(s), which is a safeguarded Newton solve of the monotone quintic s(t).
+
+Two implementations share one set of formulas: :class:`PHQuintic` (scalar, plain ``complex``
+arithmetic, for single calls where numpy's per-call overhead would dominate) and
+:class:`PHBatch` (numpy arrays over many segments). The tests check that they agree.
+
+References
+----------
+R. T. Farouki and C. A. Neff, "Hermite interpolation by Pythagorean hodograph quintics",
+Math. Comp. 64 (1995) 1589-1609.
+R. T. Farouki, *Pythagorean-Hodograph Curves: Algebra and Geometry Inseparable*, Springer 2008,
+chapters 17 and 25.
+
+"""
+
+import cmath
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+#: A parametric speed below this fraction of the mean speed counts as a cusp (w(t) = 0).
+CUSP_RTOL = 1e-9
+
+# Gauss-Legendre rule for the bending energy (the integrand is a smooth rational function on
+# [0, 1] for a curve without cusps; 48 nodes converge to ~1e-13 relative on the tests' curves).
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(48)
+_GL_T = 0.5 * (_GL_X + 1.0)
+_GL_W = 0.5 * _GL_W
+
+# Bernstein-to-monomial matrices: row k of the power coefficients from Bernstein coefficients.
+_B2M_2 = np.array([[1.0, 0.0, 0.0], [-2.0, 2.0, 0.0], [1.0, -2.0, 1.0]])
+
+
+def _bernstein_to_monomial(n):
+    """Return M with power coefficients a = M @ b for Bernstein coefficients b of degree n."""
+    m = np.zeros((n + 1, n + 1))
+    for k in range(n + 1):          # power t^k
+        for j in range(k + 1):      # from b_j
+            m[k, j] = math.comb(n, k) * math.comb(k, j) * (-1) ** (k - j)
+    return m
+
+
+_B2M_4 = _bernstein_to_monomial(4)
+_B2M_5 = _bernstein_to_monomial(5)
+
+
+class DegenerateCurveError(ValueError):
+    """The Hermite data have no regular PH interpolant (zero tangent length or coincident ends)."""
+
+
+# --------------------------------------------------------------------------------------------
+# Scalar formulas
+# --------------------------------------------------------------------------------------------
+
+def _sqrt_branch(d):
+    """
+    Principal complex square root in the ERRATA's real form.
+
+    u = sqrt((|d| + dx)/2), v = sign(dy) sqrt((|d| - dx)/2). This is the corrected (3)/(4):
+    the paper prints dx^2 + dy^2 without its square root and a stray factor 5 (ERRATA 2.2).
+
+    """
+    return cmath.sqrt(d)
+
+
+def hermite_coefficients(p0, d0, p5, d1):
+    """
+    Return the four (w0, w1, w2) triples that interpolate the first-order Hermite data.
+
+    Parameters
+    ----------
+    p0, p5 : complex
+        End points [m].
+    d0, d1 : complex
+        End derivatives r'(0), r'(1) [m]: unit tangent times tangent length (eps).
+
+    Returns
+    -------
+    list of tuple of complex
+        Four (w0, w1, w2), one per choice of the two signs.
+
+    Notes
+    -----
+    Corrected (3)-(5) of the paper (ERRATA 2.2): w0 = sqrt(d0), w2 = +-sqrt(d1) and
+    w1 = -3/4 (w0 + w2) +- 1/4 sqrt(120 (p5 - p0) - 15 (d0 + d1) + 10 w0 w2).
+    Flipping the sign of all of w0, w1, w2 gives the same curve, so w0 keeps one sign.
+
+    """
+    w0 = _sqrt_branch(d0)
+    out = []
+    for s2 in (1.0, -1.0):
+        w2 = s2 * _sqrt_branch(d1)
+        root = cmath.sqrt(120.0 * (p5 - p0) - 15.0 * (d0 + d1) + 10.0 * w0 * w2)
+        for s1 in (1.0, -1.0):
+            w1 = -0.75 * (w0 + w2) + 0.25 * s1 * root
+            out.append((w0, w1, w2))
+    return out
+
+
+def _real_roots_01(coeffs_high_first):
+    """Return the real roots in (0, 1) of a real polynomial (numpy order, highest first)."""
+    c = np.trim_zeros(np.asarray(coeffs_high_first, dtype=float), 'f')
+    if c.size < 2:
+        return np.empty(0)
+    r = np.roots(c)
+    r = r[np.abs(r.imag) <= 1e-9 * (1.0 + np.abs(r.real))].real
+    return np.sort(r[(r > 0.0) & (r < 1.0)])
+
+
+def _quadratic_roots_01(a, b, c):
+    """Real roots in (0, 1) of a t^2 + b t + c (plain floats; a may be zero)."""
+    roots = []
+    if abs(a) < 1e-300:
+        if abs(b) > 1e-300:
+            roots = [-c / b]
+    else:
+        disc = b * b - 4.0 * a * c
+        if disc >= 0.0:
+            q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
+            roots = [q / a] + ([c / q] if q != 0.0 else [])
+    return sorted(t for t in roots if 0.0 < t < 1.0)
+
+
+def _total_turning(w0, w1, w2):
+    """
+    Return the total tangent turning angle [rad] of the curve, exactly.
+
+    The tangent angle is 2 arg w(t). Between the roots of Re w and Im w, w(t) stays in one open
+    quadrant, so unwrapping arg w over those points and the ends is exact.
+
+    """
+    a0, a1, a2 = w0, 2.0 * (w1 - w0), w0 - 2.0 * w1 + w2   # w(t) = a0 + a1 t + a2 t^2
+    ts = [0.0, 1.0]
+    ts += _quadratic_roots_01(a2.real, a1.real, a0.real)
+    ts += _quadratic_roots_01(a2.imag, a1.imag, a0.imag)
+    ts.sort()
+    # Also the midpoints, so that an interval between two roots has an interior sample.
+    pts = []
+    for i, t in enumerate(ts):
+        pts.append(t)
+        if i + 1 < len(ts):
+            pts.append(0.5 * (t + ts[i + 1]))
+    total = 0.0
+    prev = cmath.phase(a0 + a1 * pts[0] + a2 * pts[0] ** 2)
+    for t in pts[1:]:
+        cur = cmath.phase(a0 + a1 * t + a2 * t * t)
+        step = (cur - prev + math.pi) % (2.0 * math.pi) - math.pi
+        total += step
+        prev = cur
+    return 2.0 * total
+
+
+@dataclass(frozen=True)
+class PHQuintic:
+    """
+    One PH quintic segment, r(t) for t in [0, 1].
+
+    Attributes
+    ----------
+    p0 : complex
+        Start point [m].
+    w0, w1, w2 : complex
+        Bernstein coefficients of the preimage w(t) [sqrt(m)].
+
+    """
+
+    p0: complex
+    w0: complex
+    w1: complex
+    w2: complex
+
+    # ---- construction ---------------------------------------------------------------------
+
+    @classmethod
+    def from_control_points(cls, control_points):
+        """
+        Recover the PH form from six Bézier control points, shape (6, 2).
+
+        Raises
+        ------
+        ValueError
+            The points are not the control polygon of a PH quintic (to 1e-9 relative).
+
+        Notes
+        -----
+        From the recurrences of section 2.2: w0^2 = 5 (P1 - P0), w0 w1 = 5 (P2 - P1),
+        2 w1^2 + w0 w2 = 15 (P3 - P2); P4 and P5 are then checked.
+
+        """
+        cp = np.asarray(control_points, dtype=float)
+        if cp.shape != (6, 2) or not np.all(np.isfinite(cp)):
+            raise ValueError(f'control_points must be a finite (6, 2) array, got {cp.shape}')
+        z = [complex(x, y) for x, y in cp]
+        w0 = cmath.sqrt(5.0 * (z[1] - z[0]))
+        if w0 == 0:
+            raise ValueError('control_points: P1 == P0, the start tangent is zero')
+        w1 = 5.0 * (z[2] - z[1]) / w0
+        w2 = (15.0 * (z[3] - z[2]) - 2.0 * w1 * w1) / w0
+        curve = cls(z[0], w0, w1, w2)
+        scale = max(abs(z[5] - z[0]), abs(z[1] - z[0]), 1e-300)
+        err = float(np.max(np.abs(curve.control_points - cp)))
+        if err > 1e-9 * scale:
+            raise ValueError(f'control_points are not a PH quintic (mismatch {err:.3g} m)')
+        return curve
+
+    # ---- geometry ---------------------------------------------------------------------------
+
+    @property
+    def control_points(self):
+        """Bézier control points P0..P5 of (2), shape (6, 2) [m] (corrected P3, ERRATA)."""
+        w0, w1, w2 = self.w0, self.w1, self.w2
+        p = [self.p0]
+        p.append(p[-1] + w0 * w0 / 5.0)
+        p.append(p[-1] + w0 * w1 / 5.0)
+        p.append(p[-1] + (2.0 * w1 * w1 + w0 * w2) / 15.0)
+        p.append(p[-1] + w1 * w2 / 5.0)
+        p.append(p[-1] + w2 * w2 / 5.0)
+        return np.array([[q.real, q.imag] for q in p])
+
+    @property
+    def end_point(self):
+        cp = self.control_points[5]
+        return complex(cp[0], cp[1])
+
+    def _w(self, t):
+        t = np.asarray(t, dtype=float)
+        s = 1.0 - t
+        return self.w0 * s * s + 2.0 * self.w1 * s * t + self.w2 * t * t
+
+    def _dw(self, t):
+        t = np.asarray(t, dtype=float)
+        return 2.0 * (self.w1 - self.w0) * (1.0 - t) + 2.0 * (self.w2 - self.w1) * t
+
+    def point(self, t):
+        """Return r(t) as an array [..., 2] [m] (de Casteljau-free Bernstein evaluation)."""
+        t = np.asarray(t, dtype=float)
+        cp = self.control_points
+        s = 1.0 - t
+        basis = np.stack([math.comb(5, k) * s ** (5 - k) * t ** k for k in range(6)], axis=-1)
+        return basis @ cp
+
+    def hodograph(self, t):
+        """Return r'(t) = w(t)^2 as an array [..., 2] [m]."""
+        h = self._w(t) ** 2
+        return np.stack([h.real, h.imag], axis=-1)
+
+    def unit_tangent(self, t):
+        h = self._w(t) ** 2
+        h = h / np.abs(h)
+        return np.stack([h.real, h.imag], axis=-1)
+
+    def heading(self, t):
+        """Return the tangent angle [rad] in (-pi, pi], REP-103 (from +x, anticlockwise)."""
+        return np.angle(self._w(t) ** 2)
+
+    @property
+    def sigma_coefficients(self):
+        """Bernstein coefficients of sigma(t) = |w(t)|^2, degree 4 [m] (ERRATA closed forms)."""
+        w0, w1, w2 = self.w0, self.w1, self.w2
+        return np.array([abs(w0) ** 2, (w0 * w1.conjugate()).real,
+                         (2.0 * abs(w1) ** 2 + (w0 * w2.conjugate()).real) / 3.0,
+                         (w1 * w2.conjugate()).real, abs(w2) ** 2])
+
+    def sigma(self, t):
+        """Return the parametric speed, |r'(t)| = |w(t)|^2 [m]."""
+        return np.abs(self._w(t)) ** 2
+
+    @property
+    def arc_length_coefficients(self):
+        """Bernstein coefficients of s(t), degree 5: s_k = (1/5) sum_{j<k} sigma_j [m]."""
+        return np.concatenate([[0.0], np.cumsum(self.sigma_coefficients) / 5.0])
+
+    @property
+    def length(self):
+        """Total arc length [m]: the sum of the sigma coefficients over 5."""
+        return float(np.sum(self.sigma_coefficients) / 5.0)
+
+    def arc_length(self, t):
+        """Return s(t) = integral of sigma from 0 to t [m], a quintic in t."""
+        t = np.asarray(t, dtype=float)
+        coeffs = _B2M_5 @ self.arc_length_coefficients
+        return np.polynomial.polynomial.polyval(t, coeffs)
+
+    def curvature(self, t):
+        """
+        Return the signed curvature kappa(t) [1/m], positive when turning anticlockwise.
+
+        Notes
+        -----
+        kappa = 2 Im(conj(w) w') / |w|^4 (ERRATA 2.2, closed forms).
+
+        """
+        w = self._w(t)
+        return 2.0 * (np.conj(w) * self._dw(t)).imag / np.abs(w) ** 4
+
+    def _curvature_polys(self):
+        """Power coefficients (low first) of N(t) = 2 Im(conj(w) w') and sigma(t)."""
+        a = np.array([self.w0, 2.0 * (self.w1 - self.w0), self.w0 - 2.0 * self.w1 + self.w2])
+        da = np.array([a[1], 2.0 * a[2]])
+        num = 2.0 * np.polynomial.polynomial.polymul(np.conj(a), da).imag[:3]
+        sig = np.polynomial.polynomial.polymul(np.conj(a), a).real
+        return num, sig
+
+    def max_abs_curvature(self):
+        """
+        Return (max |kappa| [1/m], t at which it occurs), exactly.
+
+        Notes
+        -----
+        kappa = N / sigma^2 with N quadratic and sigma quartic, so d kappa / dt = 0 where
+        N' sigma - 2 N sigma' = 0, a quintic; its real roots in (0, 1) and the two ends are the
+        only candidates. A cusp (sigma = 0 somewhere) gives an infinite maximum.
+
+        """
+        num, sig = self._curvature_polys()
+        P = np.polynomial.polynomial
+        crit = P.polysub(P.polymul(P.polyder(num), sig), 2.0 * P.polymul(num, P.polyder(sig)))
+        ts = np.concatenate([[0.0, 1.0], _real_roots_01(crit[::-1])])
+        s = P.polyval(ts, sig)
+        if np.min(s) <= CUSP_RTOL * max(self.length, 1e-300):
+            return math.inf, float(ts[np.argmin(s)])
+        k = np.abs(P.polyval(ts, num) / s ** 2)
+        i = int(np.argmax(k))
+        return float(k[i]), float(ts[i])
+
+    @property
+    def total_turning(self):
+        """Total signed turning of the tangent [rad]: the integral of kappa ds."""
+        return _total_turning(self.w0, self.w1, self.w2)
+
+    @property
+    def rotation_index(self):
+        """|total turning| / 2 pi (Farouki & Neff 1995), the interpolant selection measure."""
+        return abs(self.total_turning) / (2.0 * math.pi)
+
+    @property
+    def bending_energy(self):
+        """
+        Elastic bending energy, the integral of kappa^2 ds [1/m].
+
+        Notes
+        -----
+        = integral of N(t)^2 / sigma(t)^3 dt over [0, 1]; evaluated with a 48-point
+        Gauss-Legendre rule (a closed form exists through the roots of sigma, but the
+        quadrature is exact to ~1e-13 for regular curves and far simpler).
+
+        """
+        num, sig = self._curvature_polys()
+        P = np.polynomial.polynomial
+        s = P.polyval(_GL_T, sig)
+        if np.min(s) <= 0.0:
+            return math.inf
+        return float(np.sum(_GL_W * P.polyval(_GL_T, num) ** 2 / s ** 3))
+
+    def parameter_at(self, s):
+        """
+        Return t(s), the inverse of the arc-length map, for s in [0, length] [m].
+
+        Safeguarded Newton on the monotone quintic s(t) - s* (derivative sigma(t) > 0), kept
+        inside a shrinking bracket; converges to ~1e-15 relative.
+
+        """
+        return _parameter_at(self.arc_length_coefficients[None, :],
+                             np.atleast_1d(np.asarray(s, dtype=float))[None, :],
+                             (self.w0, self.w1, self.w2)).reshape(np.shape(s))
+
+    def evaluate(self, s):
+        """Return (x, y, heading, curvature) at arc lengths s [m] of this segment."""
+        t = self.parameter_at(np.clip(s, 0.0, self.length))
+        xy = self.point(t)
+        return xy[..., 0], xy[..., 1], self.heading(t), self.curvature(t)
+
+
+def _parameter_at(s_coeffs, s_target, w=None, iterations=60):
+    """
+    Vectorized t(s) for segments with arc-length Bernstein coefficients ``s_coeffs`` (m, 6).
+
+    ``s_target`` has shape (m, k). Returns t with shape (m, k).
+
+    """
+    m5 = _B2M_5
+    power = s_coeffs @ m5.T                     # (m, 6) power coefficients, low first
+    dpower = power[:, 1:] * np.arange(1, 6)     # derivative, low first (m, 5)
+    total = s_coeffs[:, -1:]                    # (m, 1)
+    target = np.clip(s_target, 0.0, total)
+    lo = np.zeros_like(target)
+    hi = np.ones_like(target)
+    t = np.where(total > 0, target / np.where(total > 0, total, 1.0), 0.0)
+    tol = 4e-16 * np.maximum(total, 1e-300)
+    for _ in range(iterations):
+        f = _polyval_rows(power, t) - target
+        lo = np.where(f < 0, t, lo)
+        hi = np.where(f >= 0, t, hi)
+        df = _polyval_rows(dpower, t)
+        step = np.where(df > 0, f / np.where(df > 0, df, 1.0), 0.0)
+        t_new = t - step
+        bad = ~((t_new > lo) & (t_new < hi))
+        t_new = np.where(bad, 0.5 * (lo + hi), t_new)
+        if np.all(np.abs(f) <= tol):
+            break
+        t = t_new
+    return t
+
+
+def _polyval_rows(power, t):
+    """Evaluate row-wise power polynomials (m, n) at t (m, k) by Horner."""
+    out = np.zeros_like(t) + power[:, -1:]
+    for j in range(power.shape[1] - 2, -1, -1):
+        out = out * t + power[:, j:j + 1]
+    return out
+
+
+def ph_hermite(start, goal, eps_start, eps_goal, select='rotation_index'):
+    """
+    Return the selected PH quintic from pose ``start`` to pose ``goal``.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (3,)
+        Poses (x [m], y [m], heading [rad]); heading REP-103, from +x anticlockwise.
+    eps_start, eps_goal : float
+        Tangent lengths |r'(0)|, |r'(1)| [m], > 0.
+    select : {'rotation_index', 'bending_energy'}
+        Selection among the four interpolants: smallest absolute rotation index (Farouki &
+        Neff 1995) with the bending energy as the tie-break, or the smallest bending energy.
+
+    Returns
+    -------
+    PHQuintic
+
+    Raises
+    ------
+    ValueError
+        Non-finite input, non-positive tangent length or unknown ``select``.
+    DegenerateCurveError
+        Coincident end points with no regular interpolant.
+
+    """
+    p0, d0, p5, d1 = _hermite_data(start, goal, eps_start, eps_goal)
+    return select_interpolant(candidates(p0, d0, p5, d1), select)
+
+
+def _hermite_data(start, goal, eps_start, eps_goal):
+    vals = [float(v) for v in (*np.ravel(start), *np.ravel(goal), eps_start, eps_goal)]
+    if len(vals) != 8:
+        raise ValueError('start and goal must be (x, y, heading) triples, got '
+                         f'{np.shape(start)} and {np.shape(goal)}')
+    if not all(math.isfinite(v) for v in vals):
+        raise ValueError(f'start={tuple(vals[:3])}, goal={tuple(vals[3:6])}, '
+                         f'eps=({vals[6]}, {vals[7]}) must all be finite')
+    xs, ys, ts, xg, yg, tg, es, eg = vals
+    if es <= 0.0 or eg <= 0.0:
+        raise ValueError(f'tangent lengths must be > 0, got eps_start={es}, eps_goal={eg}')
+    return (complex(xs, ys), es * cmath.exp(1j * ts), complex(xg, yg), eg * cmath.exp(1j * tg))
+
+
+def candidates(p0, d0, p5, d1):
+    """Return the four PH quintics interpolating complex Hermite data."""
+    return [PHQuintic(p0, *w) for w in hermite_coefficients(p0, d0, p5, d1)]
+
+
+SELECTIONS = ('rotation_index', 'bending_energy')
+
+
+def select_interpolant(curves, select='rotation_index'):
+    """Pick the interpolant by rotation index (energy tie-break) or by bending energy."""
+    if select not in SELECTIONS:
+        raise ValueError(f'select={select!r} is not one of {SELECTIONS}')
+    if select == 'bending_energy':
+        return min(curves, key=lambda c: c.bending_energy)
+    ri = [c.rotation_index for c in curves]
+    best = min(ri)
+    tied = [c for c, r in zip(curves, ri, strict=True) if r <= best + 1e-9]
+    if len(tied) == 1:
+        return tied[0]
+    return min(tied, key=lambda c: c.bending_energy)
+
+
+# --------------------------------------------------------------------------------------------
+# Batch formulas (numpy, many segments at once)
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class PHBatch:
+    """
+    Many PH quintics at once: arrays p0, w0, w1, w2 of shape (m,), complex.
+
+    Attributes
+    ----------
+    p0, w0, w1, w2 : ndarray, shape (m,), complex
+        As in :class:`PHQuintic`.
+
+    """
+
+    p0: np.ndarray
+    w0: np.ndarray
+    w1: np.ndarray
+    w2: np.ndarray
+
+    def __post_init__(self):
+        for name in ('p0', 'w0', 'w1', 'w2'):
+            arr = np.array(getattr(self, name), dtype=complex).reshape(-1)
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    def __len__(self):
+        return self.w0.size
+
+    def __getitem__(self, i):
+        return PHQuintic(complex(self.p0[i]), complex(self.w0[i]), complex(self.w1[i]),
+                         complex(self.w2[i]))
+
+    @property
+    def sigma_coefficients(self):
+        w0, w1, w2 = self.w0, self.w1, self.w2
+        return np.stack([np.abs(w0) ** 2, (w0 * np.conj(w1)).real,
+                         (2.0 * np.abs(w1) ** 2 + (w0 * np.conj(w2)).real) / 3.0,
+                         (w1 * np.conj(w2)).real, np.abs(w2) ** 2], axis=-1)
+
+    @property
+    def lengths(self):
+        """Total arc lengths [m], shape (m,)."""
+        return np.sum(self.sigma_coefficients, axis=-1) / 5.0
+
+    @property
+    def control_points(self):
+        """Control points, shape (m, 6, 2) [m]."""
+        w0, w1, w2 = self.w0, self.w1, self.w2
+        steps = np.stack([np.zeros_like(w0), w0 * w0 / 5.0, w0 * w1 / 5.0,
+                          (2.0 * w1 * w1 + w0 * w2) / 15.0, w1 * w2 / 5.0, w2 * w2 / 5.0],
+                         axis=-1)
+        z = self.p0[:, None] + np.cumsum(steps, axis=-1)
+        return np.stack([z.real, z.imag], axis=-1)
+
+    def max_abs_curvature(self):
+        """
+        Return the exact max |kappa| [1/m] of every segment, shape (m,).
+
+        The critical-point quintics of all segments are solved together as a batch of 5x5
+        companion-matrix eigenvalue problems (see :meth:`PHQuintic.max_abs_curvature`).
+
+        """
+        return batch_max_abs_curvature(self.w0, self.w1, self.w2)
+
+    @property
+    def total_turning(self):
+        """Total tangent turning [rad] of every segment, shape (m,), exact (see scalar form)."""
+        return batch_total_turning(self.w0, self.w1, self.w2)
+
+
+def _batch_curvature_polys(w0, w1, w2):
+    a0, a1, a2 = w0, 2.0 * (w1 - w0), w0 - 2.0 * w1 + w2
+    # N(t) = 2 Im(conj(a0 + a1 t + a2 t^2) (a1 + 2 a2 t)); its t^3 term vanishes.
+    n0 = 2.0 * (np.conj(a0) * a1).imag
+    n1 = 2.0 * (2.0 * np.conj(a0) * a2 + np.conj(a1) * a1).imag
+    n2 = 2.0 * (2.0 * np.conj(a1) * a2 + np.conj(a2) * a1).imag
+    num = np.stack([n0, n1, n2], axis=-1)
+    s0 = np.abs(a0) ** 2
+    s1 = 2.0 * (np.conj(a0) * a1).real
+    s2 = np.abs(a1) ** 2 + 2.0 * (np.conj(a0) * a2).real
+    s3 = 2.0 * (np.conj(a1) * a2).real
+    s4 = np.abs(a2) ** 2
+    sig = np.stack([s0, s1, s2, s3, s4], axis=-1)
+    return num, sig
+
+
+def batch_max_abs_curvature(w0, w1, w2):
+    """Exact max |kappa| [1/m] for arrays of (w0, w1, w2); inf where the curve has a cusp."""
+    num, sig = _batch_curvature_polys(np.asarray(w0), np.asarray(w1), np.asarray(w2))
+    m = num.shape[0]
+    dnum = np.stack([num[:, 1], 2.0 * num[:, 2]], axis=-1)
+    dsig = sig[:, 1:] * np.arange(1, 5)
+    # crit = N' sigma - 2 N sigma', degree 5 (low first), via explicit convolution.
+    crit = np.zeros((m, 6))
+    for i in range(2):
+        crit[:, i:i + 5] += dnum[:, i:i + 1] * sig
+    for i in range(3):
+        crit[:, i:i + 4] -= 2.0 * num[:, i:i + 1] * dsig
+    ts = np.concatenate([np.zeros((m, 1)), np.ones((m, 1)), _batch_roots_01(crit)], axis=1)
+    s = _polyval_rows(sig, np.where(np.isnan(ts), 0.0, ts))
+    k = np.abs(_polyval_rows(num, np.where(np.isnan(ts), 0.0, ts))) / np.where(s > 0, s, 1.0) ** 2
+    k = np.where(np.isnan(ts), 0.0, k)
+    lengths = np.sum(sig * (1.0 / np.arange(1, 6)), axis=-1)
+    cusp = np.min(np.where(np.isnan(ts), np.inf, s), axis=1) <= CUSP_RTOL * np.maximum(
+        lengths, 1e-300)
+    out = np.max(k, axis=1)
+    return np.where(cusp, np.inf, out)
+
+
+def _batch_roots_01(power):
+    """Real roots in (0, 1) of row-wise power polynomials (m, n+1); NaN where absent (m, n)."""
+    m, n1 = power.shape
+    n = n1 - 1
+    lead = power[:, -1]
+    scale = np.max(np.abs(power), axis=1)
+    ok = np.abs(lead) > 1e-12 * np.where(scale > 0, scale, 1.0)
+    out = np.full((m, n), np.nan)
+    if np.any(ok):
+        p = power[ok]
+        comp = np.zeros((p.shape[0], n, n))
+        comp[:, 1:, :-1] = np.eye(n - 1)
+        comp[:, :, -1] = -p[:, :-1] / p[:, -1:]
+        r = np.linalg.eigvals(comp)
+        real = np.abs(r.imag) <= 1e-9 * (1.0 + np.abs(r.real))
+        rr = np.where(real & (r.real > 0) & (r.real < 1), r.real, np.nan)
+        out[ok] = rr
+    for i in np.flatnonzero(~ok):   # leading coefficient vanished: lower degree, rare
+        roots = _real_roots_01(power[i, ::-1])
+        out[i, :roots.size] = roots
+    return out
+
+
+def batch_total_turning(w0, w1, w2):
+    """Exact total turning [rad] for arrays of (w0, w1, w2) (quadrant-boundary unwrapping)."""
+    w0, w1, w2 = (np.asarray(w, dtype=complex) for w in (w0, w1, w2))
+    a0, a1, a2 = w0, 2.0 * (w1 - w0), w0 - 2.0 * w1 + w2
+    cols = [np.zeros_like(w0.real), np.ones_like(w0.real)]
+    for part in (np.real, np.imag):
+        cols += _batch_quadratic_roots_01(part(a2), part(a1), part(a0))
+    ts = np.sort(np.stack(cols, axis=1), axis=1)          # NaNs sort last
+    ts = np.where(np.isnan(ts), 1.0, ts)
+    mids = 0.5 * (ts[:, :-1] + ts[:, 1:])
+    pts = np.sort(np.concatenate([ts, mids], axis=1), axis=1)
+    ang = np.angle(a0[:, None] + a1[:, None] * pts + a2[:, None] * pts ** 2)
+    steps = np.diff(ang, axis=1)
+    steps = (steps + np.pi) % (2.0 * np.pi) - np.pi
+    return 2.0 * np.sum(steps, axis=1)
+
+
+def _batch_quadratic_roots_01(a, b, c):
+    with np.errstate(divide='ignore', invalid='ignore'):
+        disc = b * b - 4.0 * a * c
+        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
+        q = -0.5 * (b + np.copysign(sq, b))
+        quad = np.abs(a) > 1e-300
+        r1 = np.where(quad, q / a, -c / b)
+        r2 = np.where(quad, c / q, np.nan)
+    out = []
+    for r in (r1, r2):
+        out.append(np.where((r > 0) & (r < 1), r, np.nan))
+    return out
+
+
+def batch_candidates(p0, d0, p5, d1):
+    """Return the four interpolants of each Hermite problem as 4 arrays of (w0, w1, w2)."""
+    w0 = np.sqrt(np.asarray(d0, dtype=complex))
+    out = []
+    for s2 in (1.0, -1.0):
+        w2 = s2 * np.sqrt(np.asarray(d1, dtype=complex))
+        root = np.sqrt(120.0 * (p5 - p0) - 15.0 * (d0 + d1) + 10.0 * w0 * w2)
+        for s1 in (1.0, -1.0):
+            out.append((w0, -0.75 * (w0 + w2) + 0.25 * s1 * root, w2))
+    return out
+
+
+def ph_hermite_batch(start, goal, eps_start, eps_goal):
+    """
+    Construct and select PH quintics for many pose pairs at once.
+
+    Parameters
+    ----------
+    start, goal : array_like, shape (m, 3)
+        Poses (x [m], y [m], heading [rad]).
+    eps_start, eps_goal : array_like, shape (m,) or scalar
+        Tangent lengths [m], > 0.
+
+    Returns
+    -------
+    PHBatch
+        The interpolant of smallest absolute rotation index for each pair (ties, which are
+        measure-zero for random data, go to the first candidate; the scalar
+        :func:`ph_hermite` breaks them by bending energy).
+
+    """
+    start = np.asarray(start, dtype=float).reshape(-1, 3)
+    goal = np.asarray(goal, dtype=float).reshape(-1, 3)
+    es = np.broadcast_to(np.asarray(eps_start, dtype=float), start.shape[:1])
+    eg = np.broadcast_to(np.asarray(eps_goal, dtype=float), start.shape[:1])
+    if start.shape != goal.shape:
+        raise ValueError(f'start {start.shape} and goal {goal.shape} must have one shape')
+    for name, arr in (('start', start), ('goal', goal), ('eps_start', es), ('eps_goal', eg)):
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f'{name} has non-finite entries')
+    if np.any(es <= 0) or np.any(eg <= 0):
+        raise ValueError('tangent lengths eps_start, eps_goal must be > 0')
+    p0 = start[:, 0] + 1j * start[:, 1]
+    p5 = goal[:, 0] + 1j * goal[:, 1]
+    d0 = es * np.exp(1j * start[:, 2])
+    d1 = eg * np.exp(1j * goal[:, 2])
+    cands = batch_candidates(p0, d0, p5, d1)
+    ri = np.stack([np.abs(batch_total_turning(*c)) for c in cands], axis=0)   # (4, m)
+    pick = np.argmin(ri, axis=0)
+    w = [np.choose(pick, [c[k] for c in cands]) for k in range(3)]
+    return PHBatch(p0, *w)

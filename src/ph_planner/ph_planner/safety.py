@@ -1,0 +1,277 @@
+"""
+Safety constraints of section 2.1, evaluated exactly on PH paths.
+
+- Constraint 3), a known circular obstacle: d(obstacle, UAV) >= R_obstacle + R_s. The squared
+  distance |r(t) - c|^2 is a polynomial of degree 10 on each segment, so its minimum is at an end
+  or at a real root of its degree-9 derivative 2 Re((r - c) conj(r')).
+- A moving obstacle seen by a UAV flying the path at constant speed v from time t0: the UAV is at
+  arc length s at time t0 + s / v, and s(t) is itself a quintic in the curve parameter, so the
+  obstacle's position c0 + v_o (t0 + s(t) / v - t_ref) is a quintic too, and the same root test
+  is exact (this is what the avoider's space-time verification uses).
+- Constraint 2), two UAVs on two time-parametrized paths: R_si and R_sj must not meet. The two
+  parameters are related through the inverse arc-length maps, which are not polynomial, so the
+  separation is bracketed on a time grid fine enough that no local minimum can hide between
+  nodes, and every bracket is refined with Brent's method to 1e-9 s.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from numpy.polynomial import polynomial as P
+
+from ph_planner.quintic import _B2M_5
+
+_ROOT_IMAG_TOL = 1e-7
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """
+    Closest approach between a path and an obstacle or another path.
+
+    Attributes
+    ----------
+    distance : float
+        Minimum centre distance [m].
+    required : float
+        R_obstacle + R_s (or R_si + R_sj) [m].
+    s : float
+        Arc length on the (first) path where it occurs [m].
+    time : float
+        Time at which it occurs [s] (NaN-free: 0.0 for static obstacles).
+    point : tuple of float
+        (x, y) of the UAV there [m].
+    other : tuple of float
+        (x, y) of the obstacle centre (or the other UAV) then [m].
+
+    """
+
+    distance: float
+    required: float
+    s: float
+    time: float
+    point: tuple
+    other: tuple
+
+    @property
+    def margin(self):
+        """Distance - required [m]; negative where the constraint is violated."""
+        return self.distance - self.required
+
+    @property
+    def violated(self):
+        return self.distance < self.required
+
+
+def _segment_power(curve):
+    """Complex power coefficients (low first) of r(t) and of s(t) (real) on one segment."""
+    cp = curve.control_points
+    z = cp[:, 0] + 1j * cp[:, 1]
+    return _B2M_5 @ z, _B2M_5 @ curve.arc_length_coefficients
+
+
+def _min_of_poly_distance(d):
+    """
+    Minimum of |d(t)| over [0, 1] for a complex power polynomial d; return (value, t).
+
+    Candidates: the ends and the real roots in (0, 1) of d/dt |d|^2 = 2 Re(d conj(d')).
+
+    """
+    dd = P.polyder(d)
+    g = P.polymul(d, np.conj(dd)).real
+    ts = [0.0, 1.0]
+    g = np.trim_zeros(g, 'b')
+    if g.size > 1:
+        r = np.roots(g[::-1])
+        r = r[np.abs(r.imag) <= _ROOT_IMAG_TOL * (1.0 + np.abs(r.real))].real
+        ts += [t for t in r if 0.0 < t < 1.0]
+    ts = np.array(ts)
+    vals = np.abs(P.polyval(ts, d))
+    i = int(np.argmin(vals))
+    return float(vals[i]), float(ts[i])
+
+
+def min_distance_to_circle(path, center, radius_obstacle, radius_safety):
+    """
+    Exact minimum distance from a PH path to a static obstacle centre (constraint 3).
+
+    Parameters
+    ----------
+    path : PHPath
+        The planned path.
+    center : array_like, shape (2,)
+        Obstacle centre [m].
+    radius_obstacle, radius_safety : float
+        R_obstacle and R_s [m], >= 0.
+
+    Returns
+    -------
+    Clearance
+
+    """
+    c = _point(center, 'center')
+    required = _radius_sum(radius_obstacle, radius_safety)
+    best = None
+    for k, seg in enumerate(path.segments):
+        r, _ = _segment_power(seg)
+        d = r.copy()
+        d[0] -= c
+        val, t = _min_of_poly_distance(d)
+        if best is None or val < best[0]:
+            best = (val, k, t)
+    val, k, t = best
+    s = path.breaks[k] + float(path.segments[k].arc_length(t))
+    x, y = path.segments[k].point(t)
+    return Clearance(val, required, s, 0.0, (float(x), float(y)), (c.real, c.imag))
+
+
+def min_distance_to_moving_circle(path, speed, t0, center, velocity, t_ref, radius_obstacle,
+                                  radius_safety, s0=0.0):
+    """
+    Exact minimum separation between a UAV flying ``path`` and a constant-velocity obstacle.
+
+    Parameters
+    ----------
+    path : PHPath
+        The path the UAV flies.
+    speed : float
+        UAV ground speed along the path [m/s], > 0.
+    t0 : float
+        Time at which the UAV is at arc length ``s0`` [s].
+    center, velocity : array_like, shape (2,)
+        Obstacle position at time ``t_ref`` [m] and its velocity [m/s].
+    t_ref : float
+        Time of ``center`` [s].
+    radius_obstacle, radius_safety : float
+        R_obstacle and R_s [m].
+    s0 : float
+        Arc length where the UAV is at t0 [m]; the part of the path before it is ignored.
+
+    Returns
+    -------
+    Clearance
+        With ``time`` the instant of closest approach.
+
+    Notes
+    -----
+    On segment k the UAV is at r_k(t) at time t0 + (S_k + s_k(t) - s0) / v, so the offset
+    r_k(t) - c0 - v_o (t0 - t_ref + (S_k + s_k(t) - s0) / v) is a complex quintic in t.
+
+    """
+    speed = float(speed)
+    if not (math.isfinite(speed) and speed > 0):
+        raise ValueError(f'speed={speed!r} must be a finite value > 0 [m/s]')
+    c = _point(center, 'center')
+    vo = _point(velocity, 'velocity')
+    required = _radius_sum(radius_obstacle, radius_safety)
+    best = None
+    for k, seg in enumerate(path.segments):
+        lo_s, hi_s = path.breaks[k], path.breaks[k + 1]
+        if hi_s <= s0:
+            continue
+        r, sp = _segment_power(seg)
+        # obstacle position as a polynomial in the segment parameter
+        tau = sp / speed                                 # time since segment start, as poly
+        tau = tau.astype(complex)
+        tau[0] += float(t0) - float(t_ref) + (lo_s - s0) / speed
+        d = r - vo * tau
+        d[0] -= c
+        if lo_s < s0:   # partial segment: restrict to t >= t(s0)
+            t_lo = float(seg.parameter_at(s0 - lo_s))
+            val, t = _min_on_interval(d, t_lo)
+        else:
+            val, t = _min_of_poly_distance(d)
+        if best is None or val < best[0]:
+            best = (val, k, t, d)
+    if best is None:
+        raise ValueError(f's0={s0} is beyond the end of the path (length {path.length} m)')
+    val, k, t, d = best
+    seg = path.segments[k]
+    s = path.breaks[k] + float(seg.arc_length(t))
+    time = float(t0) + (s - s0) / speed
+    x, y = seg.point(t)
+    o = c + vo * (time - float(t_ref))
+    return Clearance(val, required, s, time, (float(x), float(y)), (o.real, o.imag))
+
+
+def _min_on_interval(d, t_lo):
+    dd = P.polyder(d)
+    g = np.trim_zeros(P.polymul(d, np.conj(dd)).real, 'b')
+    ts = [t_lo, 1.0]
+    if g.size > 1:
+        r = np.roots(g[::-1])
+        r = r[np.abs(r.imag) <= _ROOT_IMAG_TOL * (1.0 + np.abs(r.real))].real
+        ts += [t for t in r if t_lo < t < 1.0]
+    ts = np.array(ts)
+    vals = np.abs(P.polyval(ts, d))
+    i = int(np.argmin(vals))
+    return float(vals[i]), float(ts[i])
+
+
+def min_separation(path_a, speed_a, path_b, speed_b, radius_a, radius_b, t_start_b=0.0):
+    """
+    Minimum separation of two UAVs flying two PH paths at constant speeds (constraint 2).
+
+    UAV a starts its path at time 0, UAV b at ``t_start_b``; each holds its end point after
+    arriving. Returns the Clearance (``s`` on path a) against R_si + R_sj.
+
+    Notes
+    -----
+    The time grid has spacing h = min(1, R / (v_a + v_b)) / 4 with R the smaller of the two
+    radii and 1 m, so that the distance changes by at most R/4 between nodes; every local
+    minimum on the grid is refined with Brent's method (xtol 1e-9 s).
+
+    """
+    from scipy.optimize import minimize_scalar
+
+    for name, v in (('speed_a', speed_a), ('speed_b', speed_b)):
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f'{name}={v!r} must be a finite value > 0 [m/s]')
+    required = _radius_sum(radius_a, radius_b)
+    t_end = max(path_a.length / speed_a, t_start_b + path_b.length / speed_b)
+    scale = max(min(radius_a, radius_b), 1.0)
+    h = min(1.0, scale / (speed_a + speed_b)) / 4.0
+    n = int(math.ceil(t_end / h)) + 1
+    times = np.linspace(0.0, t_end, n)
+
+    def positions(t):
+        t = np.asarray(t, dtype=float)
+        xa, ya, _, _ = path_a.evaluate(np.clip(t * speed_a, 0, path_a.length))
+        xb, yb, _, _ = path_b.evaluate(np.clip((t - t_start_b) * speed_b, 0, path_b.length))
+        return xa, ya, xb, yb
+
+    def dist(t):
+        xa, ya, xb, yb = positions(t)
+        return np.hypot(xa - xb, ya - yb)
+
+    dvals = dist(times)
+    cands = [int(np.argmin(dvals))]
+    interior = np.flatnonzero((dvals[1:-1] <= dvals[:-2]) & (dvals[1:-1] <= dvals[2:])) + 1
+    cands += interior.tolist()
+    best_t, best_d = times[cands[0]], dvals[cands[0]]
+    for i in set(cands):
+        lo, hi = times[max(i - 1, 0)], times[min(i + 1, n - 1)]
+        if hi <= lo:
+            continue
+        res = minimize_scalar(lambda t: float(dist(t)), bounds=(lo, hi), method='bounded',
+                              options={'xatol': 1e-9})
+        if res.fun < best_d:
+            best_t, best_d = float(res.x), float(res.fun)
+    xa, ya, xb, yb = (float(v) for v in positions(best_t))
+    return Clearance(float(best_d), required, float(min(best_t * speed_a, path_a.length)),
+                     float(best_t), (xa, ya), (xb, yb))
+
+
+def _point(value, name):
+    arr = np.asarray(value, dtype=float).reshape(-1)
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f'{name} must be a finite (x, y) pair, got {np.asarray(value)!r}')
+    return complex(arr[0], arr[1])
+
+
+def _radius_sum(a, b):
+    a, b = float(a), float(b)
+    if not (math.isfinite(a) and math.isfinite(b) and a >= 0 and b >= 0):
+        raise ValueError(f'radii must be finite and >= 0, got {a} and {b} [m]')
+    return a + b

@@ -1,0 +1,304 @@
+"""
+Kinematic fixed-wing UAV of the paper's equation (6), in REP-103, integrated with RK4.
+
+Conventions
+-----------
+The paper's section 3 writes (6) as ξ̇_B = v sin γ_B, η̇_B = v cos γ_B, γ̇_B = ω + β̇, so its angle
+γ_B is measured from the η axis towards ξ (ERRATA, sections 3-4). We identify η with x (east) and
+ξ with y (north). Then γ_B is exactly the REP-103 angle ψ (from +x, anticlockwise), (6) reads
+
+    ẋ = v cos ψ,   ẏ = v sin ψ,   ψ̇ = ω + β̇,
+
+with no change of sign of ω (positive ω turns left, anticlockwise), and the heading θ of the
+paper's sections 2 and 5 (measured from OX) is the same ψ. This is the one place where the
+conversion is made. (Identifying ξ with x instead would give ψ = π/2 - γ_B and flip ω.)
+
+What ψ means. In the paper γ_B is the direction of the resultant velocity and ψ_B = γ_B - β the
+heading of the body; ω is the body's yaw rate. So the state ``psi`` here is the **course of the
+air-relative velocity**, and the body (``base_link``) heading is ψ - β(t). The position moves
+along ψ at the air speed, plus the wind:
+
+    ẋ = (1 + e) v cos ψ + w_x,   ẏ = (1 + e) v sin ψ + w_y,
+
+with e the speed error and w the wind (constant + gust) of :mod:`uav_sim.disturbances`. With no
+sideslip and no wind, ψ is also the body heading and the ground track direction.
+
+Yaw rate. The commanded yaw rate ω_c is clipped to ±ω_max. With a lag time constant τ > 0 the
+body yaw rate ω is a state, ω̇ = (sat(ω_c) - ω)/τ (first-order lag); with τ = 0, ω = sat(ω_c).
+The limit applies to ω, the body's yaw rate; the course rate ψ̇ = ω + β̇ also contains β̇.
+
+State layout: ``state[..., :] = (x [m], y [m], psi [rad], omega [rad/s])``. Every function
+broadcasts over leading axes, so one call steps many UAVs at once.
+"""
+
+from dataclasses import dataclass, field, fields
+import math
+
+import numpy as np
+
+from uav_sim.disturbances import gust_initial, gust_step, sideslip
+
+STATE_SIZE = 4
+
+#: RK4's stability bound on the real axis is about 2.785; stay inside it with a margin so the
+#: lag never overshoots (the RK4 amplification factor of the lag is then in (0, 1)).
+MAX_DT_OVER_TAU = 2.5
+
+
+def _param(default, lo, hi, doc):
+    return field(default=default, metadata={'range': (lo, hi), 'doc': doc})
+
+
+@dataclass(frozen=True)
+class VehicleModel:
+    """Yaw-rate limit, lag, speed limits and disturbance shape of the kinematic UAV (SI)."""
+
+    yaw_rate_limit: float = _param(0.5, 1e-3, 10.0, 'yaw-rate limit omega_max [rad/s]')
+    yaw_rate_tau: float = _param(0.0, 0.0, 10.0, 'yaw-rate lag time constant, 0 = none [s]')
+    speed_min: float = _param(10.0, 0.1, 500.0, 'lowest commanded air speed [m/s]')
+    speed_max: float = _param(100.0, 0.1, 500.0, 'highest commanded air speed [m/s]')
+    speed_error: float = _param(0.0, -0.9, 1.0, 'speed error e: flown speed (1+e)v [-]')
+    sideslip_amplitude: float = _param(0.0, 0.0, 0.5, 'sideslip amplitude A [rad]')
+    sideslip_frequency: float = _param(0.0, 0.0, 10.0, 'sideslip frequency f [Hz]')
+    sideslip_phase: float = _param(0.0, -2 * math.pi, 2 * math.pi, 'sideslip phase [rad]')
+
+    def __post_init__(self):
+        for f in fields(self):
+            lo, hi = f.metadata['range']
+            value = getattr(self, f.name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value)
+                    and lo <= value <= hi):
+                raise ValueError(f'{f.name}={value!r} is outside [{lo}, {hi}]')
+        if self.speed_min > self.speed_max:
+            raise ValueError(f'speed_min={self.speed_min} must be <= speed_max={self.speed_max}')
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """
+    Sampled flight of one or many UAVs.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n + 1,)
+        Sample times [s].
+    states : ndarray, shape (n + 1, ..., 4)
+        (x [m], y [m], psi [rad], omega [rad/s]) at each time; ``psi`` is unwrapped.
+    gusts : ndarray, shape (n + 1, ..., 2)
+        Gust velocity [m/s] held over the step that starts at each time.
+
+    """
+
+    t: np.ndarray
+    states: np.ndarray
+    gusts: np.ndarray
+
+    def __post_init__(self):
+        for name in ('t', 'states', 'gusts'):
+            arr = np.array(getattr(self, name), dtype=float)
+            arr.flags.writeable = False
+            object.__setattr__(self, name, arr)
+
+
+def initial_state(x, y, psi, omega=0.0):
+    """
+    Build state array(s) (x, y, psi, omega); the arguments broadcast.
+
+    Raises
+    ------
+    ValueError
+        A non-finite value.
+
+    """
+    parts = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, psi, omega)))
+    state = np.stack(parts, axis=-1)
+    if not np.all(np.isfinite(state)):
+        raise ValueError(f'initial state must be finite, got {state.tolist()}')
+    return state
+
+
+def limit_yaw_rate(omega_cmd, model):
+    """Clip yaw-rate command(s) [rad/s] to ±model.yaw_rate_limit."""
+    lim = model.yaw_rate_limit
+    return np.clip(np.asarray(omega_cmd, dtype=float), -lim, lim)
+
+
+def limit_speed(speed_cmd, model):
+    """Clip speed command(s) [m/s] to [model.speed_min, model.speed_max]."""
+    return np.clip(np.asarray(speed_cmd, dtype=float), model.speed_min, model.speed_max)
+
+
+def derivatives(t, state, omega_cmd, speed, wind, model):
+    """
+    Right-hand side of the kinematics (6) in REP-103, with lag and disturbances.
+
+    Parameters
+    ----------
+    t : float
+        Time [s] (enters through β̇(t)).
+    state : ndarray, shape (..., 4)
+        (x, y, psi, omega).
+    omega_cmd : float or ndarray, shape (...)
+        Yaw-rate command [rad/s], already limited.
+    speed : float or ndarray, shape (...)
+        Commanded air speed v [m/s], already limited.
+    wind : ndarray, shape (..., 2) or (2,)
+        Wind (constant + gust) [m/s], frame ``map``.
+    model : VehicleModel
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+
+    Notes
+    -----
+    Equation (6), converted as the module docstring says:
+    ẋ = (1+e) v cos ψ + w_x, ẏ = (1+e) v sin ψ + w_y, ψ̇ = ω + β̇(t),
+    ω̇ = (ω_c - ω)/τ (τ > 0) or 0 (τ = 0, ω is then held at ω_c by :func:`rk4_step`).
+
+    """
+    _, beta_dot = sideslip(t, model.sideslip_amplitude, model.sideslip_frequency,
+                           model.sideslip_phase)
+    v_air = (1.0 + model.speed_error) * np.asarray(speed, dtype=float)
+    psi, omega = state[..., 2], state[..., 3]
+    out = np.empty(np.broadcast_shapes(state.shape, np.shape(omega_cmd) + (STATE_SIZE,),
+                                       np.shape(v_air) + (STATE_SIZE,)))
+    wind = np.asarray(wind, dtype=float)
+    out[..., 0] = v_air * np.cos(psi) + wind[..., 0]
+    out[..., 1] = v_air * np.sin(psi) + wind[..., 1]
+    out[..., 2] = omega + beta_dot
+    if model.yaw_rate_tau > 0.0:
+        out[..., 3] = (omega_cmd - omega) / model.yaw_rate_tau
+    else:
+        out[..., 3] = 0.0
+    return out
+
+
+def rk4_step(t, state, dt, omega_cmd, speed, wind, model):
+    """
+    Advance the state by one classical fixed-step Runge-Kutta 4 step.
+
+    Parameters
+    ----------
+    t : float
+        Time at the start of the step [s].
+    state : array_like, shape (..., 4)
+        (x, y, psi, omega) at t.
+    dt : float
+        Step [s], > 0; with a lag, dt <= 2.5 τ (RK4 stays monotone on the lag).
+    omega_cmd, speed : float or array_like, shape (...)
+        Yaw-rate command [rad/s] and air-speed command [m/s], held over the step (zero-order
+        hold). They are clipped here to the model's limits.
+    wind : array_like, shape (..., 2) or (2,)
+        Wind [m/s], held over the step.
+    model : VehicleModel
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        The state at t + dt; |omega| <= yaw_rate_limit always holds.
+
+    Raises
+    ------
+    ValueError
+        dt not positive, dt too large for the lag, or a non-finite input.
+
+    """
+    state = np.asarray(state, dtype=float)
+    if state.shape[-1:] != (STATE_SIZE,):
+        raise ValueError(f'state must have shape (..., 4), got {state.shape}')
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise ValueError(f'dt must be finite and > 0 [s], got {dt!r}')
+    if model.yaw_rate_tau > 0.0 and dt > MAX_DT_OVER_TAU * model.yaw_rate_tau:
+        raise ValueError(f'dt={dt} must be <= {MAX_DT_OVER_TAU} * yaw_rate_tau='
+                         f'{MAX_DT_OVER_TAU * model.yaw_rate_tau} for a stable lag')
+    omega_cmd = limit_yaw_rate(omega_cmd, model)
+    speed = limit_speed(speed, model)
+    wind = np.asarray(wind, dtype=float)
+    for name, arr in (('state', state), ('omega_cmd', omega_cmd), ('speed', speed),
+                      ('wind', wind)):
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f'{name} must be finite, got {np.asarray(arr).tolist()}')
+    if model.yaw_rate_tau == 0.0:
+        shape = np.broadcast_shapes(state.shape, np.shape(omega_cmd) + (STATE_SIZE,))
+        state = np.broadcast_to(state, shape).copy()
+        state[..., 3] = omega_cmd
+    k1 = derivatives(t, state, omega_cmd, speed, wind, model)
+    k2 = derivatives(t + 0.5 * dt, state + 0.5 * dt * k1, omega_cmd, speed, wind, model)
+    k3 = derivatives(t + 0.5 * dt, state + 0.5 * dt * k2, omega_cmd, speed, wind, model)
+    k4 = derivatives(t + dt, state + dt * k3, omega_cmd, speed, wind, model)
+    new = state + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    # A guard only: RK4 on the lag is monotone for dt <= 2.5 tau, so this is a no-op there.
+    new[..., 3] = limit_yaw_rate(new[..., 3], model)
+    return new
+
+
+def body_heading(t, state, model):
+    """
+    Return the body (``base_link``) heading ψ - β(t) [rad] of state(s) at time t.
+
+    The state's ``psi`` is the course of the air velocity (the paper's γ_B).
+
+    """
+    beta, _ = sideslip(t, model.sideslip_amplitude, model.sideslip_frequency,
+                       model.sideslip_phase)
+    return np.asarray(state, dtype=float)[..., 2] - beta
+
+
+def ground_velocity(state, speed, wind, model):
+    """Return the ground velocity [m/s], shape (..., 2), frame ``map``."""
+    state = np.asarray(state, dtype=float)
+    v_air = (1.0 + model.speed_error) * limit_speed(speed, model)
+    psi = state[..., 2]
+    wind = np.asarray(wind, dtype=float)
+    return np.stack([v_air * np.cos(psi) + wind[..., 0], v_air * np.sin(psi) + wind[..., 1]],
+                    axis=-1)
+
+
+def simulate(state0, dt, n_steps, model, omega_cmd=0.0, speed=50.0, wind=(0.0, 0.0),
+             gust_std=0.0, gust_tau=1.0, rng=None, t0=0.0):
+    """
+    Fly one or many UAVs for ``n_steps`` fixed steps.
+
+    Parameters
+    ----------
+    state0 : array_like, shape (..., 4)
+        Initial state(s).
+    dt : float
+        Step [s].
+    n_steps : int
+        Number of steps, >= 0.
+    model : VehicleModel
+    omega_cmd : float, array_like or callable
+        Yaw-rate command [rad/s], or ``omega_cmd(t, state) -> array`` evaluated at the start of
+        each step and held over it (zero-order hold, as a sampled controller does).
+    speed : float or array_like
+        Commanded air speed [m/s].
+    wind : array_like, shape (2,) or (..., 2)
+        Constant wind [m/s].
+    gust_std, gust_tau : float
+        Gust σ_g [m/s] and τ_g [s] (:func:`uav_sim.disturbances.gust_step`).
+    rng : numpy.random.Generator, optional
+        The only source of randomness; needed when ``gust_std`` > 0.
+    t0 : float
+        Start time [s].
+
+    Returns
+    -------
+    Trajectory
+
+    """
+    if int(n_steps) != n_steps or n_steps < 0:
+        raise ValueError(f'n_steps must be an integer >= 0, got {n_steps!r}')
+    state = np.asarray(state0, dtype=float)
+    wind = np.asarray(wind, dtype=float)
+    gust = gust_initial(state.shape[:-1] + (2,), gust_std, rng)
+    states, gusts = [state], [gust]
+    for k in range(int(n_steps)):
+        t = t0 + k * dt
+        cmd = omega_cmd(t, state) if callable(omega_cmd) else omega_cmd
+        state = rk4_step(t, state, dt, cmd, speed, wind + gust, model)
+        gust = gust_step(gust, dt, gust_std, gust_tau, rng)
+        states.append(state)
+        gusts.append(gust)
+    return Trajectory(t0 + dt * np.arange(int(n_steps) + 1), np.stack(states), np.stack(gusts))

@@ -24,12 +24,9 @@ import math
 import numpy as np
 
 from ph_planner.quintic import (
-    _GL_T,
-    _GL_W,
     DegenerateCurveError,
     PHQuintic,
-    _batch_curvature_polys,
-    _polyval_rows,
+    batch_bending_energy,
     batch_max_abs_curvature,
     candidates,
     ph_hermite_batch,
@@ -91,17 +88,6 @@ class DesignResult:
     max_curvature: float
     length: float
     evaluations: int
-
-
-def batch_bending_energy(w0, w1, w2):
-    """Bending energy [1/m] of many segments (48-point Gauss-Legendre; inf at a cusp)."""
-    num, sig = _batch_curvature_polys(np.asarray(w0), np.asarray(w1), np.asarray(w2))
-    t = np.broadcast_to(_GL_T, (num.shape[0], _GL_T.size))
-    s = _polyval_rows(sig, t)
-    n = _polyval_rows(num, t)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        e = np.sum(_GL_W * n ** 2 / s ** 3, axis=1)
-    return np.where(np.min(s, axis=1) > 0, e, np.inf)
 
 
 def _validate(start, goal, kappa_max, eps_bounds):

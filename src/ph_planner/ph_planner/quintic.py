@@ -118,17 +118,22 @@ def _real_roots_01(coeffs_high_first):
 
 
 def _quadratic_roots_01(a, b, c):
-    """Real roots in (0, 1) of a t^2 + b t + c (plain floats; a may be zero)."""
+    """Real roots in (0, 1) of a t^2 + b t + c (plain floats; a or b may vanish)."""
+    scale = max(abs(a), abs(b), abs(c))
+    if scale == 0.0:
+        return []
+    a, b, c = a / scale, b / scale, c / scale
     roots = []
-    if abs(a) < 1e-300:
-        if abs(b) > 1e-300:
+    if abs(a) <= 1e-14:
+        if abs(b) > 1e-14:
             roots = [-c / b]
     else:
         disc = b * b - 4.0 * a * c
         if disc >= 0.0:
             q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
             roots = [q / a] + ([c / q] if q != 0.0 else [])
-    return sorted(t for t in roots if 0.0 < t < 1.0)
+    # roots within 1e-12 of an end add nothing (the ends are always sampled)
+    return sorted(t for t in roots if 1e-12 < t < 1.0 - 1e-12)
 
 
 def _total_turning(w0, w1, w2):
@@ -480,7 +485,7 @@ def select_interpolant(curves, select='rotation_index'):
         return min(curves, key=lambda c: c.bending_energy)
     ri = [c.rotation_index for c in curves]
     best = min(ri)
-    tied = [c for c, r in zip(curves, ri, strict=True) if r <= best + 1e-9]
+    tied = [c for c, r in zip(curves, ri, strict=True) if r <= best + 1e-9 * 2.0 * math.pi]
     if len(tied) == 1:
         return tied[0]
     return min(tied, key=lambda c: c.bending_energy)
@@ -638,16 +643,19 @@ def batch_total_turning(w0, w1, w2):
 
 
 def _batch_quadratic_roots_01(a, b, c):
-    with np.errstate(divide='ignore', invalid='ignore'):
+    scale = np.maximum(np.maximum(np.abs(a), np.abs(b)), np.abs(c))
+    scale = np.where(scale > 0, scale, 1.0)
+    a, b, c = a / scale, b / scale, c / scale
+    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
         disc = b * b - 4.0 * a * c
         sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
         q = -0.5 * (b + np.copysign(sq, b))
-        quad = np.abs(a) > 1e-300
-        r1 = np.where(quad, q / a, -c / b)
+        quad = np.abs(a) > 1e-14
+        r1 = np.where(quad, q / a, np.where(np.abs(b) > 1e-14, -c / b, np.nan))
         r2 = np.where(quad, c / q, np.nan)
     out = []
     for r in (r1, r2):
-        out.append(np.where((r > 0) & (r < 1), r, np.nan))
+        out.append(np.where((r > 1e-12) & (r < 1.0 - 1e-12), r, np.nan))
     return out
 
 
@@ -677,9 +685,8 @@ def ph_hermite_batch(start, goal, eps_start, eps_goal):
     Returns
     -------
     PHBatch
-        The interpolant of smallest absolute rotation index for each pair (ties, which are
-        measure-zero for random data, go to the first candidate; the scalar
-        :func:`ph_hermite` breaks them by bending energy).
+        The interpolant of smallest absolute rotation index for each pair, ties broken by
+        the least bending energy (the same rule as :func:`ph_hermite`).
 
     """
     start = np.asarray(start, dtype=float).reshape(-1, 3)
@@ -699,6 +706,20 @@ def ph_hermite_batch(start, goal, eps_start, eps_goal):
     d1 = eg * np.exp(1j * goal[:, 2])
     cands = batch_candidates(p0, d0, p5, d1)
     ri = np.stack([np.abs(batch_total_turning(*c)) for c in cands], axis=0)   # (4, m)
-    pick = np.argmin(ri, axis=0)
+    energy = np.stack([batch_bending_energy(*c) for c in cands], axis=0)
+    # smallest rotation index; among ties (same turning), the least bending energy
+    tied = ri <= np.min(ri, axis=0) + 1e-9 * 2.0 * np.pi
+    pick = np.argmin(np.where(tied, energy, np.inf), axis=0)
     w = [np.choose(pick, [c[k] for c in cands]) for k in range(3)]
     return PHBatch(p0, *w)
+
+
+def batch_bending_energy(w0, w1, w2):
+    """Bending energy [1/m] of many segments (48-point Gauss-Legendre; inf at a cusp)."""
+    num, sig = _batch_curvature_polys(np.asarray(w0), np.asarray(w1), np.asarray(w2))
+    t = np.broadcast_to(_GL_T, (num.shape[0], _GL_T.size))
+    s = _polyval_rows(sig, t)
+    n = _polyval_rows(num, t)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        e = np.sum(_GL_W * n ** 2 / s ** 3, axis=1)
+    return np.where(np.min(s, axis=1) > 0, e, np.inf)

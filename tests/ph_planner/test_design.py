@@ -154,7 +154,8 @@ def test_global_arc_length_sampling_is_uniform_to_1e_9():
     assert np.allclose(np.diff(s[:-1]), 2.5, rtol=0, atol=1e-12)
     # the arc length between samples, recomputed per segment from t, agrees to 1e-9
     k, t = p.locate(s)
-    back = p.breaks[k] + np.array([float(p.segments[j].arc_length(tt)) for j, tt in zip(k, t)])
+    back = p.breaks[k] + np.array([float(p.segments[j].arc_length(tt))
+                                   for j, tt in zip(k, t, strict=True)])
     assert np.allclose(back, s, rtol=1e-9, atol=1e-9 * p.length)
     # chords never exceed the spacing and fall short of it by at most the circular-arc bound
     # 2.5 (2.5 kappa)^2 / 24 at kappa_max = 0.02 1/m

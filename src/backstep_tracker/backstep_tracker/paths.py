@@ -123,7 +123,9 @@ class _PathBase:
             hi = int(np.searchsorted(ts, s_hint + window, side='right'))
             lo, hi = max(0, min(lo, len(ts) - 1)), max(lo + 1, min(hi, len(ts)))
         d2 = np.sum((txy[lo:hi] - q) ** 2, axis=1)
-        k = lo + int(np.argmin(d2))
+        # First of the near-minimal candidates: on a closed path traversed more than once
+        # the earliest pass wins instead of a rounding-error choice.
+        k = lo + int(np.argmax(d2 <= d2.min() + 1e-6 * (1.0 + d2.min())))
         a = ts[max(k - 1, 0)]
         b = ts[min(k + 1, len(ts) - 1)]
         s = float(ts[k])

@@ -33,6 +33,8 @@ from ph_planner.quintic import (
 )
 
 OBJECTIVES = ('length', 'bending_energy')
+#: Default tangent-length box as multiples of the chord |p5 - p0|.
+DEFAULT_EPS_RATIO = (0.1, 3.0)
 
 
 class InfeasibleCurvatureError(ValueError):
@@ -90,7 +92,7 @@ class DesignResult:
     evaluations: int
 
 
-def _validate(start, goal, kappa_max, eps_bounds):
+def _validate(start, goal, kappa_max, eps_bounds, eps_ratio=DEFAULT_EPS_RATIO):
     start = np.asarray(start, dtype=float).reshape(-1)
     goal = np.asarray(goal, dtype=float).reshape(-1)
     if start.shape != (3,) or goal.shape != (3,):
@@ -104,7 +106,8 @@ def _validate(start, goal, kappa_max, eps_bounds):
     if chord <= 0.0:
         raise DegenerateCurveError(f'start and goal coincide at ({start[0]}, {start[1]}); '
                                    'a PH segment needs distinct end points')
-    lo, hi = eps_bounds if eps_bounds is not None else (0.1 * chord, 3.0 * chord)
+    lo, hi = eps_bounds if eps_bounds is not None else (eps_ratio[0] * chord,
+                                                        eps_ratio[1] * chord)
     lo, hi = float(lo), float(hi)
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
         raise ValueError(f'eps_bounds=({lo}, {hi}) must satisfy 0 < eps_min < eps_max [m]')
@@ -112,7 +115,7 @@ def _validate(start, goal, kappa_max, eps_bounds):
 
 
 def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', grid=24,
-                   zoom_levels=3):
+                   zoom_levels=3, eps_ratio=DEFAULT_EPS_RATIO):
     """
     Return the best PH quintic from ``start`` to ``goal`` with max|kappa| <= ``kappa_max``.
 
@@ -123,13 +126,15 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
     kappa_max : float
         Curvature bound [1/m], > 0 (v^2 / (g tan(bank_max)) is the turn radius it inverts).
     eps_bounds : (float, float), optional
-        Search box for both tangent lengths [m]; default (0.1, 3.0) x the chord length.
+        Search box for both tangent lengths [m]; default ``eps_ratio`` x the chord length.
     objective : {'length', 'bending_energy'}
         What to minimize among feasible candidates.
     grid : int
         Coarse grid size per axis (>= 4).
     zoom_levels : int
         Refinement levels around the best coarse candidate.
+    eps_ratio : (float, float)
+        Search box relative to the chord, used when ``eps_bounds`` is None.
 
     Returns
     -------
@@ -147,7 +152,7 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
         raise ValueError(f'objective={objective!r} is not one of {OBJECTIVES}')
     if int(grid) < 4:
         raise ValueError(f'grid={grid} must be >= 4')
-    start, goal, lo, hi = _validate(start, goal, float(kappa_max), eps_bounds)
+    start, goal, lo, hi = _validate(start, goal, float(kappa_max), eps_bounds, eps_ratio)
     llo, lhi = math.log(lo), math.log(hi)
 
     def measure(le_s, le_f):
@@ -204,7 +209,7 @@ def start_curvature(curve):
 
 
 def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
-                      objective='length', grid=24):
+                      objective='length', grid=24, eps_ratio=DEFAULT_EPS_RATIO):
     """
     Like :func:`design_segment`, with the extra condition kappa(0) = ``kappa_start``.
 
@@ -224,7 +229,7 @@ def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
 
     if not math.isfinite(kappa_start):
         raise ValueError(f'kappa_start={kappa_start!r} must be finite [1/m]')
-    start, goal, lo, hi = _validate(start, goal, float(kappa_max), eps_bounds)
+    start, goal, lo, hi = _validate(start, goal, float(kappa_max), eps_bounds, eps_ratio)
     if abs(kappa_start) > kappa_max:
         return None
     p0 = complex(start[0], start[1])

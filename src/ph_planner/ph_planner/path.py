@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ph_planner.design import design_segment, design_segment_g2, start_curvature
+from ph_planner.design import DEFAULT_EPS_RATIO, design_segment, design_segment_g2, start_curvature
 from ph_planner.quintic import PHQuintic, _parameter_at
 
 
@@ -167,7 +167,7 @@ class PathPlan:
 
 
 def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start=None,
-              grid=24):
+              grid=24, eps_ratio=DEFAULT_EPS_RATIO):
     """
     Plan a curvature-bounded PH path through ``poses``, shape (n + 1, 3).
 
@@ -186,6 +186,8 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
         G2 (kappa(0) equal to it) if the bound allows, else G1 with the jump reported.
     grid : int
         Coarse grid per axis of each segment's search.
+    eps_ratio : (float, float)
+        Tangent-length box relative to each chord, used when ``eps_bounds`` is None.
 
     Raises
     ------
@@ -206,12 +208,12 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
         result = None
         if k == 0 and kappa_start is not None:
             result = design_segment_g2(poses[0], poses[1], kappa_max, float(kappa_start),
-                                       eps_bounds, objective, grid)
+                                       eps_bounds, objective, grid, eps_ratio)
             g2 = result is not None
         if result is None:
             try:
                 result = design_segment(poses[k], poses[k + 1], kappa_max, eps_bounds,
-                                        objective, grid)
+                                        objective, grid, eps_ratio=eps_ratio)
             except InfeasibleCurvatureError as err:
                 raise InfeasibleCurvatureError(
                     err.best_curvature, err.kappa_max, err.eps,

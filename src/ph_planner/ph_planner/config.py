@@ -1,0 +1,101 @@
+"""
+Parameter schema of the PH planner node (one schema for ROS, the CLI and the tests).
+
+Every field has a default, a range (or choices) and a description with its unit; the node
+declares its ROS parameters from it, and a bad value is refused with a message naming it.
+"""
+
+from dataclasses import dataclass, field, fields, replace
+import math
+
+
+def _param(default, lo=None, hi=None, doc='', read_only=False, choices=None):
+    return field(default=default, metadata={'range': (lo, hi), 'doc': doc,
+                                            'read_only': read_only, 'choices': choices})
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Parameters of the PH planner (SI units; headings REP-103, from +x anticlockwise)."""
+
+    start_x: float = _param(0.0, -1e7, 1e7, 'start x [m] (used unless start_from_odom)')
+    start_y: float = _param(0.0, -1e7, 1e7, 'start y [m]')
+    start_yaw: float = _param(math.pi / 9, -10.0, 10.0, 'start heading [rad]')
+    start_from_odom: bool = _param(False, doc='take the start pose from the first odometry')
+    goal_x: float = _param(200.0, -1e7, 1e7, 'goal x [m]')
+    goal_y: float = _param(500.0, -1e7, 1e7, 'goal y [m]')
+    goal_yaw: float = _param(17 * math.pi / 18, -10.0, 10.0, 'goal heading [rad]')
+    plan_on_start: bool = _param(True, doc='plan start -> goal as soon as the node is up')
+    kappa_max: float = _param(0.01, 1e-5, 10.0, 'curvature bound [1/m] (turn radius 1/kappa)')
+    cruise_speed: float = _param(50.0, 0.1, 500.0, 'UAV speed along the path [m/s]')
+    eps_min_ratio: float = _param(0.1, 0.01, 10.0, 'smallest tangent length / chord [-]')
+    eps_max_ratio: float = _param(3.0, 0.02, 50.0, 'largest tangent length / chord [-]')
+    objective: str = _param('length', doc='what the eps search minimizes',
+                            choices=('length', 'bending_energy'))
+    g2_replan: bool = _param(True, doc='match the current curvature when replanning (G2)')
+    sample_spacing: float = _param(2.0, 0.01, 1000.0, 'arc-length spacing of planned_path [m]')
+    frame_id: str = _param('map', doc='frame of the published path')
+    obstacles_x: list = _param(None, doc='known static obstacle centres x [m]')
+    obstacles_y: list = _param(None, doc='known static obstacle centres y [m]')
+    obstacles_radius: list = _param(None, doc='known static obstacle radii R_obstacle [m]')
+    safety_radius: float = _param(5.0, 0.0, 1e4, 'UAV safety radius R_s [m]')
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            lo, hi = f.metadata['range']
+            choices = f.metadata['choices']
+            if f.type is float or f.type == 'float':
+                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                    raise ValueError(f'{f.name}={value!r} must be a number')
+                if not (math.isfinite(value) and lo <= value <= hi):
+                    raise ValueError(f'{f.name}={value!r} is outside [{lo}, {hi}]')
+                object.__setattr__(self, f.name, float(value))
+            elif f.type is bool or f.type == 'bool':
+                if not isinstance(value, bool):
+                    raise ValueError(f'{f.name}={value!r} must be true or false')
+            elif f.type is str or f.type == 'str':
+                if not isinstance(value, str) or (choices and value not in choices):
+                    raise ValueError(f'{f.name}={value!r} must be one of {choices}'
+                                     if choices else f'{f.name}={value!r} must be a string')
+            else:   # float lists
+                vals = [] if value is None else list(value)
+                try:
+                    vals = [float(v) for v in vals]
+                except (TypeError, ValueError):
+                    raise ValueError(f'{f.name}={value!r} must be a list of numbers') from None
+                if not all(math.isfinite(v) for v in vals):
+                    raise ValueError(f'{f.name}={value!r} must be finite')
+                object.__setattr__(self, f.name, tuple(vals))
+        if self.eps_min_ratio >= self.eps_max_ratio:
+            raise ValueError(f'eps_min_ratio={self.eps_min_ratio} must be < eps_max_ratio='
+                             f'{self.eps_max_ratio}')
+        n = {len(self.obstacles_x), len(self.obstacles_y), len(self.obstacles_radius)}
+        if len(n) != 1:
+            raise ValueError('obstacles_x, obstacles_y and obstacles_radius must have one '
+                             f'length, got {len(self.obstacles_x)}, {len(self.obstacles_y)}, '
+                             f'{len(self.obstacles_radius)}')
+        if any(r < 0 for r in self.obstacles_radius):
+            raise ValueError(f'obstacles_radius={self.obstacles_radius} must be >= 0 [m]')
+
+    @property
+    def start(self):
+        return (self.start_x, self.start_y, self.start_yaw)
+
+    @property
+    def goal(self):
+        return (self.goal_x, self.goal_y, self.goal_yaw)
+
+    def eps_bounds(self, chord):
+        """Tangent-length search box [m] for a segment of this chord length [m]."""
+        return (self.eps_min_ratio * chord, self.eps_max_ratio * chord)
+
+    @property
+    def obstacles(self):
+        """Known static obstacles as (x, y, radius) tuples [m]."""
+        return list(zip(self.obstacles_x, self.obstacles_y, self.obstacles_radius, strict=True))
+
+    def updated(self, changes):
+        """Return a validated copy; names this schema does not own are ignored."""
+        own = {f.name for f in fields(self)}
+        return replace(self, **{k: v for k, v in changes.items() if k in own})

@@ -169,6 +169,7 @@ def test_selected_interpolant_has_the_smallest_rotation_index(start, goal, es, e
 
 
 @given(_pose(), _pose(), eps, eps)
+@example((0.0, 0.0, 5e-324), (0.0, 2.0, 0.0), 20.0, 20.0)   # subnormal heading: cmath.phase raised
 def test_total_turning_matches_the_integral_of_curvature(start, goal, es, eg):
     """The exact (unwrapped-argument) turning against quadrature of kappa * sigma."""
     assume(_chord(start, goal) > 1.0)

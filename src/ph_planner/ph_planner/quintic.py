@@ -136,6 +136,11 @@ def _quadratic_roots_01(a, b, c):
     return sorted(t for t in roots if 1e-12 < t < 1.0 - 1e-12)
 
 
+def _phase(z):
+    """Return arg z [rad] (cmath.phase raises OverflowError on subnormal parts)."""
+    return math.atan2(z.imag, z.real)
+
+
 def _total_turning(w0, w1, w2):
     """
     Return the total tangent turning angle [rad] of the curve, exactly.
@@ -156,9 +161,9 @@ def _total_turning(w0, w1, w2):
         if i + 1 < len(ts):
             pts.append(0.5 * (t + ts[i + 1]))
     total = 0.0
-    prev = cmath.phase(a0 + a1 * pts[0] + a2 * pts[0] ** 2)
+    prev = _phase(a0 + a1 * pts[0] + a2 * pts[0] ** 2)
     for t in pts[1:]:
-        cur = cmath.phase(a0 + a1 * t + a2 * t * t)
+        cur = _phase(a0 + a1 * t + a2 * t * t)
         step = (cur - prev + math.pi) % (2.0 * math.pi) - math.pi
         total += step
         prev = cur

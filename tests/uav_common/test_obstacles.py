@@ -7,8 +7,15 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import PointCloud2, PointField
 
-from uav_common.obstacles import (bad_row_mask, count_bad, empty_obstacles, make_obstacles,
-                                  OBSTACLE_DTYPE, OBSTACLE_FIELDS, split_valid)
+from uav_common.obstacles import (
+    OBSTACLE_DTYPE,
+    OBSTACLE_FIELDS,
+    bad_row_mask,
+    count_bad,
+    empty_obstacles,
+    make_obstacles,
+    split_valid,
+)
 from uav_common.obstacles_ros import cloud_to_obstacles, obstacles_to_cloud
 
 

@@ -2,8 +2,9 @@
 The one ``main()`` every node of the stack uses: robust SIGINT/SIGTERM handling on Jazzy.
 
 Pattern measured in ../shared/TOOLCHAIN.md: rclpy handles SIGINT only, SIGTERM is routed to
-``signal.default_int_handler`` (so both raise ``KeyboardInterrupt`` in ``spin``), and the node
-is destroyed and the context shut down in ``finally``. A node that cannot start (bad
+``signal.default_int_handler`` (so both raise ``KeyboardInterrupt`` in the spin loop), and the
+node is destroyed and the context shut down in ``finally``. The loop spins with a timeout so
+that a node without timers still wakes up to run the signal handler. A node that cannot start (bad
 parameters) logs the reason and exits with status 2.
 """
 
@@ -11,15 +12,19 @@ import signal
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+
+#: [s] longest the executor waits before Python gets a chance to run a signal handler
+SIGNAL_POLL_S = 0.1
 
 
 class NodeStartError(Exception):
     """A node cannot start; the message says why (for example a bad parameter)."""
 
 
-def run_node(factory, args=None):
+def run_node(factory, args=None, name='node'):
     """
     Create the node with ``factory()`` and spin it until SIGINT or SIGTERM.
 
@@ -31,12 +36,17 @@ def run_node(factory, args=None):
     node = None
     try:
         node = factory()
-        rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        # spin_once with a timeout, not spin(): a node with no timer would otherwise block in
+        # the middleware wait forever and never see the SIGTERM -> KeyboardInterrupt.
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=SIGNAL_POLL_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (NodeStartError, ValueError, TypeError) as err:
+    except (NodeStartError, ParameterException, ValueError, TypeError) as err:
         # rclpy raises these for parameters out of range or of the wrong type.
-        name = getattr(node, 'get_name', lambda: 'node')()
+        name = node.get_name() if node is not None else name
         print(f'[{name}] cannot start: {err}', file=sys.stderr, flush=True)
         return 2
     finally:

@@ -130,6 +130,7 @@ def bad_row_mask(array):
     Parameters
     ----------
     array : ndarray of OBSTACLE_DTYPE (or with those fields)
+        Obstacle states.
 
     Returns
     -------
@@ -152,6 +153,7 @@ def split_valid(array):
     Parameters
     ----------
     array : ndarray of OBSTACLE_DTYPE (or with those fields)
+        Obstacle states.
 
     Returns
     -------

@@ -40,6 +40,10 @@ def _fields():
     return out
 
 
+#: The fields of every cloud this module writes (built once: the feed is published each step).
+CLOUD_FIELDS = tuple(_fields())
+
+
 def obstacles_to_cloud(array, stamp, frame_id=OBSTACLE_FRAME):
     """
     Pack an obstacle array into a PointCloud2.
@@ -64,7 +68,7 @@ def obstacles_to_cloud(array, stamp, frame_id=OBSTACLE_FRAME):
     msg.header.frame_id = frame_id
     msg.height = 1
     msg.width = int(array.size)
-    msg.fields = _fields()
+    msg.fields = list(CLOUD_FIELDS)
     msg.is_bigendian = False
     msg.point_step = OBSTACLE_DTYPE.itemsize
     msg.row_step = OBSTACLE_DTYPE.itemsize * int(array.size)
@@ -80,6 +84,7 @@ def cloud_to_obstacles(msg):
     Parameters
     ----------
     msg : sensor_msgs.msg.PointCloud2
+        The obstacle feed.
 
     Returns
     -------

@@ -145,6 +145,7 @@ def derivatives(t, state, omega_cmd, speed, wind, model):
     wind : ndarray, shape (..., 2) or (2,)
         Wind (constant + gust) [m/s], frame ``map``.
     model : VehicleModel
+        Limits, lag and sideslip.
 
     Returns
     -------
@@ -192,6 +193,7 @@ def rk4_step(t, state, dt, omega_cmd, speed, wind, model):
     wind : array_like, shape (..., 2) or (2,)
         Wind [m/s], held over the step.
     model : VehicleModel
+        Limits, lag and sideslip.
 
     Returns
     -------
@@ -212,6 +214,9 @@ def rk4_step(t, state, dt, omega_cmd, speed, wind, model):
     if model.yaw_rate_tau > 0.0 and dt > MAX_DT_OVER_TAU * model.yaw_rate_tau:
         raise ValueError(f'dt={dt} must be <= {MAX_DT_OVER_TAU} * yaw_rate_tau='
                          f'{MAX_DT_OVER_TAU * model.yaw_rate_tau} for a stable lag')
+    if state.shape == (STATE_SIZE,) and np.ndim(omega_cmd) == 0 and np.ndim(speed) == 0 \
+            and np.shape(wind) == (2,):
+        return _rk4_single(t, state, dt, float(omega_cmd), float(speed), wind, model)
     omega_cmd = limit_yaw_rate(omega_cmd, model)
     speed = limit_speed(speed, model)
     wind = np.asarray(wind, dtype=float)
@@ -231,6 +236,46 @@ def rk4_step(t, state, dt, omega_cmd, speed, wind, model):
     # A guard only: RK4 on the lag is monotone for dt <= 2.5 tau, so this is a no-op there.
     new[..., 3] = limit_yaw_rate(new[..., 3], model)
     return new
+
+
+def _rk4_single(t, state, dt, omega_cmd, speed, wind, model):
+    """
+    Do :func:`rk4_step` for one UAV with plain floats (the node's hot path, ~6x faster).
+
+    The arithmetic is the same as the array path, term by term, so both give the same result to
+    rounding (checked by the tests).
+
+    """
+    x, y, psi, omega = (float(v) for v in state)
+    wx, wy = float(wind[0]), float(wind[1])
+    for name, value in (('state', x + y + psi + omega), ('omega_cmd', omega_cmd),
+                        ('speed', speed), ('wind', wx + wy)):
+        if not math.isfinite(value):
+            raise ValueError(f'{name} must be finite, got {value!r}')
+    lim = model.yaw_rate_limit
+    wc = min(max(omega_cmd, -lim), lim)
+    v = (1.0 + model.speed_error) * min(max(speed, model.speed_min), model.speed_max)
+    tau = model.yaw_rate_tau
+    if tau == 0.0:
+        omega = wc
+    amp, w_beta, phase = (model.sideslip_amplitude, 2.0 * math.pi * model.sideslip_frequency,
+                          model.sideslip_phase)
+
+    def rate(tt, p, om):
+        bdot = w_beta * amp * math.cos(w_beta * tt + phase)
+        return (v * math.cos(p) + wx, v * math.sin(p) + wy, om + bdot,
+                (wc - om) / tau if tau > 0.0 else 0.0)
+
+    h = 0.5 * dt
+    k1 = rate(t, psi, omega)
+    k2 = rate(t + h, psi + h * k1[2], omega + h * k1[3])
+    k3 = rate(t + h, psi + h * k2[2], omega + h * k2[3])
+    k4 = rate(t + dt, psi + dt * k3[2], omega + dt * k3[3])
+    c = dt / 6.0
+    out = [s0 + c * (a + 2.0 * b + 2.0 * e + d)
+           for s0, a, b, e, d in zip((x, y, psi, omega), k1, k2, k3, k4, strict=True)]
+    out[3] = min(max(out[3], -lim), lim)
+    return np.array(out)
 
 
 def body_heading(t, state, model):
@@ -269,6 +314,7 @@ def simulate(state0, dt, n_steps, model, omega_cmd=0.0, speed=50.0, wind=(0.0, 0
     n_steps : int
         Number of steps, >= 0.
     model : VehicleModel
+        Limits, lag and sideslip.
     omega_cmd : float, array_like or callable
         Yaw-rate command [rad/s], or ``omega_cmd(t, state) -> array`` evaluated at the start of
         each step and held over it (zero-order hold, as a sampled controller does).

@@ -1,0 +1,214 @@
+"""
+Parameter schema of the ``uav_sim`` node: one frozen dataclass for ROS and for the tests.
+
+Every field has a default, a description with its unit and, for numbers, a range. Field names
+are the ROS parameter names, except the obstacle arrays, whose ROS names are dotted
+(``obstacles.x`` is field ``obstacles_x``; see :data:`ROS_NAMES`), so that a params file can
+nest them under ``obstacles:``.
+
+Obstacle encoding (flat double arrays, n obstacles, obstacle i has id i):
+
+- ``obstacles.x``, ``obstacles.y`` [m]: start positions, at t = 0;
+- ``obstacles.vx``, ``obstacles.vy`` [m/s]: velocities;
+- ``obstacles.radius`` [m]: radii (> 0);
+- ``obstacles.waypoints``: flat triples ``i, x, y`` [-, m, m]. An obstacle that has waypoints
+  is scripted: it leaves its start at t = 0, goes through its waypoints in the order given at
+  the speed hypot(vx_i, vy_i) (> 0 required) and stays at the last one. An obstacle without
+  waypoints moves at the constant velocity (vx_i, vy_i).
+"""
+
+from dataclasses import dataclass, field, fields, replace
+import math
+
+import numpy as np
+
+from uav_sim.dynamics import MAX_DT_OVER_TAU, VehicleModel
+from uav_sim.obstacles import MissionSpec, constant_velocity, scripted
+
+MODES = ('realtime', 'lockstep')
+
+
+def _param(default, lo, hi, doc, read_only=False):
+    return field(default=default,
+                 metadata={'range': (lo, hi), 'doc': doc, 'read_only': read_only})
+
+
+def _other(default, doc, read_only=False):
+    """Declare a parameter without a numeric range (bool, str or a double array)."""
+    if isinstance(default, tuple):
+        return field(default_factory=lambda: tuple(default),
+                     metadata={'range': None, 'doc': doc, 'read_only': read_only})
+    return field(default=default, metadata={'range': None, 'doc': doc, 'read_only': read_only})
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Initial pose, vehicle, disturbances, mission, obstacles and timing of the simulator."""
+
+    # Initial pose: the paper's section 5 start (0, 0, pi/9).
+    x0: float = _param(0.0, -1e5, 1e5, 'initial x [m], frame map', read_only=True)
+    y0: float = _param(0.0, -1e5, 1e5, 'initial y [m], frame map', read_only=True)
+    yaw0: float = _param(math.pi / 9.0, -2 * math.pi, 2 * math.pi,
+                         'initial course psi [rad], from +x anticlockwise', read_only=True)
+    # Vehicle.
+    speed: float = _param(50.0, 0.1, 500.0, 'air speed v [m/s] (the paper: 50)')
+    speed_from_cmd: bool = _other(False, 'use uav/cmd linear.x as the speed command, clipped '
+                                         'to [speed_min, speed_max]; else fly at speed')
+    speed_min: float = _param(10.0, 0.1, 500.0, 'lowest speed command [m/s]')
+    speed_max: float = _param(100.0, 0.1, 500.0, 'highest speed command [m/s]')
+    yaw_rate_limit: float = _param(0.5, 1e-3, 10.0, 'yaw-rate limit omega_max [rad/s]')
+    yaw_rate_tau: float = _param(0.0, 0.0, 10.0, 'yaw-rate first-order lag tau, 0 = none [s]')
+    # Disturbances.
+    wind_x: float = _param(0.0, -100.0, 100.0, 'constant wind x [m/s], frame map')
+    wind_y: float = _param(0.0, -100.0, 100.0, 'constant wind y [m/s], frame map')
+    gust_std: float = _param(0.0, 0.0, 50.0, 'gust standard deviation per axis [m/s]')
+    gust_tau: float = _param(2.0, 0.01, 1000.0, 'gust correlation time [s]')
+    sideslip_amplitude: float = _param(0.0, 0.0, 0.5, 'sideslip amplitude A [rad]')
+    sideslip_frequency: float = _param(0.0, 0.0, 10.0, 'sideslip frequency f [Hz]')
+    sideslip_phase: float = _param(0.0, -2 * math.pi, 2 * math.pi, 'sideslip phase [rad]')
+    speed_error: float = _param(0.0, -0.9, 1.0, 'speed error e: flown speed (1+e) v [-]')
+    seed: int = _param(0, 0, 2**31 - 1, 'seed of every random stream (gusts, feed) [-]',
+                    read_only=True)
+    # Mission.
+    goal_x: float = _param(200.0, -1e5, 1e5, 'goal x [m] (the paper: 200)')
+    goal_y: float = _param(500.0, -1e5, 1e5, 'goal y [m] (the paper: 500)')
+    goal_tolerance: float = _param(10.0, 0.01, 1e4, 'goal reached within this distance [m]')
+    safety_radius: float = _param(5.0, 0.0, 1000.0, 'UAV safety radius R_s [m]')
+    timeout: float = _param(60.0, 0.1, 1e5, 'mission timeout, simulated time [s]')
+    # Obstacles and their feed.
+    obstacles_x: tuple = _other((), 'obstacle start x [m], one per obstacle')
+    obstacles_y: tuple = _other((), 'obstacle start y [m]')
+    obstacles_vx: tuple = _other((), 'obstacle velocity x [m/s] (speed if scripted)')
+    obstacles_vy: tuple = _other((), 'obstacle velocity y [m/s] (speed if scripted)')
+    obstacles_radius: tuple = _other((), 'obstacle radius [m], > 0')
+    obstacles_waypoints: tuple = _other((), 'flat triples i, x, y [-, m, m] of scripted '
+                                            'obstacles')
+    feed_position_std: float = _param(0.0, 0.0, 100.0, 'feed position noise std [m]')
+    feed_velocity_std: float = _param(0.0, 0.0, 100.0, 'feed velocity noise std [m/s]')
+    feed_dropout: float = _param(0.0, 0.0, 1.0, 'probability an obstacle is missing from a feed '
+                                                'message [-]')
+    # Timing.
+    dt: float = _param(0.02, 1e-4, 1.0, 'simulation step [s]', read_only=True)
+    mode: str = _other('realtime', "'realtime' (wall timer at dt) or 'lockstep'",
+                       read_only=True)
+    lockstep_timeout: float = _param(0.5, 1e-3, 60.0, 'lockstep: wall time to wait for the '
+                                                      'command of a step before going on [s]')
+    start_when_subscribed: bool = _other(True, 'hold the clock until uav/odom has a subscriber')
+    markers_period: float = _param(0.5, 0.0, 60.0, 'marker period, simulated time; 0 = every '
+                                                   'step [s]')
+    status_period: float = _param(0.2, 0.0, 60.0, 'mission status period while running, '
+                                                  'simulated time; 0 = every step [s]')
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            rng = f.metadata['range']
+            if f.type is bool or f.type == 'bool':
+                if not isinstance(value, (bool, np.bool_)):
+                    raise ValueError(f'{ros_name(f.name)}={value!r} must be a bool')
+            elif f.type is str or f.type == 'str':
+                if not isinstance(value, str):
+                    raise ValueError(f'{ros_name(f.name)}={value!r} must be a string')
+            elif f.type is tuple or f.type == 'tuple':
+                arr = np.asarray(value, dtype=float).reshape(-1)
+                if not np.all(np.isfinite(arr)):
+                    raise ValueError(f'{ros_name(f.name)}={list(value)!r} must be finite')
+            else:
+                lo, hi = rng
+                if not (isinstance(value, (int, float)) and math.isfinite(value)
+                        and lo <= value <= hi):
+                    raise ValueError(f'{f.name}={value!r} is outside [{lo}, {hi}]')
+        if self.mode not in MODES:
+            raise ValueError(f'mode={self.mode!r} is not one of {MODES}')
+        if self.speed_min > self.speed_max:
+            raise ValueError(f'speed_min={self.speed_min} must be <= speed_max={self.speed_max}')
+        if not self.speed_min <= self.speed <= self.speed_max:
+            raise ValueError(f'speed={self.speed} is outside [speed_min, speed_max] = '
+                             f'[{self.speed_min}, {self.speed_max}]')
+        if self.yaw_rate_tau > 0.0 and self.dt > MAX_DT_OVER_TAU * self.yaw_rate_tau:
+            raise ValueError(f'dt={self.dt} must be <= {MAX_DT_OVER_TAU} * yaw_rate_tau '
+                             f'(= {MAX_DT_OVER_TAU * self.yaw_rate_tau}) for a stable lag')
+        n = len(self.obstacles_x)
+        for name in ('obstacles_y', 'obstacles_vx', 'obstacles_vy', 'obstacles_radius'):
+            if len(getattr(self, name)) != n:
+                raise ValueError(f'{ros_name(name)} has {len(getattr(self, name))} values; '
+                                 f'obstacles.x has {n}')
+        if any(not r > 0.0 for r in self.obstacles_radius):
+            raise ValueError(f'obstacles.radius={list(self.obstacles_radius)} must all be > 0')
+        wp = self.obstacles_waypoints
+        if len(wp) % 3:
+            raise ValueError(f'obstacles.waypoints has {len(wp)} values, not a multiple of 3 '
+                             f'(triples i, x, y)')
+        for i in wp[0::3]:
+            if i != int(i) or not 0 <= i < n:
+                raise ValueError(f'obstacles.waypoints index {i!r} is not an obstacle index in '
+                                 f'[0, {n})')
+            if math.hypot(self.obstacles_vx[int(i)], self.obstacles_vy[int(i)]) == 0.0:
+                raise ValueError(f'scripted obstacle {int(i)} needs a speed: '
+                                 f'hypot(obstacles.vx, obstacles.vy) is 0')
+
+    def updated(self, changes):
+        """Return a validated copy; names (ROS or field) this schema does not own are ignored."""
+        own = {f.name: f for f in fields(self)}
+        out = {}
+        for key, value in changes.items():
+            name = FIELD_NAMES.get(key, key)
+            if name not in own:
+                continue
+            out[name] = _coerce(own[name], value)
+        return replace(self, **out)
+
+    def vehicle_model(self):
+        """Return the :class:`uav_sim.dynamics.VehicleModel` of this configuration."""
+        return VehicleModel(
+            yaw_rate_limit=self.yaw_rate_limit, yaw_rate_tau=self.yaw_rate_tau,
+            speed_min=self.speed_min, speed_max=self.speed_max, speed_error=self.speed_error,
+            sideslip_amplitude=self.sideslip_amplitude,
+            sideslip_frequency=self.sideslip_frequency, sideslip_phase=self.sideslip_phase)
+
+    def mission_spec(self):
+        """Return the :class:`uav_sim.obstacles.MissionSpec` of this configuration."""
+        return MissionSpec((self.goal_x, self.goal_y), self.goal_tolerance, self.safety_radius,
+                           self.timeout)
+
+    def obstacle_tracks(self):
+        """Return the obstacle tracks, id i for the i-th obstacle (module docstring)."""
+        wp = np.asarray(self.obstacles_waypoints, dtype=float).reshape(-1, 3)
+        tracks = []
+        for i in range(len(self.obstacles_x)):
+            start = (self.obstacles_x[i], self.obstacles_y[i])
+            vel = (self.obstacles_vx[i], self.obstacles_vy[i])
+            mine = wp[wp[:, 0] == i, 1:]
+            if mine.size:
+                tracks.append(scripted(i, np.vstack([start, mine]), math.hypot(*vel),
+                                       self.obstacles_radius[i]))
+            else:
+                tracks.append(constant_velocity(i, start, vel, self.obstacles_radius[i]))
+        return tracks
+
+
+def _coerce(f, value):
+    if f.type is tuple or f.type == 'tuple':
+        return tuple(float(v) for v in (() if value is None else value))
+    if f.type is bool or f.type == 'bool':
+        return value
+    if f.type is str or f.type == 'str':
+        return value
+    if f.type is int or f.type == 'int':
+        return int(value) if isinstance(value, (int, np.integer)) else value
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) \
+        else value
+
+
+#: Field name -> ROS parameter name, where they differ.
+ROS_NAMES = {'obstacles_x': 'obstacles.x', 'obstacles_y': 'obstacles.y',
+             'obstacles_vx': 'obstacles.vx', 'obstacles_vy': 'obstacles.vy',
+             'obstacles_radius': 'obstacles.radius',
+             'obstacles_waypoints': 'obstacles.waypoints'}
+#: ROS parameter name -> field name.
+FIELD_NAMES = {v: k for k, v in ROS_NAMES.items()}
+
+
+def ros_name(field_name):
+    """Return the ROS parameter name of a schema field."""
+    return ROS_NAMES.get(field_name, field_name)

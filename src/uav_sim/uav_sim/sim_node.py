@@ -1,0 +1,406 @@
+"""
+ROS 2 node ``uav_sim``: the kinematic UAV, the moving obstacles and the simulated clock.
+
+The node owns simulated time: sim time is k·dt for step k, every output is stamped with it, and
+the node publishes ``/clock`` itself. It never steps on sim time; its own timers run on the
+steady (wall) clock, so ``use_sim_time`` has no effect on it.
+
+Modes
+-----
+- ``realtime``: a wall timer of period dt advances one step per tick with the latest command.
+- ``lockstep``: step k's outputs (``/clock``, ``uav/odom``, ``obstacles``) are published, then
+  the step to k+1 happens as soon as a ``uav/cmd`` whose header stamp equals step k's stamp
+  arrives (event driven, from the command callback), or after ``lockstep_timeout`` wall seconds
+  with the last command held (a counted *fallback*). Commands with another stamp are counted as
+  stale and ignored.
+
+Start: with ``start_when_subscribed`` the clock is held at 0 until ``uav/odom`` has a
+subscriber (and, in lockstep, ``uav/cmd`` a publisher). The run stops stepping when the mission
+ends (goal reached, collision, timeout) and keeps re-publishing the final status once a second.
+
+Command: ``uav/cmd`` angular.z is the yaw-rate command [rad/s]; linear.x is the speed command
+[m/s] when ``speed_from_cmd`` is true and is ignored otherwise (the paper flies at constant
+speed). Both are held over the step (zero-order hold). Before the first command the yaw rate
+is 0.
+"""
+
+from dataclasses import fields
+import math
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point, TwistStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import PointCloud2
+from visualization_msgs.msg import Marker, MarkerArray
+
+from uav_common import topics
+from uav_common.convert_ros import seconds_to_stamp, yaw_to_quaternion
+from uav_common.node_main_ros import run_node
+from uav_common.obstacles_ros import obstacles_to_cloud
+from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, STATE_QOS
+from uav_sim.config import SimConfig, ros_name
+from uav_sim.disturbances import gust_initial, gust_step
+from uav_sim.dynamics import body_heading, initial_state, rk4_step
+from uav_sim.obstacles import COLLISION, RUNNING, TIMEOUT, MissionMonitor, measure, obstacle_states
+
+#: /clock is reliable (a best-effort subscriber, as rclpy's TimeSource, still matches).
+CLOCK_QOS = STATE_QOS
+#: Mission status is latched so a late subscriber (the orchestrator) gets the final outcome.
+MISSION_STATUS_QOS = LATCHED_QOS
+MAP_FRAME = 'map'
+BASE_FRAME = 'base_link'
+START_POLL_PERIOD = 0.05   # [s] wall, while waiting for subscribers
+FINAL_STATUS_PERIOD = 1.0  # [s] wall, after the mission ended
+CIRCLE_POINTS = 37
+
+
+def _ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+class SimNode(Node):
+
+    def __init__(self):
+        super().__init__('uav_sim')
+        self._config = SimConfig(**self._declare_from(SimConfig()))
+        if self.get_parameter('use_sim_time').value:
+            self.get_logger().warn('use_sim_time is true: ignored, uav_sim drives /clock itself')
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        c = self._config
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._model = c.vehicle_model()
+        self._tracks = c.obstacle_tracks()
+        gust_seq, feed_seq = np.random.SeedSequence(c.seed).spawn(2)
+        self._gust_rng = np.random.default_rng(gust_seq)
+        self._feed_rng = np.random.default_rng(feed_seq)
+        self._k = 0
+        self._state = initial_state(c.x0, c.y0, c.yaw0)
+        self._gust = gust_initial((2,), c.gust_std, self._gust_rng)
+        self._omega_cmd = 0.0
+        self._speed_cmd = c.speed
+        self._truth = obstacle_states(self._tracks, 0.0)
+        self._monitor = MissionMonitor(c.mission_spec(), 0.0, self._state[:2], self._truth)
+        self._counts = {'lockstep_matched': 0, 'lockstep_fallbacks': 0, 'stale_commands': 0,
+                        'commands': 0}
+        self._started = False
+        self._wall_start = None
+        self._waiting_since = None
+        self._step_timer = None
+        self._final_timer = None
+
+        self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, CLOCK_QOS)
+        self._odom_pub = self.create_publisher(Odometry, topics.ODOM, STATE_QOS)
+        self._obst_pub = self.create_publisher(PointCloud2, topics.OBSTACLES, SENSOR_QOS)
+        self._marker_pub = self.create_publisher(MarkerArray, topics.MARKERS, STATE_QOS)
+        self._status_pub = self.create_publisher(DiagnosticArray, topics.MISSION_STATUS,
+                                                 MISSION_STATUS_QOS)
+        self.create_subscription(TwistStamped, topics.CMD, self._on_cmd, COMMAND_QOS)
+        self._start_timer = self.create_timer(START_POLL_PERIOD, self._on_start_poll,
+                                              clock=self._wall)
+        self.get_logger().info(
+            f'mode {c.mode}, dt {c.dt} s, {len(self._tracks)} obstacle(s), goal '
+            f'({c.goal_x}, {c.goal_y}), timeout {c.timeout} s; waiting for subscribers'
+            if c.start_when_subscribed else f'mode {c.mode}, dt {c.dt} s')
+
+    # -- parameters ---------------------------------------------------------------------------
+
+    def _declare_from(self, defaults):
+        values = {}
+        for f in fields(defaults):
+            name = ros_name(f.name)
+            default = getattr(defaults, f.name)
+            descriptor = ParameterDescriptor(description=f.metadata['doc'],
+                                             read_only=f.metadata['read_only'])
+            rng = f.metadata['range']
+            if f.type is int:
+                descriptor.integer_range = [IntegerRange(from_value=int(rng[0]),
+                                                         to_value=int(rng[1]), step=1)]
+            elif f.type is float:
+                descriptor.floating_point_range = [FloatingPointRange(from_value=rng[0],
+                                                                      to_value=rng[1])]
+            if f.type is tuple:
+                descriptor.type = ParameterType.PARAMETER_DOUBLE_ARRAY
+                value = self.declare_parameter(
+                    name, list(default) if default else Parameter.Type.DOUBLE_ARRAY,
+                    descriptor).value
+                values[f.name] = tuple(float(v) for v in (value if value is not None else ()))
+            else:
+                values[f.name] = self.declare_parameter(name, default, descriptor).value
+        return values
+
+    def _check_parameters(self, params):
+        try:
+            self._config.updated({p.name: p.value for p in params})
+        except (TypeError, ValueError) as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params):
+        self._config = self._config.updated({p.name: p.value for p in params})
+        self._model = self._config.vehicle_model()
+        self._tracks = self._config.obstacle_tracks()
+        self._monitor.spec = self._config.mission_spec()
+
+    # -- start, step, stop --------------------------------------------------------------------
+
+    def _on_start_poll(self):
+        try:
+            if self._started:
+                return
+            c = self._config
+            if c.start_when_subscribed:
+                ready = self.count_subscribers(topics.ODOM) > 0 and (
+                    c.mode != 'lockstep' or self.count_publishers(topics.CMD) > 0)
+                if not ready:
+                    self._publish_clock()
+                    return
+            self.destroy_timer(self._start_timer)
+            self._started = True
+            self._wall_start = time.monotonic()
+            self.get_logger().info('starting the clock')
+            self._publish_step()
+            if self._monitor.status.finished:
+                self._finish()
+            elif c.mode == 'realtime':
+                self._step_timer = self.create_timer(c.dt, self._on_realtime_tick,
+                                                     clock=self._wall)
+            else:
+                self._waiting_since = time.monotonic()
+                period = min(0.05, max(0.002, 0.1 * c.lockstep_timeout))
+                self._step_timer = self.create_timer(period, self._on_lockstep_watchdog,
+                                                     clock=self._wall)
+        except Exception as err:  # noqa: BLE001 - a callback must never raise
+            self.get_logger().error(f'start failed: {err!r}', throttle_duration_sec=1.0)
+
+    def _on_realtime_tick(self):
+        try:
+            self._advance()
+        except Exception as err:  # noqa: BLE001
+            self.get_logger().error(f'step failed: {err!r}', throttle_duration_sec=1.0)
+
+    def _on_lockstep_watchdog(self):
+        try:
+            if self._monitor.status.finished or self._waiting_since is None:
+                return
+            if time.monotonic() - self._waiting_since >= self._config.lockstep_timeout:
+                self._counts['lockstep_fallbacks'] += 1
+                self.get_logger().warn(
+                    f'no command for step {self._k} within {self._config.lockstep_timeout} s: '
+                    f'holding the last one ({self._counts["lockstep_fallbacks"]} fallbacks)',
+                    throttle_duration_sec=2.0)
+                self._advance()
+        except Exception as err:  # noqa: BLE001
+            self.get_logger().error(f'step failed: {err!r}', throttle_duration_sec=1.0)
+
+    def _on_cmd(self, msg):
+        try:
+            omega = float(msg.twist.angular.z)
+            speed = float(msg.twist.linear.x)
+            if not (math.isfinite(omega) and math.isfinite(speed)):
+                self.get_logger().warn('non-finite uav/cmd ignored', throttle_duration_sec=2.0)
+                return
+            self._counts['commands'] += 1
+            c = self._config
+            if c.mode == 'lockstep':
+                if not self._started or self._monitor.status.finished or \
+                        _ns(msg.header.stamp) != self._stamp_ns():
+                    self._counts['stale_commands'] += 1
+                    return
+                self._hold(omega, speed)
+                self._counts['lockstep_matched'] += 1
+                self._advance()
+            else:
+                self._hold(omega, speed)
+        except Exception as err:  # noqa: BLE001
+            self.get_logger().error(f'command failed: {err!r}', throttle_duration_sec=1.0)
+
+    def _hold(self, omega, speed):
+        self._omega_cmd = omega
+        if self._config.speed_from_cmd:
+            self._speed_cmd = speed
+
+    def _time(self, k=None):
+        return (self._k if k is None else k) * self._config.dt
+
+    def _stamp_ns(self):
+        return _ns(seconds_to_stamp(self._time()))
+
+    def _advance(self):
+        """Integrate step k -> k+1 with the held command, then publish step k+1."""
+        if self._monitor.status.finished:
+            return
+        c = self._config
+        wind = np.array([c.wind_x, c.wind_y]) + self._gust
+        self._state = rk4_step(self._time(), self._state, c.dt, self._omega_cmd,
+                               self._speed_cmd, wind, self._model)
+        self._gust = gust_step(self._gust, c.dt, c.gust_std, c.gust_tau, self._gust_rng)
+        self._k += 1
+        self._truth = obstacle_states(self._tracks, self._time())
+        self._monitor.update(self._time(), self._state[:2], self._truth)
+        self._publish_step()
+        if self._monitor.status.finished:
+            self._finish()
+        else:
+            self._waiting_since = time.monotonic()
+
+    def _finish(self):
+        if self._step_timer is not None:
+            self._step_timer.cancel()
+        self._waiting_since = None
+        s = self._monitor.status
+        self.get_logger().info(
+            f'mission ended: {s.outcome} at t = {s.t:.3f} s, min centre distance '
+            f'{s.min_center_distance:.3f} m, min clearance {s.min_clearance:.3f} m, '
+            f'{self._counts["lockstep_fallbacks"]} lockstep fallbacks, real-time factor '
+            f'{self._real_time_factor():.1f}')
+        self._publish_status()
+        self._final_timer = self.create_timer(FINAL_STATUS_PERIOD, self._on_final,
+                                              clock=self._wall)
+
+    def _on_final(self):
+        try:
+            self._publish_clock()
+            self._publish_status()
+        except Exception as err:  # noqa: BLE001
+            self.get_logger().error(f'status failed: {err!r}', throttle_duration_sec=5.0)
+
+    def _real_time_factor(self):
+        if self._wall_start is None:
+            return 0.0
+        wall = time.monotonic() - self._wall_start
+        return self._time() / wall if wall > 0.0 else 0.0
+
+    # -- publishing ---------------------------------------------------------------------------
+
+    def _every(self, period):
+        n = max(1, int(round(period / self._config.dt)))
+        return self._k % n == 0
+
+    def _publish_step(self):
+        stamp = seconds_to_stamp(self._time())
+        self._publish_clock(stamp)
+        self._odom_pub.publish(self._odometry(stamp))
+        c = self._config
+        feed = measure(self._truth, self._feed_rng, c.feed_position_std, c.feed_velocity_std,
+                       c.feed_dropout)
+        self._obst_pub.publish(obstacles_to_cloud(feed, stamp, MAP_FRAME))
+        if self._every(c.markers_period):
+            self._marker_pub.publish(self._markers(stamp))
+        if self._every(c.status_period):
+            self._publish_status(stamp)
+
+    def _publish_clock(self, stamp=None):
+        msg = ClockMsg()
+        msg.clock = stamp if stamp is not None else seconds_to_stamp(self._time())
+        self._clock_pub.publish(msg)
+
+    def _odometry(self, stamp):
+        t = self._time()
+        heading = float(body_heading(t, self._state, self._model))
+        c, m = self._config, self._model
+        psi = float(self._state[2])
+        v_air = (1.0 + m.speed_error) * min(max(self._speed_cmd, m.speed_min), m.speed_max)
+        # ground_velocity() of uav_sim.dynamics, in floats (this runs every step).
+        vel = (v_air * math.cos(psi) + c.wind_x + float(self._gust[0]),
+               v_air * math.sin(psi) + c.wind_y + float(self._gust[1]))
+        ch, sh = math.cos(heading), math.sin(heading)
+        msg = Odometry()
+        msg.header.stamp = stamp
+        msg.header.frame_id = MAP_FRAME
+        msg.child_frame_id = BASE_FRAME
+        msg.pose.pose.position.x = float(self._state[0])
+        msg.pose.pose.position.y = float(self._state[1])
+        msg.pose.pose.orientation = yaw_to_quaternion(heading)
+        # Twist in the child (body) frame: the ground velocity rotated by -heading.
+        msg.twist.twist.linear.x = float(ch * vel[0] + sh * vel[1])
+        msg.twist.twist.linear.y = float(-sh * vel[0] + ch * vel[1])
+        msg.twist.twist.angular.z = float(self._state[3])
+        return msg
+
+    def _circle(self, marker_id, ns, x, y, radius, rgba, stamp):
+        m = Marker()
+        m.header.stamp = stamp
+        m.header.frame_id = MAP_FRAME
+        m.ns, m.id, m.type, m.action = ns, marker_id, Marker.LINE_STRIP, Marker.ADD
+        m.pose.orientation.w = 1.0
+        m.scale.x = 1.0
+        m.color.r, m.color.g, m.color.b, m.color.a = rgba
+        ang = np.linspace(0.0, 2.0 * math.pi, CIRCLE_POINTS)
+        m.points = [Point(x=float(x + radius * math.cos(a)), y=float(y + radius * math.sin(a)))
+                    for a in ang]
+        return m
+
+    def _markers(self, stamp):
+        rs = self._config.safety_radius
+        out = MarkerArray()
+        for row in self._truth:
+            i = int(row['id'])
+            disc = Marker()
+            disc.header.stamp = stamp
+            disc.header.frame_id = MAP_FRAME
+            disc.ns, disc.id, disc.type, disc.action = 'obstacles', i, Marker.CYLINDER, Marker.ADD
+            disc.pose.position.x, disc.pose.position.y = float(row['x']), float(row['y'])
+            disc.pose.orientation.w = 1.0
+            disc.scale.x = disc.scale.y = 2.0 * float(row['radius'])
+            disc.scale.z = 1.0
+            disc.color.r, disc.color.a = 0.9, 0.6
+            out.markers.append(disc)
+            out.markers.append(self._circle(i, 'obstacle_safety', row['x'], row['y'],
+                                            float(row['radius']) + rs, (1.0, 0.5, 0.0, 0.9),
+                                            stamp))
+        x, y = float(self._state[0]), float(self._state[1])
+        out.markers.append(self._circle(0, 'uav_safety', x, y, rs, (0.0, 0.4, 1.0, 0.9), stamp))
+        return out
+
+    def _publish_status(self, stamp=None):
+        s = self._monitor.status
+        stamp = stamp if stamp is not None else seconds_to_stamp(self._time())
+        level = {RUNNING: DiagnosticStatus.OK, COLLISION: DiagnosticStatus.ERROR,
+                 TIMEOUT: DiagnosticStatus.WARN}.get(s.outcome, DiagnosticStatus.OK)
+        values = {
+            'outcome': s.outcome, 'sim_time': repr(self._time()), 'event_time': repr(s.t),
+            'step': str(self._k), 'goal_distance': repr(s.goal_distance),
+            'min_center_distance': repr(s.min_center_distance),
+            'min_clearance': repr(s.min_clearance),
+            'closest_obstacle_id': str(s.closest_obstacle_id),
+            'collision_time': repr(s.collision_t),
+            'collision_x': repr(s.collision_xy[0]) if s.collision_xy else '',
+            'collision_y': repr(s.collision_xy[1]) if s.collision_xy else '',
+            'collision_obstacle_id': str(s.collision_obstacle_id),
+            'collision_obstacle_x': (repr(s.collision_obstacle_xy[0])
+                                     if s.collision_obstacle_xy else ''),
+            'collision_obstacle_y': (repr(s.collision_obstacle_xy[1])
+                                     if s.collision_obstacle_xy else ''),
+            'x': repr(float(self._state[0])), 'y': repr(float(self._state[1])),
+            'mode': self._config.mode, 'real_time_factor': f'{self._real_time_factor():.3f}',
+        }
+        values.update({k: str(v) for k, v in self._counts.items()})
+        msg = DiagnosticArray()
+        msg.header.stamp = stamp
+        msg.status = [DiagnosticStatus(
+            level=level, name='uav_sim: mission', message=s.outcome, hardware_id='uav_sim',
+            values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+        self._status_pub.publish(msg)
+
+
+def main(args=None):
+    return run_node(SimNode, args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
+

@@ -19,6 +19,8 @@ interface from the samples of a nav_msgs/Path of any planner and estimates the c
 import math
 
 import numpy as np
+from scipy.integrate import cumulative_simpson
+from scipy.interpolate import CubicSpline
 
 #: Spacing [m] of the look-up table used by the coarse projection search.
 _TABLE_STEP = 1.0
@@ -50,9 +52,11 @@ class _PathBase:
 
     @property
     def end(self):
-        """Return (x, y, heading) at s = length."""
-        x, y, h, _ = self.evaluate(self.length)
-        return float(x), float(y), float(h)
+        """Return (x, y, heading) at s = length (cached)."""
+        if getattr(self, '_end', None) is None:
+            x, y, h, _ = self.evaluate(self.length)
+            self._end = (float(x), float(y), float(h))
+        return self._end
 
     def evaluate_extended(self, s):
         """
@@ -204,11 +208,12 @@ class PolylinePath(_PathBase):
     -----
     The polyline is resampled uniformly in arc length (step <= 0.5 m). Position is the
     polyline itself (piecewise linear). At each sample s the tangent is the direction of the
-    chord p(s + h) - p(s - h) and the curvature is the signed curvature of the circle through
-    p(s - h), p(s), p(s + h) (Menger curvature, 2 (b - a) x (c - b) / (|b - a| |c - b| |c - a|)),
-    with h shrunk to fit at the ends. This is exact for points on a circle or a line and
-    spreads the heading change of a corner over 2h instead of producing an impulse, so the
-    curvature feed-forward of the laws stays bounded for any planner's waypoints. Heading
+    chord p(s + h) - p(s - h) (h shrunk to fit at the ends) and the curvature is the
+    derivative of that heading (central differences on the 0.5 m grid). The chord through
+    p(s - h) and p(s + h) is exactly tangent on a circle or a line (points exactly on them
+    give the exact heading and curvature), and at a corner the heading change is spread over
+    2h with the curvature integrating to it, so the curvature feed-forward of the laws stays
+    bounded (|c| <= turn / 2h) for any planner's waypoints. Heading
     (unwrapped) and curvature are interpolated linearly between samples.
 
     """
@@ -233,21 +238,13 @@ class PolylinePath(_PathBase):
         self.chord = float(chord)
         n = max(2, int(math.ceil(self.length / 0.5)) + 1)
         grid = np.linspace(0.0, self.length, n)
-        gx = np.interp(grid, knots, xy[:, 0])
-        gy = np.interp(grid, knots, xy[:, 1])
         h = min(chord, 0.5 * self.length)
         sa = np.clip(grid - h, 0.0, self.length)
         sb = np.clip(grid + h, 0.0, self.length)
         ax, ay = np.interp(sa, knots, xy[:, 0]), np.interp(sa, knots, xy[:, 1])
         bx, by = np.interp(sb, knots, xy[:, 0]), np.interp(sb, knots, xy[:, 1])
         heading = np.unwrap(np.arctan2(by - ay, bx - ax))
-        u1x, u1y = gx - ax, gy - ay
-        u2x, u2y = bx - gx, by - gy
-        cross = u1x * u2y - u1y * u2x
-        den = np.hypot(u1x, u1y) * np.hypot(u2x, u2y) * np.hypot(bx - ax, by - ay)
-        curvature = np.zeros_like(grid)
-        ok = den > 1e-12
-        curvature[ok] = 2.0 * cross[ok] / den[ok]
+        curvature = np.gradient(heading, grid)
         self._knots, self._xy = knots, xy
         self._grid, self._heading, self._curvature = grid, heading, curvature
         self._build_table()
@@ -267,10 +264,7 @@ class PolylinePath(_PathBase):
 
 
 class LineCurve:
-    """
-    Straight segment from ``start`` along ``heading`` [rad], of ``length`` [m].
-
-    """
+    """Straight segment from ``start`` along ``heading`` [rad], of ``length`` [m]."""
 
     def __init__(self, start=(0.0, 0.0), heading=0.0, length=2000.0):
         self.x0, self.y0 = (float(v) for v in start)
@@ -311,6 +305,8 @@ class LemniscateCurve:
     """
     Lemniscate of Gerono x = a sin t, y = a sin t cos t, arc-length parameterized numerically.
 
+    t(s) is a cubic spline of the Simpson-integrated arc length, so |dp/ds| = 1 to ~1e-9.
+
     The figure of eight crosses itself at the origin, which exercises the local projection.
 
     """
@@ -321,13 +317,13 @@ class LemniscateCurve:
         dx = self.a * np.cos(t)
         dy = self.a * np.cos(2.0 * t)
         speed = np.hypot(dx, dy)
-        s = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))])
-        self._t, self._s = t, s
+        s = cumulative_simpson(speed, x=t, initial=0.0)
+        self._t_of_s = CubicSpline(s, t)
         self.length = float(s[-1])
 
     def evaluate(self, s):
         s = np.asarray(s, dtype=float)
-        t = np.interp(s, self._s, self._t)
+        t = self._t_of_s(s)
         a = self.a
         x, y = a * np.sin(t), a * np.sin(t) * np.cos(t)
         dx, dy = a * np.cos(t), a * np.cos(2.0 * t)

@@ -1,0 +1,245 @@
+"""
+ROS 2 node ``backstep_tracker``: path in, odometry in, yaw-rate commands out.
+
+Topics (names from :mod:`uav_common.topics`):
+
+- subscribes ``planned_path`` (nav_msgs/Path, latched), ``planned_path/ph``
+  (std_msgs/Float64MultiArray of PH control points, latched; preferred when present) and
+  ``uav/odom`` (nav_msgs/Odometry);
+- publishes ``uav/cmd`` (geometry_msgs/TwistStamped, or Twist with ``plain_twist``: linear.x
+  the speed, angular.z the yaw rate), ``tracker/errors`` (Float64MultiArray record
+  t, x_e, y_e, psi_e, s, omega) and ``tracker/status`` (diagnostic_msgs/DiagnosticArray).
+
+Timing: with ``command_on_odom`` (default) one command is published for every odometry
+message, stamped with its stamp (lockstep simulators wait for it), and the timer at ``rate``
+only runs the watchdog; otherwise the timer publishes the commands. Watchdog: odometry older
+than ``odom_timeout`` (node clock, so sim time with ``use_sim_time``) gives the safe command,
+zero yaw rate at cruise speed, and a warning. Nothing non-finite is ever published.
+"""
+
+from dataclasses import fields
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry, Path
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray
+
+from backstep_tracker.config import TrackerConfig
+from backstep_tracker.frenet import wrap_angle
+from backstep_tracker.laws import Tracker, VehicleState
+from backstep_tracker.paths import ExactPath, PolylinePath
+from uav_common import convert_ros, topics
+from uav_common.node_main_ros import run_node
+from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS, STATUS_QOS
+
+ERROR_NAMES = ('t', 'x_e', 'y_e', 'psi_e', 's', 'omega')
+
+try:  # the exact PH path of the planner, when that package provides it
+    from ph_planner.path import PHPath
+except ImportError:  # pragma: no cover - depends on the installed planner
+    PHPath = None
+
+
+def odometry_to_vehicle(msg, previous):
+    """
+    Return (t, VehicleState, beta) from nav_msgs/Odometry.
+
+    The course is yaw + beta, beta = atan2(v_y, v_x) of the body twist (0 below 0.5 m/s);
+    beta_dot is the difference quotient against ``previous`` (t, beta) when given.
+
+    """
+    t, x, y, yaw, speed, _ = convert_ros.odometry_to_state(msg)
+    lin = msg.twist.twist.linear
+    beta = math.atan2(lin.y, lin.x) if speed > 0.5 else 0.0
+    beta_dot = 0.0
+    if previous is not None and t > previous[0]:
+        beta_dot = float(wrap_angle(beta - previous[1])) / (t - previous[0])
+    return t, VehicleState(x, y, float(wrap_angle(yaw + beta)), speed, beta_dot), beta
+
+
+class TrackerNode(Node):
+
+    def __init__(self):
+        super().__init__('backstep_tracker')
+        self._config = TrackerConfig(**self._declare_from(TrackerConfig()))
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._tracker = Tracker(self._config)
+        self._have_ph = False
+        self._state = None          # latest VehicleState
+        self._odom_t = None         # its stamp [s]
+        self._odom_rx = None        # node-clock time of its reception [s]
+        self._beta = None
+        self._last = None           # last TrackerCommand
+        self._warning = ''
+        self._ticks = 0
+        cmd_type = Twist if self._config.plain_twist else TwistStamped
+        self._cmd_pub = self.create_publisher(cmd_type, topics.CMD, COMMAND_QOS)
+        self._err_pub = self.create_publisher(Float64MultiArray, topics.TRACKING_ERROR,
+                                              STATUS_QOS)
+        self._status_pub = self.create_publisher(DiagnosticArray, topics.TRACKER_STATUS,
+                                                 STATUS_QOS)
+        self.create_subscription(Path, topics.PLANNED_PATH, self._on_path, LATCHED_QOS)
+        self.create_subscription(Float64MultiArray, topics.PLANNED_PATH_PH, self._on_ph,
+                                 LATCHED_QOS)
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom, STATE_QOS)
+        self.create_timer(1.0 / self._config.rate, self._on_timer)
+
+    # --- parameters -----------------------------------------------------------------------
+
+    def _declare_from(self, defaults):
+        values = {}
+        for f in fields(defaults):
+            kw = {'description': f.metadata['doc'], 'read_only': f.metadata['read_only']}
+            if 'range' in f.metadata:
+                lo, hi = f.metadata['range']
+                kw['floating_point_range'] = [FloatingPointRange(from_value=float(lo),
+                                                                 to_value=float(hi))]
+            elif 'choices' in f.metadata:
+                kw['additional_constraints'] = f'one of {", ".join(f.metadata["choices"])}'
+            values[f.name] = self.declare_parameter(
+                f.name, getattr(defaults, f.name), ParameterDescriptor(**kw)).value
+        return values
+
+    def _check_parameters(self, params):
+        try:
+            self._config.updated({p.name: p.value for p in params})
+        except (TypeError, ValueError) as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params):
+        self._config = self._config.updated({p.name: p.value for p in params})
+        self._tracker.set_config(self._config)
+
+    # --- inputs ---------------------------------------------------------------------------
+
+    def _take_path(self, path, kind):
+        self._tracker.set_path(path, self._state)
+        self.get_logger().info(f'new {kind} path, {path.length:.1f} m')
+
+    def _on_path(self, msg):
+        if self._have_ph:
+            return  # the exact segments of the same plan win
+        try:
+            samples = convert_ros.path_to_array(msg)
+            self._take_path(PolylinePath(samples, chord=self._config.polyline_chord),
+                            'polyline')
+        except ValueError as err:
+            self.get_logger().error(f'planned_path ignored: {err}', throttle_duration_sec=2.0)
+
+    def _on_ph(self, msg):
+        try:
+            cp = convert_ros.msg_to_segments(msg)
+            if PHPath is None:
+                pts = cp.reshape(-1, 2)
+                self._take_path(PolylinePath(pts, chord=self._config.polyline_chord),
+                                'PH control-polygon (no ph_planner.path)')
+                return
+            self._take_path(ExactPath(PHPath.from_control_points(cp)), 'exact PH')
+            self._have_ph = True
+        except (ValueError, TypeError) as err:
+            self.get_logger().error(f'planned_path/ph ignored: {err}', throttle_duration_sec=2.0)
+
+    def _on_odom(self, msg):
+        try:
+            prev = None if self._odom_t is None else (self._odom_t, self._beta)
+            t, state, beta = odometry_to_vehicle(msg, prev)
+        except ValueError as err:
+            self.get_logger().error(f'odometry ignored: {err}', throttle_duration_sec=2.0)
+            return
+        self._state, self._odom_t, self._beta = state, t, beta
+        self._odom_rx = self._now()
+        if self._config.command_on_odom:
+            self._publish(self._compute(t), msg.header.stamp)
+
+    # --- outputs --------------------------------------------------------------------------
+
+    def _now(self):
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _compute(self, t):
+        """Return (omega, speed); records the tracker output and warnings."""
+        cfg = self._config
+        if self._tracker.path is None:
+            self._warning = 'no path yet: safe command'
+            self.get_logger().warn(self._warning, throttle_duration_sec=2.0)
+            return 0.0, cfg.speed
+        try:
+            cmd = self._tracker.step(self._state, t)
+        except ValueError as err:
+            self._warning = f'command failed ({err}): safe command'
+            self.get_logger().error(self._warning, throttle_duration_sec=1.0)
+            return 0.0, cfg.speed
+        self._last = cmd
+        self._warning = '; '.join(cmd.warnings)
+        row = [t, cmd.x_e, cmd.y_e, cmd.psi_e, cmd.s, cmd.omega]
+        if all(math.isfinite(v) for v in row):
+            self._err_pub.publish(convert_ros.record_to_msg(ERROR_NAMES, row))
+        return cmd.omega, cmd.speed
+
+    def _publish(self, command, stamp=None):
+        omega, speed = command
+        if not (math.isfinite(omega) and math.isfinite(speed)):
+            omega, speed = 0.0, self._config.speed
+        twist = Twist()
+        twist.linear.x = float(speed)
+        twist.angular.z = float(omega)
+        if self._config.plain_twist:
+            self._cmd_pub.publish(twist)
+            return
+        msg = TwistStamped()
+        msg.header.stamp = stamp if stamp is not None else self.get_clock().now().to_msg()
+        msg.header.frame_id = 'base_link'
+        msg.twist = twist
+        self._cmd_pub.publish(msg)
+
+    def _on_timer(self):
+        try:
+            self._ticks += 1
+            now = self._now()
+            stale = self._odom_rx is not None and now - self._odom_rx > self._config.odom_timeout
+            if stale:
+                self._warning = (f'odometry {now - self._odom_rx:.2f} s old: safe command '
+                                 '(zero yaw rate, cruise speed)')
+                self.get_logger().warn(self._warning, throttle_duration_sec=2.0)
+                self._publish((0.0, self._config.speed))
+            elif self._state is not None and not self._config.command_on_odom:
+                self._publish(self._compute(now))
+            if self._ticks % max(1, int(self._config.rate / 5.0)) == 0:
+                self._publish_status(stale)
+        except Exception as err:  # noqa: BLE001 - a callback must never end the spin
+            self.get_logger().error(f'timer: {err}', throttle_duration_sec=1.0)
+
+    def _publish_status(self, stale):
+        cmd = self._last
+        st = DiagnosticStatus()
+        st.name = 'backstep_tracker'
+        st.hardware_id = 'uav'
+        ok = not stale and self._tracker.path is not None and self._state is not None
+        st.level = DiagnosticStatus.OK if ok and not self._warning else DiagnosticStatus.WARN
+        st.message = self._warning or ('tracking' if ok else 'waiting for odometry/path')
+        values = {'law': self._config.law,
+                  'goal_reached': str(bool(cmd and cmd.goal_reached)).lower(),
+                  'odom_stale': str(bool(stale)).lower(),
+                  'path_kind': 'exact' if self._have_ph else (
+                      'polyline' if self._tracker.path is not None else 'none')}
+        if cmd is not None:
+            values.update({'saturated': str(cmd.saturated).lower(), 's': f'{cmd.s:.3f}',
+                           'y_e': f'{cmd.y_e:.4f}'})
+        st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [st]
+        self._status_pub.publish(msg)
+
+
+def main(args=None):
+    return run_node(TrackerNode, args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

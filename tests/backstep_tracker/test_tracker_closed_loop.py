@@ -1,0 +1,69 @@
+"""The small closed-loop simulator: straight flight, circles, wind, RK4 order, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+from backstep_tracker.closed_loop import simulate
+from backstep_tracker.config import TrackerConfig
+from backstep_tracker.laws import LawOutput, Tracker
+from backstep_tracker.paths import ExactPath, LineCurve
+
+
+class _ConstantLaw:
+    name = 'constant'
+    uses_projection = True
+
+    def __init__(self, omega):
+        self.omega = omega
+
+    def rebase(self):
+        pass
+
+    def command(self, state, path, s, config, dt=0.0):
+        return LawOutput(self.omega, 0.0, {})
+
+
+def _tracker(omega):
+    tracker = Tracker(TrackerConfig(speed=50.0, omega_max=0.5),
+                      ExactPath(LineCurve((0.0, 0.0), 0.0, 1e5)))
+    tracker.law = _ConstantLaw(omega)
+    return tracker
+
+
+def test_zero_yaw_rate_flies_straight_at_speed():
+    r = simulate(_tracker(0.0), (0.0, 0.0, 0.3), 10.0)
+    assert abs(r.x[-1] - 500.0 * math.cos(0.3)) < 1e-9
+    assert abs(r.y[-1] - 500.0 * math.sin(0.3)) < 1e-9
+
+
+def test_constant_yaw_rate_flies_a_circle_of_radius_v_over_omega():
+    r = simulate(_tracker(0.25), (0.0, 0.0, 0.0), 20.0)
+    radius = 50.0 / 0.25
+    assert np.max(np.abs(np.hypot(r.x, r.y - radius) - radius)) < 1e-6
+
+
+def test_yaw_rate_limit_and_wind_drift():
+    r = simulate(_tracker(3.0), (0.0, 0.0, 0.0), 5.0, wind=(0.0, 0.0))
+    assert np.all(r.omega == 0.5)
+    r = simulate(_tracker(0.0), (0.0, 0.0, 0.0), 10.0, wind=(0.0, 5.0))
+    assert abs(r.y[-1] - 50.0) < 1e-9
+
+
+def test_rk4_order_with_sideslip():
+    def run(dt):
+        r = simulate(_tracker(0.1), (0.0, 0.0, 0.0), 10.0, dt=dt,
+                     beta=lambda t: 0.05 * math.sin(t))
+        return np.array([r.x[-1], r.y[-1]])
+
+    ref = run(0.0025)
+    ratio = np.linalg.norm(run(0.04) - ref) / np.linalg.norm(run(0.02) - ref)
+    assert 12.0 < ratio < 20.0
+
+
+@pytest.mark.parametrize('kw, match', [({'dt': 0.0}, 'dt'), ({'speed_error': 1.5}, 'speed_error'),
+                                       ({'wind': (1.0,)}, 'wind')])
+def test_bad_simulation_arguments(kw, match):
+    with pytest.raises(ValueError, match=match):
+        simulate(_tracker(0.0), (0.0, 0.0, 0.0), 1.0, **kw)

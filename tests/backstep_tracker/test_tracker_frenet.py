@@ -1,0 +1,90 @@
+"""Serret-Frenet error model (9), (10) corrected, (11) against finite differences."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from tracker_tolerances import ATOL_POSITION, RTOL_FINITE_DIFFERENCE
+
+from backstep_tracker.frenet import error_rates, frenet_errors, paper_heading_to_rep103, wrap_angle
+from backstep_tracker.paths import CircleCurve, ExactPath, LemniscateCurve, LineCurve
+
+H = 1e-3  # [s] central-difference step
+
+
+def _flight(path, start, v, s0):
+    """Dense flight with a varying yaw rate, sideslip rate and virtual-target speed."""
+
+    def omega(t):
+        return 0.2 * math.sin(0.3 * t)
+
+    def beta_dot(t):
+        return 0.02 * math.cos(0.7 * t)
+
+    def s_dot(t):
+        return 0.8 * v + 5.0 * math.cos(t)
+
+    def rhs(t, z):
+        return [v * math.cos(z[2]), v * math.sin(z[2]), omega(t) + beta_dot(t), s_dot(t)]
+
+    sol = solve_ivp(rhs, (0.0, 12.0), [*start, s0], rtol=1e-12, atol=1e-10, dense_output=True)
+    return sol.sol, omega, beta_dot, s_dot
+
+
+@pytest.mark.parametrize('curve, start, s0', [
+    (LineCurve((0.0, 0.0), 0.3, 3000.0), (10.0, 40.0, 1.0), 0.0),
+    (CircleCurve(radius=400.0, turns=1.0), (380.0, -30.0, 2.0), 0.0),
+    (LemniscateCurve(a=800.0), (30.0, -20.0, 0.2), 20.0),
+])
+def test_error_model_matches_finite_differences(curve, start, s0):
+    path = ExactPath(curve)
+    v = 50.0
+    sol, omega, beta_dot, s_dot = _flight(path, start, v, s0)
+    worst = 0.0
+    for t in np.linspace(0.5, 11.5, 23):
+        errs = []
+        for tt in (t - H, t + H):
+            x, y, psi, s = sol(tt)
+            errs.append(np.array(frenet_errors((x, y), psi, path, s)[:3], dtype=float))
+        fd = (errs[1] - errs[0]) / (2.0 * H)
+        fd[2] = float(wrap_angle(errs[1][2] - errs[0][2])) / (2.0 * H)
+        x, y, psi, s = sol(t)
+        x_e, y_e, psi_e, c = frenet_errors((x, y), psi, path, s)
+        model = np.array(error_rates(x_e, y_e, psi_e, c, s_dot(t), v, omega(t), beta_dot(t)))
+        worst = max(worst, float(np.max(np.abs(model - fd) / (1.0 + np.abs(model)))))
+    assert worst < RTOL_FINITE_DIFFERENCE
+
+
+def test_printed_10_is_wrong_and_corrected_10_is_right():
+    """ERRATA (10): the printed form counts -v sin(psi_d) twice; it fails the check."""
+    path = ExactPath(CircleCurve(radius=400.0))
+    v = 50.0
+    sol, omega, beta_dot, s_dot = _flight(path, (380.0, -30.0, 2.0), v, 0.0)
+    t = 3.0
+    ys = [frenet_errors(sol(tt)[:2], sol(tt)[2], path, sol(tt)[3])[1] for tt in (t - H, t + H)]
+    fd = (ys[1] - ys[0]) / (2.0 * H)
+    x, y, psi, s = sol(t)
+    x_e, y_e, psi_e, c = frenet_errors((x, y), psi, path, s)
+    psi_d = 0.3 * psi_e  # any psi_d: (8) makes sin psi_d + lam (psi_e - psi_d) = sin psi_e
+    printed = x_e * c * s_dot(t) - v * math.sin(psi_d) - v * math.sin(psi_e)
+    assert abs(error_rates(x_e, y_e, psi_e, c, s_dot(t), v, 0.0)[1] - fd) < 1e-4 * abs(fd) + 1e-6
+    assert abs(printed - fd) > 1.0
+
+
+def test_error_signs_follow_rep103():
+    path = ExactPath(LineCurve((0.0, 0.0), 0.0, 100.0))  # along +x
+    x_e, y_e, psi_e, c = frenet_errors((40.0, 5.0), 0.1, path, 50.0)
+    assert (x_e, y_e) == (10.0, 5.0)           # target ahead, UAV left of the path
+    assert abs(psi_e + 0.1) <= ATOL_POSITION    # psi_e = psi_path - psi
+    assert c == 0.0
+
+
+def test_paper_heading_conversion():
+    # gamma from the eta (north) axis towards xi (east): gamma = 0 is north = psi pi/2
+    assert abs(paper_heading_to_rep103(0.0) - 0.5 * math.pi) <= ATOL_POSITION
+    assert abs(paper_heading_to_rep103(0.5 * math.pi)) <= ATOL_POSITION
+    g = 0.7
+    psi = paper_heading_to_rep103(g)
+    assert abs(math.sin(g) - math.cos(psi)) <= ATOL_POSITION
+    assert abs(math.cos(g) - math.sin(psi)) <= ATOL_POSITION

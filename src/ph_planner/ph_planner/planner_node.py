@@ -172,13 +172,13 @@ class PlannerNode(Node):
             if kappa_start is not None and abs(kappa_start) >= self._config.kappa_max:
                 kappa_start = None
             self._plan_and_publish([pose, q, self._goal], 'replan through interrupt point',
-                                   kappa_start=kappa_start)
+                                   kappa_start=kappa_start, stamp=msg.header.stamp)
         except Exception as err:  # noqa: BLE001
             self._fail(f'interrupt callback failed: {err}')
 
     # ---- planning ---------------------------------------------------------------------------
 
-    def _plan_and_publish(self, poses, why, kappa_start=None):
+    def _plan_and_publish(self, poses, why, kappa_start=None, stamp=None):
         cfg = self._config
         poses = np.asarray(poses, dtype=float)
         try:
@@ -201,7 +201,9 @@ class PlannerNode(Node):
                        f'{c.s:.1f} m); keeping the last path')
             return False
         samples = plan.path.sample(cfg.sample_spacing)
-        stamp = self.get_clock().now().to_msg()
+        # A replan carries the stamp of the interrupt (the detection time) it answers, so the
+        # path depends only on stamped inputs (lockstep determinism); otherwise "now".
+        stamp = stamp if stamp is not None else self.get_clock().now().to_msg()
         self._path_pub.publish(path_message(samples[:, 1:4], stamp, cfg.frame_id))
         self._ph_pub.publish(segments_to_msg(plan.path.control_points))
         self._plan = plan

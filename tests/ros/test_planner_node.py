@@ -1,0 +1,148 @@
+"""ph_planner node over real DDS, the planner in its own process."""
+
+import math
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
+import numpy as np
+import pytest
+from std_msgs.msg import Float64MultiArray
+
+from ph_planner.path import PHPath
+from uav_common import convert_ros, topics
+from uav_common.qos_ros import LATCHED_QOS, STATE_QOS
+
+pytestmark = pytest.mark.ros
+
+START = (0.0, 0.0, math.pi / 9)
+GOAL = (200.0, 500.0, 17 * math.pi / 18)
+KAPPA_MAX = 0.01
+
+
+class Listener:
+    """Collects the planner's latched outputs on one probe node."""
+
+    def __init__(self, probe):
+        self.paths, self.segments, self.status = [], [], []
+        n = probe.node
+        n.create_subscription(Path, topics.PLANNED_PATH, self.paths.append, LATCHED_QOS)
+        n.create_subscription(Float64MultiArray, topics.PLANNED_PATH_PH, self.segments.append,
+                              LATCHED_QOS)
+        n.create_subscription(DiagnosticArray, topics.PLANNER_STATUS, self.status.append,
+                              LATCHED_QOS)
+
+    def last_status(self):
+        st = self.status[-1].status[0]
+        level = st.level if isinstance(st.level, int) else ord(st.level)   # byte field
+        return level, st.message, {kv.key: kv.value for kv in st.values}
+
+
+def _odom(x, y, yaw, speed, yaw_rate, stamp_s):
+    msg = Odometry()
+    msg.header.stamp = convert_ros.seconds_to_stamp(stamp_s)
+    msg.header.frame_id = 'map'
+    msg.pose.pose.position.x, msg.pose.pose.position.y = float(x), float(y)
+    msg.pose.pose.orientation = convert_ros.yaw_to_quaternion(yaw)
+    msg.twist.twist.linear.x = float(speed)
+    msg.twist.twist.angular.z = float(yaw_rate)
+    return msg
+
+
+@pytest.fixture
+def planner(start_node):
+    return start_node('ph_planner_node', '--ros-args', '-p', f'kappa_max:={KAPPA_MAX}',
+                      '-p', 'sample_spacing:=2.0')
+
+
+def test_latched_path_reaches_a_subscriber_and_a_late_one(planner, probe):
+    first = Listener(probe)
+    assert probe.spin_until(lambda: first.paths and first.segments and first.status, 30.0), \
+        planner.output()
+    path = first.paths[0]
+    assert path.header.frame_id == 'map' and len(path.poses) > 100
+    xyz = convert_ros.path_to_array(path)
+    assert np.allclose(xyz[0], START, atol=1e-9) and np.allclose(xyz[-1, :2], GOAL[:2],
+                                                                 atol=1e-9)
+    # each pose's orientation is the path heading: compare with the chord directions
+    chord = np.arctan2(np.diff(xyz[:, 1]), np.diff(xyz[:, 0]))
+    mid = 0.5 * (xyz[:-1, 2] + xyz[1:, 2])
+    assert np.max(np.abs(np.angle(np.exp(1j * (chord - mid))))) < 2e-3
+    exact = PHPath.from_control_points(convert_ros.msg_to_segments(first.segments[0]))
+    assert exact.max_abs_curvature() <= KAPPA_MAX
+    level, _, values = first.last_status()
+    assert level == 0 and float(values['length']) == pytest.approx(exact.length, rel=1e-9)
+    # a subscriber that joins later still gets the same path
+    late = Listener(probe)
+    assert probe.spin_until(lambda: late.paths and late.segments, 30.0)
+    assert len(late.paths[0].poses) == len(path.poses)
+
+
+def test_interrupt_point_replans_from_the_current_pose_through_q(planner, probe):
+    seen = Listener(probe)
+    assert probe.spin_until(lambda: seen.segments, 30.0), planner.output()
+    n = probe.node
+    odom_pub = n.create_publisher(Odometry, topics.ODOM, STATE_QOS)
+    q_pub = n.create_publisher(PoseStamped, topics.INTERRUPT_POINT, LATCHED_QOS)
+    pose = (40.0, 15.0, math.pi / 9 + 0.05)
+    assert probe.spin_until(lambda: n.count_subscribers(topics.ODOM) > 0, 30.0)
+    # an odometry history; the interrupt is stamped at t = 3.0 s, the pose we expect
+    for k in range(0, 60):
+        t = 0.1 * k
+        x = pose[0] + (t - 3.0) * 50.0 * math.cos(pose[2])
+        y = pose[1] + (t - 3.0) * 50.0 * math.sin(pose[2])
+        odom_pub.publish(_odom(x, y, pose[2], 50.0, 0.0, t))
+        probe.spin_for(0.005)
+    probe.spin_for(0.3)
+    q = (215.0, 200.0, math.pi / 9 + 0.9)
+    q_pub.publish(convert_ros.pose_stamped(*q, convert_ros.seconds_to_stamp(3.0)))
+    assert probe.spin_until(lambda: len(seen.segments) >= 2, 30.0), planner.output()
+    cp = convert_ros.msg_to_segments(seen.segments[-1])
+    assert cp.shape == (2, 6, 2)
+    path = PHPath.from_control_points(cp)
+    assert np.allclose(path.start_pose()[:2], pose[:2], atol=1e-6)
+    assert math.remainder(path.start_pose()[2] - pose[2], 2 * math.pi) == pytest.approx(0,
+                                                                                      abs=1e-9)
+    x, y, h, _ = path.evaluate(path.breaks[1])
+    assert (float(x), float(y)) == pytest.approx(q[:2], abs=1e-9)
+    assert math.remainder(float(h) - q[2], 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+    assert np.allclose(path.end_pose()[:2], GOAL[:2], atol=1e-9)
+    assert path.max_abs_curvature() <= KAPPA_MAX
+    assert np.max(np.abs(path.heading_jumps())) < 1e-9
+    assert probe.spin_until(lambda: len(seen.paths) >= 2, 30.0)
+    assert convert_ros.stamp_to_seconds(seen.paths[-1].header.stamp) == pytest.approx(3.0)
+
+
+def test_bad_goals_keep_the_old_path_and_report_the_error(planner, probe):
+    seen = Listener(probe)
+    assert probe.spin_until(lambda: seen.segments and seen.status, 30.0), planner.output()
+    n = probe.node
+    goal_pub = n.create_publisher(PoseStamped, topics.GOAL_POSE, LATCHED_QOS)
+    assert probe.spin_until(lambda: n.count_subscribers(topics.GOAL_POSE) > 0, 30.0)
+    before = len(seen.status)
+    bad = convert_ros.pose_stamped(float('nan'), 10.0, 0.0, n.get_clock().now().to_msg())
+    goal_pub.publish(bad)
+    assert probe.spin_until(lambda: len(seen.status) > before, 30.0), planner.output()
+    level, message, _ = seen.last_status()
+    assert level == 2 and 'not finite' in message
+    # infeasible for kappa_max: a U-turn 10 m to the side of the start
+    before = len(seen.status)
+    goal_pub.publish(convert_ros.pose_stamped(10.0, 0.0, START[2] + math.pi,
+                                              n.get_clock().now().to_msg()))
+    assert probe.spin_until(lambda: len(seen.status) > before, 30.0), planner.output()
+    level, message, values = seen.last_status()
+    assert level == 2 and 'infeasible' in message and 'best is' in message
+    # nothing new was published on the path topics, and the status still describes the path
+    probe.spin_for(0.5)
+    assert len(seen.segments) == 1 and len(seen.paths) == 1
+    assert int(values['plans']) == 1
+
+
+def test_bad_parameter_refuses_to_start(start_node):
+    child = start_node('ph_planner_node', '--ros-args', '-p', 'kappa_max:=-1.0')
+    deadline = time.monotonic() + 30.0
+    while child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert child.poll() == 2
+    assert 'kappa_max' in child.output()

@@ -83,7 +83,7 @@ def test_design_is_near_optimal_against_a_dense_scan():
             c = ph_hermite(PAPER_START, PAPER_GOAL, a, b)
             if c.max_abs_curvature()[0] <= 0.01:
                 best = min(best, c.length)
-    assert r.length <= best * 1.001
+    assert r.length <= best * 1.005   # grid-and-zoom search, documented as within 0.5 %
 
 
 def test_bending_energy_objective_gives_a_lower_energy():

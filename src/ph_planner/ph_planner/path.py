@@ -167,7 +167,7 @@ class PathPlan:
 
 
 def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start=None,
-              grid=24, eps_ratio=DEFAULT_EPS_RATIO):
+              grid=16, eps_ratio=DEFAULT_EPS_RATIO):
     """
     Plan a curvature-bounded PH path through ``poses``, shape (n + 1, 3).
 

@@ -145,28 +145,25 @@ def _total_turning(w0, w1, w2):
     """
     Return the total tangent turning angle [rad] of the curve, exactly.
 
-    The tangent angle is 2 arg w(t). Between the roots of Re w and Im w, w(t) stays in one open
-    quadrant, so unwrapping arg w over those points and the ends is exact.
+    The tangent angle is 2 arg w(t). Between consecutive real roots of Im w(t) (a quadratic),
+    w(t) stays in one closed half-plane, where arg is single-valued; so the change of arg w
+    over [0, 1] is the sum of the end-to-end arg differences on those sub-intervals, each taken
+    in its half-plane's branch ([0, pi] above the real axis, [-pi, 0] below).
 
     """
     a0, a1, a2 = w0, 2.0 * (w1 - w0), w0 - 2.0 * w1 + w2   # w(t) = a0 + a1 t + a2 t^2
-    ts = [0.0, 1.0]
-    ts += _quadratic_roots_01(a2.real, a1.real, a0.real)
-    ts += _quadratic_roots_01(a2.imag, a1.imag, a0.imag)
-    ts.sort()
-    # Also the midpoints, so that an interval between two roots has an interior sample.
-    pts = []
-    for i, t in enumerate(ts):
-        pts.append(t)
-        if i + 1 < len(ts):
-            pts.append(0.5 * (t + ts[i + 1]))
+    ts = [0.0, *_quadratic_roots_01(a2.imag, a1.imag, a0.imag), 1.0]
     total = 0.0
-    prev = _phase(a0 + a1 * pts[0] + a2 * pts[0] ** 2)
-    for t in pts[1:]:
-        cur = _phase(a0 + a1 * t + a2 * t * t)
-        step = (cur - prev + math.pi) % (2.0 * math.pi) - math.pi
-        total += step
-        prev = cur
+    za = a0
+    for i in range(len(ts) - 1):
+        ta, tb = ts[i], ts[i + 1]
+        tm = 0.5 * (ta + tb)
+        side = (a0 + a1 * tm + a2 * tm * tm).imag
+        zb = a0 + a1 * tb + a2 * tb * tb
+        if side != 0.0:
+            pa, pb = abs(_phase(za)), abs(_phase(zb))
+            total += (pb - pa) if side > 0.0 else (pa - pb)
+        za = zb
     return 2.0 * total
 
 
@@ -461,7 +458,10 @@ def ph_hermite(start, goal, eps_start, eps_goal, select='rotation_index'):
 
 
 def _hermite_data(start, goal, eps_start, eps_goal):
-    vals = [float(v) for v in (*np.ravel(start), *np.ravel(goal), eps_start, eps_goal)]
+    try:
+        vals = [float(v) for v in (*start, *goal, eps_start, eps_goal)]
+    except TypeError:   # numpy arrays of another shape, scalars...
+        vals = [float(v) for v in (*np.ravel(start), *np.ravel(goal), eps_start, eps_goal)]
     if len(vals) != 8:
         raise ValueError('start and goal must be (x, y, heading) triples, got '
                          f'{np.shape(start)} and {np.shape(goal)}')
@@ -631,20 +631,22 @@ def _batch_roots_01(power):
 
 
 def batch_total_turning(w0, w1, w2):
-    """Exact total turning [rad] for arrays of (w0, w1, w2) (quadrant-boundary unwrapping)."""
+    """Exact total turning [rad] for arrays of (w0, w1, w2) (half-plane branches, see scalar)."""
     w0, w1, w2 = (np.asarray(w, dtype=complex) for w in (w0, w1, w2))
     a0, a1, a2 = w0, 2.0 * (w1 - w0), w0 - 2.0 * w1 + w2
-    cols = [np.zeros_like(w0.real), np.ones_like(w0.real)]
-    for part in (np.real, np.imag):
-        cols += _batch_quadratic_roots_01(part(a2), part(a1), part(a0))
-    ts = np.sort(np.stack(cols, axis=1), axis=1)          # NaNs sort last
-    ts = np.where(np.isnan(ts), 1.0, ts)
-    mids = 0.5 * (ts[:, :-1] + ts[:, 1:])
-    pts = np.sort(np.concatenate([ts, mids], axis=1), axis=1)
-    ang = np.angle(a0[:, None] + a1[:, None] * pts + a2[:, None] * pts ** 2)
-    steps = np.diff(ang, axis=1)
-    steps = (steps + np.pi) % (2.0 * np.pi) - np.pi
-    return 2.0 * np.sum(steps, axis=1)
+    r1, r2 = _batch_quadratic_roots_01(a2.imag, a1.imag, a0.imag)
+    inner = np.sort(np.stack([r1, r2], axis=1), axis=1)     # NaNs sort last
+    ones = np.ones_like(w0.real)
+    ts = np.concatenate([np.zeros_like(ones)[:, None], np.where(np.isnan(inner), 1.0, inner),
+                         ones[:, None]], axis=1)             # (m, 4), non-decreasing
+    tm = 0.5 * (ts[:, :-1] + ts[:, 1:])
+
+    def w(t):
+        return a0[:, None] + a1[:, None] * t + a2[:, None] * t * t
+
+    side = np.sign(w(tm).imag)
+    ph = np.abs(np.angle(w(ts)))
+    return 2.0 * np.sum(side * np.diff(ph, axis=1), axis=1)
 
 
 def _batch_quadratic_roots_01(a, b, c):
@@ -709,14 +711,27 @@ def ph_hermite_batch(start, goal, eps_start, eps_goal):
     p5 = goal[:, 0] + 1j * goal[:, 1]
     d0 = es * np.exp(1j * start[:, 2])
     d1 = eg * np.exp(1j * goal[:, 2])
+    return PHBatch(p0, *_select_batch(p0, d0, p5, d1))
+
+
+def _select_batch(p0, d0, p5, d1):
+    """Return (w0, w1, w2) of the selected interpolant for each complex Hermite problem."""
+    m = p0.size
     cands = batch_candidates(p0, d0, p5, d1)
-    ri = np.stack([np.abs(batch_total_turning(*c)) for c in cands], axis=0)   # (4, m)
-    energy = np.stack([batch_bending_energy(*c) for c in cands], axis=0)
-    # smallest rotation index; among ties (same turning), the least bending energy
+    # the four candidates of every problem in one (4 m,) array, so each step is one call
+    w_all = [np.concatenate([c[k] for c in cands]) for k in range(3)]
+    ri = np.abs(batch_total_turning(*w_all)).reshape(4, m)
+    # smallest rotation index; among ties (same turning), the least bending energy, which is
+    # evaluated only for the problems that have a tie
     tied = ri <= np.min(ri, axis=0) + 1e-9 * 2.0 * np.pi
-    pick = np.argmin(np.where(tied, energy, np.inf), axis=0)
-    w = [np.choose(pick, [c[k] for c in cands]) for k in range(3)]
-    return PHBatch(p0, *w)
+    pick = np.argmax(tied, axis=0)
+    ties = np.flatnonzero(np.sum(tied, axis=0) > 1)
+    if ties.size:
+        idx = (np.arange(4)[:, None] * m + ties[None, :]).ravel()
+        energy = batch_bending_energy(*(w[idx] for w in w_all)).reshape(4, ties.size)
+        pick[ties] = np.argmin(np.where(tied[:, ties], energy, np.inf), axis=0)
+    flat = pick * m + np.arange(m)
+    return tuple(w[flat] for w in w_all)
 
 
 def batch_bending_energy(w0, w1, w2):

@@ -178,6 +178,10 @@ def test_total_turning_matches_the_integral_of_curvature(start, goal, es, eg):
     val, _ = quad(lambda t: float(c.curvature(t) * c.sigma(t)), 0, 1, limit=400,
                   epsabs=1e-11)
     assert c.total_turning == pytest.approx(val, abs=1e-7)
+    absolute, _ = quad(lambda t: float(abs(c.curvature(t)) * c.sigma(t)), 0, 1, limit=400,
+                       epsabs=1e-11)
+    assert c.absolute_turning == pytest.approx(absolute, abs=1e-6)
+    assert c.rotation_index == pytest.approx(absolute / (2 * math.pi), abs=1e-6)
 
 
 def test_batch_agrees_with_the_scalar_implementation():
@@ -193,6 +197,7 @@ def test_batch_agrees_with_the_scalar_implementation():
         c = ph_hermite(start[i], goal[i], es[i], eg[i])
         b = batch[i]
         assert b.rotation_index == pytest.approx(c.rotation_index, abs=1e-9)
+        assert batch.rotation_indices[i] == pytest.approx(c.rotation_index, abs=1e-9)
         assert batch.lengths[i] == pytest.approx(c.length, rel=RTOL_ALGEBRA)
         assert kb[i] == pytest.approx(c.max_abs_curvature()[0], rel=1e-9)
         assert np.allclose(batch.control_points[i], c.control_points, atol=1e-9 * 1000)

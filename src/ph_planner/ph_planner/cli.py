@@ -112,7 +112,6 @@ def plan_from_args(args):
     else:
         plan = plan_path(poses, kmax, objective=objective)
         path, eps = plan.path, plan.eps
-    turning = sum(c.total_turning for c in path.segments)
     report = {
         'start': list(start), 'goal': list(goal), 'via': [list(v) for v in via],
         'kmax': kmax,
@@ -120,7 +119,7 @@ def plan_from_args(args):
         'max_curvature': path.max_abs_curvature(),
         'eps_start': float(eps[0, 0]),
         'eps_goal': float(eps[-1, 1]),
-        'rotation_index': abs(turning) / (2 * math.pi),
+        'rotation_index': sum(c.rotation_index for c in path.segments),
         'eps': eps.tolist(),
         'segment_lengths': path.segment_lengths.tolist(),
         'curvature_jumps': path.curvature_jumps().tolist(),

@@ -141,30 +141,40 @@ def _phase(z):
     return math.atan2(z.imag, z.real)
 
 
-def _total_turning(w0, w1, w2):
+def _turning(w0, w1, w2):
     """
-    Return the total tangent turning angle [rad] of the curve, exactly.
+    Return (signed total turning, absolute turning) of the tangent [rad], exactly.
 
-    The tangent angle is 2 arg w(t). Between consecutive real roots of Im w(t) (a quadratic),
-    w(t) stays in one closed half-plane, where arg is single-valued; so the change of arg w
-    over [0, 1] is the sum of the end-to-end arg differences on those sub-intervals, each taken
-    in its half-plane's branch ([0, pi] above the real axis, [-pi, 0] below).
+    The tangent angle is 2 arg w(t) and the curvature has the sign of
+    N(t) = 2 Im(conj(w) w'), a quadratic. Split [0, 1] at the real roots of Im w(t) and of
+    N(t): on each piece w(t) stays in one closed half-plane, where arg is single-valued ([0, pi]
+    above the real axis, [-pi, 0] below), and the tangent turns one way only. The turning of a
+    piece is then twice its end-to-end arg difference in that branch; the signed total is the
+    sum over pieces (the integral of kappa ds) and the absolute one the sum of magnitudes (the
+    integral of |kappa| ds).
 
     """
     a0, a1, a2 = w0, 2.0 * (w1 - w0), w0 - 2.0 * w1 + w2   # w(t) = a0 + a1 t + a2 t^2
-    ts = [0.0, *_quadratic_roots_01(a2.imag, a1.imag, a0.imag), 1.0]
-    total = 0.0
+    # N(t) = n0 + n1 t + n2 t^2 (its cubic term vanishes)
+    n0 = 2.0 * (a0.conjugate() * a1).imag
+    n1 = 4.0 * (a0.conjugate() * a2).imag
+    n2 = 2.0 * (a1.conjugate() * a2).imag
+    ts = sorted([0.0, *_quadratic_roots_01(a2.imag, a1.imag, a0.imag),
+                 *_quadratic_roots_01(n2, n1, n0), 1.0])
+    total = absolute = 0.0
     za = a0
     for i in range(len(ts) - 1):
-        ta, tb = ts[i], ts[i + 1]
-        tm = 0.5 * (ta + tb)
+        tb = ts[i + 1]
+        tm = 0.5 * (ts[i] + tb)
         side = (a0 + a1 * tm + a2 * tm * tm).imag
         zb = a0 + a1 * tb + a2 * tb * tb
         if side != 0.0:
             pa, pb = abs(_phase(za)), abs(_phase(zb))
-            total += (pb - pa) if side > 0.0 else (pa - pb)
+            d = (pb - pa) if side > 0.0 else (pa - pb)
+            total += d
+            absolute += abs(d)
         za = zb
-    return 2.0 * total
+    return 2.0 * total, 2.0 * absolute
 
 
 @dataclass(frozen=True)
@@ -343,12 +353,24 @@ class PHQuintic:
     @property
     def total_turning(self):
         """Total signed turning of the tangent [rad]: the integral of kappa ds."""
-        return _total_turning(self.w0, self.w1, self.w2)
+        return _turning(self.w0, self.w1, self.w2)[0]
+
+    @property
+    def absolute_turning(self):
+        """Total absolute turning of the tangent [rad]: the integral of |kappa| ds."""
+        return _turning(self.w0, self.w1, self.w2)[1]
 
     @property
     def rotation_index(self):
-        """|total turning| / 2 pi (Farouki & Neff 1995), the interpolant selection measure."""
-        return abs(self.total_turning) / (2.0 * math.pi)
+        """
+        Absolute rotation index: the integral of |kappa| ds over 2 pi.
+
+        This is the "absolute rotation number" by which Farouki & Neff (1995) identify the
+        good interpolant: it counts every loop and every inflection, so the four interpolants
+        rarely tie (ties go to the least bending energy).
+
+        """
+        return _turning(self.w0, self.w1, self.w2)[1] / (2.0 * math.pi)
 
     @property
     def bending_energy(self):
@@ -567,6 +589,11 @@ class PHBatch:
         """Total tangent turning [rad] of every segment, shape (m,), exact (see scalar form)."""
         return batch_total_turning(self.w0, self.w1, self.w2)
 
+    @property
+    def rotation_indices(self):
+        """Absolute rotation index of every segment, shape (m,)."""
+        return batch_turning(self.w0, self.w1, self.w2)[1] / (2.0 * np.pi)
+
 
 def _batch_curvature_polys(w0, w1, w2):
     a0, a1, a2 = w0, 2.0 * (w1 - w0), w0 - 2.0 * w1 + w2
@@ -630,23 +657,31 @@ def _batch_roots_01(power):
     return out
 
 
-def batch_total_turning(w0, w1, w2):
-    """Exact total turning [rad] for arrays of (w0, w1, w2) (half-plane branches, see scalar)."""
+def batch_turning(w0, w1, w2):
+    """(signed, absolute) total turning [rad] for arrays of (w0, w1, w2); see :func:`_turning`."""
     w0, w1, w2 = (np.asarray(w, dtype=complex) for w in (w0, w1, w2))
     a0, a1, a2 = w0, 2.0 * (w1 - w0), w0 - 2.0 * w1 + w2
-    r1, r2 = _batch_quadratic_roots_01(a2.imag, a1.imag, a0.imag)
-    inner = np.sort(np.stack([r1, r2], axis=1), axis=1)     # NaNs sort last
+    n0 = 2.0 * (np.conj(a0) * a1).imag
+    n1 = 4.0 * (np.conj(a0) * a2).imag
+    n2 = 2.0 * (np.conj(a1) * a2).imag
+    roots = [*_batch_quadratic_roots_01(a2.imag, a1.imag, a0.imag),
+             *_batch_quadratic_roots_01(n2, n1, n0)]
+    inner = np.sort(np.stack(roots, axis=1), axis=1)        # NaNs sort last
     ones = np.ones_like(w0.real)
     ts = np.concatenate([np.zeros_like(ones)[:, None], np.where(np.isnan(inner), 1.0, inner),
-                         ones[:, None]], axis=1)             # (m, 4), non-decreasing
+                         ones[:, None]], axis=1)             # (m, 6), non-decreasing
     tm = 0.5 * (ts[:, :-1] + ts[:, 1:])
 
     def w(t):
         return a0[:, None] + a1[:, None] * t + a2[:, None] * t * t
 
-    side = np.sign(w(tm).imag)
-    ph = np.abs(np.angle(w(ts)))
-    return 2.0 * np.sum(side * np.diff(ph, axis=1), axis=1)
+    d = np.sign(w(tm).imag) * np.diff(np.abs(np.angle(w(ts))), axis=1)
+    return 2.0 * np.sum(d, axis=1), 2.0 * np.sum(np.abs(d), axis=1)
+
+
+def batch_total_turning(w0, w1, w2):
+    """Signed total turning [rad] (the integral of kappa ds) for arrays of (w0, w1, w2)."""
+    return batch_turning(w0, w1, w2)[0]
 
 
 def _batch_quadratic_roots_01(a, b, c):
@@ -720,7 +755,7 @@ def _select_batch(p0, d0, p5, d1):
     cands = batch_candidates(p0, d0, p5, d1)
     # the four candidates of every problem in one (4 m,) array, so each step is one call
     w_all = [np.concatenate([c[k] for c in cands]) for k in range(3)]
-    ri = np.abs(batch_total_turning(*w_all)).reshape(4, m)
+    ri = batch_turning(*w_all)[1].reshape(4, m)
     # smallest rotation index; among ties (same turning), the least bending energy, which is
     # evaluated only for the problems that have a tie
     tied = ri <= np.min(ri, axis=0) + 1e-9 * 2.0 * np.pi

@@ -34,9 +34,16 @@ heading = st.floats(-math.pi, math.pi)
 def test_returned_curves_never_break_the_bound(start, goal, kappa_max):
     assume(math.hypot(goal[0] - start[0], goal[1] - start[1]) > 5.0)
     try:
-        r = design_segment(start, goal, kappa_max, grid=12, zoom_levels=2)
+        r = design_segment(start, goal, kappa_max)
     except InfeasibleCurvatureError as err:
         assert err.best_curvature > kappa_max
+        # raised where it should be: an independent scan of the same box finds nothing either
+        chord = math.hypot(goal[0] - start[0], goal[1] - start[1])
+        scan = np.geomspace(0.1 * chord, 3.0 * chord, 9)
+        best = min(ph_hermite(start, goal, a, b).max_abs_curvature()[0]
+                   for a in scan for b in scan)
+        assert best > kappa_max
+        assert err.best_curvature <= best * (1 + 1e-9)
         return
     assert r.curve.max_abs_curvature()[0] <= kappa_max
     assert r.max_curvature == pytest.approx(r.curve.max_abs_curvature()[0], rel=1e-12)

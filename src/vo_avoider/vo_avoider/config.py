@@ -1,0 +1,177 @@
+"""
+Parameter schema of the VO avoider, and the completed section 5 scenario of the paper.
+
+Every field has a default, a range (numbers) or a set of choices (strings), and a description
+with its unit. The node declares its ROS parameters from this schema (HOUSE_STYLE section 3);
+config/vo_avoider.yaml holds the same names.
+"""
+
+from dataclasses import dataclass, field, fields, replace
+import math
+
+#: Turn-side rules of section 2.3 (ERRATA "Two turn-side rules").
+TURN_SIDE_RULES = ('less_angle', 'opposite_obstacle_velocity')
+#: Heading given to the UAV at the interrupt point Q.
+Q_HEADINGS = ('turned', 'chord')
+
+
+def _param(default, lo, hi, doc, read_only=False):
+    return field(default=default,
+                 metadata={'range': (lo, hi), 'doc': doc, 'read_only': read_only})
+
+
+def _choice(default, choices, doc, read_only=False):
+    return field(default=default,
+                 metadata={'choices': tuple(choices), 'doc': doc, 'read_only': read_only})
+
+
+def _flag(default, doc, read_only=False):
+    return field(default=default, metadata={'doc': doc, 'read_only': read_only})
+
+
+@dataclass(frozen=True)
+class AvoiderConfig:
+    """Detection, decision, verification and hysteresis settings of the avoider (SI units)."""
+
+    detection_range: float = _param(100.0, 1.0, 1.0e5, 'sensor detection range r [m]')
+    safety_radius: float = _param(7.0, 0.0, 1.0e4,
+                                  'UAV safety radius R_s; R_i = R_obstacle + R_s [m]')
+    q_margin: float = _param(0.0, -1.0e4, 1.0e4,
+                             'R of the interrupt point Q is max(R_i + q_margin, 0) [m]')
+    kappa_max: float = _param(0.01, 1e-5, 10.0, 'curvature bound of replanned paths [1/m]')
+    speed: float = _param(50.0, 0.1, 500.0,
+                          'UAV speed used when odometry reports less than min_speed [m/s]')
+    min_speed: float = _param(1.0, 0.0, 500.0,
+                              'odometry speed below this is replaced by speed [m/s]')
+    turn_side_rule: str = _choice('opposite_obstacle_velocity', TURN_SIDE_RULES,
+                                  'turn side: smaller angle, or away from the obstacle velocity')
+    q_heading: str = _choice('turned', Q_HEADINGS,
+                             'heading at Q: UAV heading rotated by alpha, or the chord P_d->Q')
+    max_turn: float = _param(math.pi, 0.01, math.pi,
+                             'largest usable turn per side; beyond it the side is inf [rad]')
+    verify: bool = _flag(True, 'space-time verification of the replanned path')
+    use_start_curvature: bool = _flag(True, 'replan G2 from the curvature being flown')
+    margin_step: float = _param(20.0, 0.0, 1.0e4,
+                                'verification: step of the extra margin added to R [m]')
+    later_step: float = _param(0.25, 0.0, 10.0,
+                               'verification: step of the later guidance time, fraction of t')
+    publish_unverified: bool = _flag(
+        True, 'when no candidate clears, publish the least-violating one (flagged)')
+    maneuver_speed: float = _param(2.0, 0.0, 1.0e3,
+                                   'hysteresis: obstacle velocity change that reissues [m/s]')
+    maneuver_distance: float = _param(10.0, 0.0, 1.0e5,
+                                      'hysteresis: drift from predicted position that '
+                                      'reissues [m]')
+    status_period: float = _param(0.5, 0.0, 60.0,
+                                  'minimum period of the status message [s] (0: every odom)')
+    warn_period: float = _param(2.0, 0.0, 60.0, 'throttle of bad-detection warnings [s]')
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if 'range' in f.metadata:
+                lo, hi = f.metadata['range']
+                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                    raise ValueError(f'{f.name}={value!r} must be a number in [{lo}, {hi}]')
+                if not (math.isfinite(value) and lo <= value <= hi):
+                    raise ValueError(f'{f.name}={value!r} is outside [{lo}, {hi}]')
+            elif 'choices' in f.metadata:
+                if value not in f.metadata['choices']:
+                    raise ValueError(f'{f.name}={value!r} is not one of {f.metadata["choices"]}')
+            elif not isinstance(value, bool):
+                raise ValueError(f'{f.name}={value!r} must be a bool')
+
+    def updated(self, changes):
+        """Return a validated copy; names this schema does not own are ignored."""
+        own = {f.name: f for f in fields(self)}
+        out = {}
+        for k, v in changes.items():
+            if k not in own:
+                continue
+            numeric = 'range' in own[k].metadata and isinstance(v, (int, float)) \
+                and not isinstance(v, bool)
+            out[k] = float(v) if numeric else v
+        return replace(self, **out)
+
+
+@dataclass(frozen=True)
+class PaperScenario:
+    """
+    The section 5 scenario, completed (ERRATA "Section 2.3": start of the obstacle, R, R_s).
+
+    Attributes
+    ----------
+    start, goal : tuple of float
+        (x [m], y [m], heading [rad]) of the UAV's start and goal.
+    speed : float
+        UAV speed [m/s].
+    obstacle_start : tuple of float
+        Obstacle centre at t = 0, when the UAV leaves ``start`` [m] (our choice).
+    obstacle_velocity : tuple of float
+        40 m/s at 6.6 deg [m/s].
+    obstacle_radius : float
+        R_obstacle [m].
+    config : AvoiderConfig
+        detection_range = 100, kappa_max, safety_radius R_s, q_margin (R = R_i + q_margin).
+    paper_q : tuple of float
+        The paper's interrupt point (215, 200) [m].
+    paper_alpha : float
+        The paper's anticlockwise turn angle, 76.4 deg [rad].
+
+    """
+
+    start: tuple
+    goal: tuple
+    speed: float
+    obstacle_start: tuple
+    obstacle_velocity: tuple
+    obstacle_radius: float
+    config: AvoiderConfig
+    paper_q: tuple = (215.0, 200.0)
+    paper_alpha: float = math.radians(76.4)
+
+    @property
+    def combined_radius(self):
+        """R_i = R_obstacle + R_s [m]."""
+        return self.obstacle_radius + self.config.safety_radius
+
+
+#: Obstacle start and R_s chosen by the least-squares fit of tests/vo_avoider/paper_fit.py
+#: (run it to reproduce): detection at range 100 on the nominal PH path (kappa_max = 0.01),
+#: residuals |Q - (215, 200)| and alpha - 76.4 deg.
+PAPER_OBSTACLE_START = (-34.04718804068462, 176.4220053250413)
+PAPER_SAFETY_RADIUS = 0.0
+PAPER_Q_MARGIN = 0.0
+
+
+def paper_scenario(turn_side_rule='opposite_obstacle_velocity'):
+    """
+    Return the completed section 5 scenario (one set of numbers for tests and mission files).
+
+    Parameters
+    ----------
+    turn_side_rule : str
+        One of :data:`TURN_SIDE_RULES`.
+
+    Returns
+    -------
+    PaperScenario
+
+    Notes
+    -----
+    Given by the paper: start (0, 0, pi/9), goal (200, 500, 17 pi/18), speed 50 m/s, detection
+    range 100 m, obstacle radius 20 m, obstacle speed 40 m/s at theta_o = 6.6 deg. Our choices
+    (ERRATA "Section 2.3"): kappa_max = 0.01 1/m, the obstacle start, R_s and R, fitted so that
+    the printed method reproduces Q = (215, 200) and alpha = 76.4 deg anticlockwise as closely as
+    it can (see docs/vo_avoider.md for the residuals).
+
+    """
+    theta_o = math.radians(6.6)
+    config = AvoiderConfig(detection_range=100.0, kappa_max=0.01, speed=50.0,
+                           safety_radius=PAPER_SAFETY_RADIUS, q_margin=PAPER_Q_MARGIN,
+                           turn_side_rule=turn_side_rule)
+    return PaperScenario(start=(0.0, 0.0, math.pi / 9.0),
+                         goal=(200.0, 500.0, 17.0 * math.pi / 18.0), speed=50.0,
+                         obstacle_start=PAPER_OBSTACLE_START,
+                         obstacle_velocity=(40.0 * math.cos(theta_o), 40.0 * math.sin(theta_o)),
+                         obstacle_radius=20.0, config=config)

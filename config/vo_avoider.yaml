@@ -2,7 +2,7 @@
 vo_avoider:
   ros__parameters:
     detection_range: 100.0          # sensor range r [m]
-    safety_radius: 0.0              # R_s [m]; R_i = R_obstacle + R_s (section 5 fit: 0)
+    safety_radius: 5.0              # R_s [m]; R_i = R_obstacle + R_s; as in uav_sim, ph_planner
     q_margin: 0.0                   # R of Q = R_i + q_margin [m]
     kappa_max: 0.01                 # curvature bound of replanned paths [1/m]
     speed: 50.0                     # fallback speed [m/s]
@@ -12,6 +12,7 @@ vo_avoider:
     max_turn: 3.141592653589793     # largest usable turn per side [rad]
     verify: true
     use_start_curvature: true
+    clearance_margin: 5.0           # a verified path must clear R_i by this [m]
     margin_step: 20.0               # verification margin step [m]
     later_step: 0.25                # verification later-Q step (fraction of t)
     publish_unverified: true

@@ -201,6 +201,9 @@ def _colliding_obstacle(v, th, vel, radius, horizon, frac):
 @given(st.floats(10.0, 70.0), angle, speed_o, angle, st.floats(5.0, 60.0),
        st.floats(0.5, 30.0), st.floats(-0.95, 0.95), angle)
 def test_mirrored_and_rotated_scenes(v, th, so, tho, radius, horizon, frac, rot):
+    # Equal speeds put the cone's apex (zero relative velocity) on the circle of reachable
+    # relative velocities: the turn to the apex is then decided by rounding, on either side.
+    assume(abs(v - so) > 1e-6 * v)
     vel = so * np.array([math.cos(tho), math.sin(tho)])
     pos = _colliding_obstacle(v, th, vel, radius, horizon, frac)
     rep, psi, phi = _scene((0, 0), th, v, pos, vel, radius)

@@ -51,6 +51,9 @@ class AvoiderConfig:
                              'largest usable turn per side; beyond it the side is inf [rad]')
     verify: bool = _flag(True, 'space-time verification of the replanned path')
     use_start_curvature: bool = _flag(True, 'replan G2 from the curvature being flown')
+    clearance_margin: float = _param(
+        5.0, 0.0, 1.0e4, 'verification: a candidate clears when its predicted separation '
+        'exceeds R_i by this, to leave room for tracking error [m]')
     margin_step: float = _param(20.0, 0.0, 1.0e4,
                                 'verification: step of the extra margin added to R [m]')
     later_step: float = _param(0.25, 0.0, 10.0,
@@ -136,11 +139,14 @@ class PaperScenario:
         return self.obstacle_radius + self.config.safety_radius
 
 
-#: Obstacle start and R_s chosen by the least-squares fit of tests/vo_avoider/paper_fit.py
-#: (run it to reproduce): detection at range 100 on the nominal PH path (kappa_max = 0.01),
-#: residuals |Q - (215, 200)| and alpha - 76.4 deg.
-PAPER_OBSTACLE_START = (-34.04718804068462, 176.4220053250413)
-PAPER_SAFETY_RADIUS = 0.0
+#: Obstacle start chosen by the least-squares fit of tests/vo_avoider/paper_fit.py (run it to
+#: reproduce): detection on the nominal PH path (kappa_max = 0.01), residuals |Q - (215, 200)|
+#: and alpha - 76.4 deg, with R_s = 5 m, the safety radius the simulator and the planner use
+#: (R = R_i = 25 m). With R_s = 0 the fit is closer (start (-34.05, 176.42): Q (208.0, 204.4),
+#: alpha 75.7 deg) but the UAV would have no safety circle; R_s = 5 gives Q (203.4, 207.2),
+#: alpha 74.5 deg.
+PAPER_OBSTACLE_START = (-38.94212506, 179.20346632)
+PAPER_SAFETY_RADIUS = 5.0
 PAPER_Q_MARGIN = 0.0
 
 

@@ -118,6 +118,11 @@ class Verification:
         return self.chosen is not None
 
 
+def _clears(candidate, config):
+    """Return whether a candidate is flyable and clears R_i by config.clearance_margin."""
+    return candidate.flyable and candidate.clearance >= config.clearance_margin
+
+
 def path_clearance(path, speed, t0, positions, velocities, radii, s0=0.0):
     """
     Return (clearance [m], index) of a path flown at ``speed`` from time ``t0`` at arc ``s0``.
@@ -204,7 +209,7 @@ def verify_decision(decision, start_pose, speed, t0, goal, positions, velocities
     printed = _candidate('printed', decision.side, 0.0, 1.0, decision.q, decision.q_heading,
                          *common, relax=True)
     candidates = [printed]
-    chosen = printed if printed.clears else None
+    chosen = printed if _clears(printed, config) else None
     k = decision.deciding
     angles = {1: decision.psi, -1: decision.phi}
     base_r = decision.radius_q
@@ -225,7 +230,7 @@ def verify_decision(decision, start_pose, speed, t0, goal, positions, velocities
                     label = f'side={side:+d} margin={margin:g} later={later:g}'
                     cand = _candidate(label, side, margin, later, q, hq, *common, relax=False)
                     candidates.append(cand)
-                    if cand.clears:
+                    if _clears(cand, config):
                         chosen = cand
                         break
                 if chosen is not None:

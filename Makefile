@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-PACKAGES := uav_common ph_planner vo_avoider backstep_tracker uav_sim uav_bringup
+PACKAGES := uav_common ph_planner vo_avoider backstep_tracker uav_sim uav_bringup uav_eval
 OUT ?= out/demo
 
 # Every ROS process started from here stays on loopback (DEVELOPERS.md, TOOLCHAIN.md).

@@ -15,7 +15,7 @@ from uav_common.ros_env import ros_environment
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ['uav_common', 'ph_planner', 'vo_avoider', 'backstep_tracker', 'uav_sim',
-            'uav_bringup']
+            'uav_bringup', 'uav_eval']
 BIN = Path(sys.executable).parent
 
 
@@ -46,7 +46,8 @@ def test_package_is_ament_python(pkg):
     assert (root / pkg / '__init__.py').is_file()
 
 
-@pytest.mark.parametrize('pkg', [p for p in PACKAGES if p not in ('uav_common', 'uav_bringup')])
+@pytest.mark.parametrize('pkg', [p for p in PACKAGES
+                                 if p not in ('uav_common', 'uav_bringup', 'uav_eval')])
 def test_each_node_has_a_console_script_in_the_venv(pkg):
     scripts = _console_scripts(pkg)
     assert f'{pkg}_node' in scripts

@@ -1,0 +1,1 @@
+"""Monte Carlo evaluation of the guidance stack: batch encounters, peers side by side."""

@@ -19,6 +19,9 @@ setup(
     extras_require={'test': ['pytest', 'hypothesis']},
     entry_points={
         'console_scripts': [
+            'uav-mission = uav_bringup.orchestrator:main',
+            'uav-bag = uav_bringup.bag:main',
+            'uav-topic = uav_bringup.topic:main',
 
         ],
     },

@@ -24,6 +24,10 @@ def _choice(default, choices, doc, read_only=False):
                  metadata={'choices': tuple(choices), 'doc': doc, 'read_only': read_only})
 
 
+def _text(default, doc, read_only=False):
+    return field(default=default, metadata={'doc': doc, 'read_only': read_only, 'text': True})
+
+
 def _flag(default, doc, read_only=False):
     return field(default=default, metadata={'doc': doc, 'read_only': read_only})
 
@@ -73,6 +77,10 @@ class TrackerConfig:
                                   '(lockstep); the timer then only runs the watchdog')
     plain_twist: bool = _flag(False, 'publish geometry_msgs/Twist instead of TwistStamped',
                               read_only=True)
+    step_topic: str = _text('tracker/step', "lockstep acknowledgement topic (std_msgs/Header: "
+                                            "stamp of each odometry answered; frame_id 'path' "
+                                            "with a new path's stamp); '' = none",
+                            read_only=True)
 
     def __post_init__(self):
         for f in fields(self):
@@ -86,6 +94,9 @@ class TrackerConfig:
             elif 'choices' in f.metadata:
                 if value not in f.metadata['choices']:
                     raise ValueError(f'{f.name}={value!r} is not one of {f.metadata["choices"]}')
+            elif f.metadata.get('text'):
+                if not isinstance(value, str):
+                    raise ValueError(f'{f.name}={value!r} must be a string')
             elif not isinstance(value, bool):
                 raise ValueError(f'{f.name}={value!r} must be a bool')
 

@@ -10,6 +10,16 @@ Topics (names from :mod:`uav_common.topics`):
   the speed, angular.z the yaw rate), ``tracker/errors`` (Float64MultiArray record
   t, x_e, y_e, psi_e, s, omega) and ``tracker/status`` (diagnostic_msgs/DiagnosticArray).
 
+Lockstep acknowledgement (``step_topic``, default ``tracker/step``; '' turns it off): a
+std_msgs/Header, reliable and transient-local (depth 10). After each command answering an
+odometry message it carries that odometry's stamp (frame_id ''); when the tracker has taken a
+new path it carries the path's header stamp with frame_id ``'path'``. A path stamped S (a
+replan answers an interrupt detected at S) is applied only once the odometry stamped S has
+been answered, so the command of step S is computed with the old path and every later one with
+the new path whatever the arrival order (lockstep determinism, docs/orchestrator.md). The exact
+segments (``planned_path/ph``) carry no stamp: the n-th of them is paired with the n-th
+``planned_path``, which the planner publishes first.
+
 Timing: with ``command_on_odom`` (default) one command is published for every odometry
 message, stamped with its stamp (lockstep simulators wait for it), and the timer at ``rate``
 only runs the watchdog; otherwise the timer publishes the commands. Watchdog: odometry older
@@ -25,7 +35,8 @@ from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
-from std_msgs.msg import Float64MultiArray
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float64MultiArray, Header
 
 from backstep_tracker.config import TrackerConfig
 from backstep_tracker.frenet import wrap_angle
@@ -36,6 +47,12 @@ from uav_common.node_main_ros import run_node
 from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS, STATUS_QOS
 
 ERROR_NAMES = ('t', 'x_e', 'y_e', 'psi_e', 's', 'omega')
+#: Step acknowledgements (lockstep handshake with uav_sim); transient-local so that the first
+#: path ack reaches a simulator that matches later.
+STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+PATH_FRAME = 'path'
 
 try:  # the exact PH path of the planner, when that package provides it
     from ph_planner.path import PHPath
@@ -60,6 +77,10 @@ def odometry_to_vehicle(msg, previous):
     return t, VehicleState(x, y, float(wrap_angle(yaw + beta)), speed, beta_dot), beta
 
 
+def _ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
 class TrackerNode(Node):
 
     def __init__(self):
@@ -76,6 +97,11 @@ class TrackerNode(Node):
         self._last = None           # last TrackerCommand
         self._warning = ''
         self._ticks = 0
+        self._path_stamps = []      # header stamps of the planned_path messages, in order
+        self._n_ph = 0              # planned_path/ph messages received
+        self._pending = None        # (path, kind, stamp) waiting for the odometry stamped so
+        self._odom_ns = None        # stamp of the last odometry answered [ns]
+        self._unacked = False       # a path was taken before its stamp was known
         cmd_type = Twist if self._config.plain_twist else TwistStamped
         self._cmd_pub = self.create_publisher(cmd_type, topics.CMD, COMMAND_QOS)
         self._err_pub = self.create_publisher(Float64MultiArray, topics.TRACKING_ERROR,
@@ -86,6 +112,8 @@ class TrackerNode(Node):
         self.create_subscription(Float64MultiArray, topics.PLANNED_PATH_PH, self._on_ph,
                                  LATCHED_QOS)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, STATE_QOS)
+        self._step_pub = (self.create_publisher(Header, self._config.step_topic, STEP_QOS)
+                          if self._config.step_topic else None)
         self.create_timer(1.0 / self._config.rate, self._on_timer)
 
     # --- parameters -----------------------------------------------------------------------
@@ -117,17 +145,46 @@ class TrackerNode(Node):
 
     # --- inputs ---------------------------------------------------------------------------
 
-    def _take_path(self, path, kind):
+    def _take_path(self, path, kind, stamp=None):
+        """Apply a path now or, once flying, after the odometry stamped ``stamp`` is answered."""
+        self._pending = (path, kind, stamp)
+        self._apply_pending()
+
+    def _apply_pending(self):
+        if self._pending is None:
+            return
+        path, kind, stamp = self._pending
+        flying = self._tracker.path is not None and self._odom_ns is not None
+        if flying and (stamp is None or self._odom_ns < _ns(stamp)):
+            return  # a replacement: wait for its stamp and for the step it answers
+        self._pending = None
         self._tracker.set_path(path, self._state)
         self.get_logger().info(f'new {kind} path, {path.length:.1f} m')
+        self._unacked = stamp is None
+        if stamp is not None:
+            self._ack_path(stamp)
+
+    def _ph_stamp(self):
+        """Stamp of the planned_path paired with the latest planned_path/ph, or None."""
+        n = self._n_ph
+        return self._path_stamps[n - 1] if 0 < n <= len(self._path_stamps) else None
 
     def _on_path(self, msg):
-        if self._have_ph:
-            return  # the exact segments of the same plan win
+        self._path_stamps.append(msg.header.stamp)
+        if self._have_ph or self.count_publishers(topics.PLANNED_PATH_PH) > 0:
+            # The exact segments of the same plan win; give them their stamp if they came first.
+            if self._n_ph == len(self._path_stamps):
+                if self._pending is not None and self._pending[2] is None:
+                    self._pending = (*self._pending[:2], msg.header.stamp)
+                    self._apply_pending()
+                elif self._unacked:
+                    self._unacked = False
+                    self._ack_path(msg.header.stamp)
+            return
         try:
             samples = convert_ros.path_to_array(msg)
             self._take_path(PolylinePath(samples, chord=self._config.polyline_chord),
-                            'polyline')
+                            'polyline', msg.header.stamp)
         except ValueError as err:
             self.get_logger().error(f'planned_path ignored: {err}', throttle_duration_sec=2.0)
 
@@ -139,7 +196,9 @@ class TrackerNode(Node):
                 self._take_path(PolylinePath(pts, chord=self._config.polyline_chord),
                                 'PH control-polygon (no ph_planner.path)')
                 return
-            self._take_path(ExactPath(PHPath.from_control_points(cp)), 'exact PH')
+            self._n_ph += 1
+            self._take_path(ExactPath(PHPath.from_control_points(cp)), 'exact PH',
+                            self._ph_stamp())
             self._have_ph = True
         except (ValueError, TypeError) as err:
             self.get_logger().error(f'planned_path/ph ignored: {err}', throttle_duration_sec=2.0)
@@ -155,6 +214,16 @@ class TrackerNode(Node):
         self._odom_rx = self._now()
         if self._config.command_on_odom:
             self._publish(self._compute(t), msg.header.stamp)
+            if self._step_pub is not None:
+                self._step_pub.publish(Header(stamp=msg.header.stamp))
+        self._odom_ns = _ns(msg.header.stamp)
+        pending = self._pending
+        if pending is not None:
+            self._apply_pending()
+
+    def _ack_path(self, stamp):
+        if self._step_pub is not None:
+            self._step_pub.publish(Header(stamp=stamp, frame_id=PATH_FRAME))
 
     # --- outputs --------------------------------------------------------------------------
 

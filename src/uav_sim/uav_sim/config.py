@@ -33,6 +33,12 @@ def _param(default, lo, hi, doc, read_only=False):
                  metadata={'range': (lo, hi), 'doc': doc, 'read_only': read_only})
 
 
+def _strings(default, doc, read_only=False):
+    """Declare a string-array parameter (a tuple of str in the schema)."""
+    return field(default_factory=lambda: tuple(default),
+                 metadata={'range': None, 'doc': doc, 'read_only': read_only, 'strings': True})
+
+
 def _other(default, doc, read_only=False):
     """Declare a parameter without a numeric range (bool, str or a double array)."""
     if isinstance(default, tuple):
@@ -94,6 +100,17 @@ class SimConfig:
     lockstep_timeout: float = _param(0.5, 1e-3, 60.0, 'lockstep: wall time to wait for the '
                                                       'command of a step before going on [s]')
     start_when_subscribed: bool = _other(True, 'hold the clock until uav/odom has a subscriber')
+    lockstep_wait_topics: tuple = _strings(
+        (), 'lockstep: std_msgs/Header acknowledgement topics; step k waits for one stamped '
+            't_k on each (and for the command), up to lockstep_timeout', read_only=True)
+    lockstep_path_topic: str = _other(
+        '', "lockstep: acknowledgement topic on which frame_id 'path' means 'holds the path "
+            "stamped so'; an 'interrupt' ack on step k then also waits for the path ack "
+            "stamped t_k, and the clock starts only after one path ack ('' = none)",
+        read_only=True)
+    start_topic: str = _other('', "hold the clock until a std_msgs/Empty arrives on this "
+                                  "topic (latched; the orchestrator's go) ('' = do not wait)",
+                              read_only=True)
     markers_period: float = _param(0.5, 0.0, 60.0, 'marker period, simulated time; 0 = every '
                                                    'step [s]')
     status_period: float = _param(0.2, 0.0, 60.0, 'mission status period while running, '
@@ -103,7 +120,11 @@ class SimConfig:
         for f in fields(self):
             value = getattr(self, f.name)
             rng = f.metadata['range']
-            if f.type is bool or f.type == 'bool':
+            if f.metadata.get('strings'):
+                if not all(isinstance(v, str) and v for v in value):
+                    raise ValueError(f'{ros_name(f.name)}={list(value)!r} must be non-empty '
+                                     'strings')
+            elif f.type is bool or f.type == 'bool':
                 if not isinstance(value, (bool, np.bool_)):
                     raise ValueError(f'{ros_name(f.name)}={value!r} must be a bool')
             elif f.type is str or f.type == 'str':
@@ -188,6 +209,8 @@ class SimConfig:
 
 
 def _coerce(f, value):
+    if f.metadata.get('strings'):
+        return tuple(() if value is None else value)
     if f.type is tuple or f.type == 'tuple':
         return tuple(float(v) for v in (() if value is None else value))
     if f.type is bool or f.type == 'bool':

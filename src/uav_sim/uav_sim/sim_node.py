@@ -13,9 +13,20 @@ Modes
   arrives (event driven, from the command callback), or after ``lockstep_timeout`` wall seconds
   with the last command held (a counted *fallback*). Commands with another stamp are counted as
   stale and ignored.
+- lockstep handshake across nodes (``lockstep_wait_topics``, ``lockstep_path_topic``): every
+  node that acts on the odometry publishes a std_msgs/Header acknowledgement stamped with the
+  odometry stamp it processed. Step k -> k+1 happens when the command stamped t_k *and* one ack
+  stamped t_k on every wait topic have arrived. An ack with frame_id ``'interrupt'`` (the
+  avoider issued an interrupt point on step k) makes the step also wait for an ack with frame_id
+  ``'path'`` stamped t_k on ``lockstep_path_topic`` (the tracker holds the replanned path, whose
+  stamp is the interrupt's), so that the command of step k+1 deterministically uses the new
+  path. The same ``lockstep_timeout`` bounds the whole wait (a counted fallback).
 
 Start: with ``start_when_subscribed`` the clock is held at 0 until ``uav/odom`` has a
-subscriber (and, in lockstep, ``uav/cmd`` a publisher). The run stops stepping when the mission
+subscriber (and, in lockstep, ``uav/cmd`` a publisher, every wait topic a publisher and, with
+``lockstep_path_topic``, one ``'path'`` ack has arrived: the tracker holds its first path). With
+``start_topic`` it is also held until a std_msgs/Empty arrives there (the orchestrator's go,
+once it sees every node in the graph). The run stops stepping when the mission
 ends (goal reached, collision, timeout) and keeps re-publishing the final status once a second.
 
 Command: ``uav/cmd`` angular.z is the yaw-rate command [rad/s]; linear.x is the speed command
@@ -42,8 +53,10 @@ from rcl_interfaces.msg import (
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Empty, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_common import topics
@@ -61,6 +74,15 @@ CLOCK_QOS = STATE_QOS
 #: Mission status is latched so a late subscriber (the orchestrator) gets the final outcome.
 MISSION_STATUS_QOS = LATCHED_QOS
 MAP_FRAME = 'map'
+#: Step acknowledgements: reliable volatile for the wait topics (compatible with any reliable
+#: publisher), transient-local for the path topic so that the first path ack, sent before the
+#: sim's reader matched, is not lost (the tracker publishes it transient-local).
+ACK_QOS = STATE_QOS
+PATH_ACK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+INTERRUPT_FRAME = 'interrupt'
+PATH_FRAME = 'path'
 BASE_FRAME = 'base_link'
 START_POLL_PERIOD = 0.05   # [s] wall, while waiting for subscribers
 FINAL_STATUS_PERIOD = 1.0  # [s] wall, after the mission ended
@@ -95,7 +117,14 @@ class SimNode(Node):
         self._truth = obstacle_states(self._tracks, 0.0)
         self._monitor = MissionMonitor(c.mission_spec(), 0.0, self._state[:2], self._truth)
         self._counts = {'lockstep_matched': 0, 'lockstep_fallbacks': 0, 'stale_commands': 0,
-                        'commands': 0}
+                        'commands': 0, 'acks': 0, 'stale_acks': 0, 'interrupt_steps': 0}
+        # lockstep handshake of the current step k (reset in _advance)
+        self._cmd_ok = False
+        self._acked = set()
+        self._interrupted = False
+        self._path_ok = False
+        self._have_path = not c.lockstep_path_topic
+        self._go = not c.start_topic
         self._started = False
         self._wall_start = None
         self._waiting_since = None
@@ -109,6 +138,16 @@ class SimNode(Node):
         self._status_pub = self.create_publisher(DiagnosticArray, topics.MISSION_STATUS,
                                                  MISSION_STATUS_QOS)
         self.create_subscription(TwistStamped, topics.CMD, self._on_cmd, COMMAND_QOS)
+        ack_topics = list(dict.fromkeys(c.lockstep_wait_topics))
+        if c.lockstep_path_topic and c.lockstep_path_topic not in ack_topics:
+            ack_topics.append(c.lockstep_path_topic)
+        if c.mode == 'lockstep':
+            for topic in ack_topics:
+                qos = PATH_ACK_QOS if topic == c.lockstep_path_topic else ACK_QOS
+                self.create_subscription(Header, topic,
+                                         lambda msg, topic=topic: self._on_ack(topic, msg), qos)
+        if c.start_topic:
+            self.create_subscription(Empty, c.start_topic, self._on_go, LATCHED_QOS)
         self._start_timer = self.create_timer(START_POLL_PERIOD, self._on_start_poll,
                                               clock=self._wall)
         self.get_logger().info(
@@ -132,7 +171,13 @@ class SimNode(Node):
             elif f.type is float:
                 descriptor.floating_point_range = [FloatingPointRange(from_value=rng[0],
                                                                       to_value=rng[1])]
-            if f.type is tuple:
+            if f.metadata.get('strings'):
+                descriptor.type = ParameterType.PARAMETER_STRING_ARRAY
+                value = self.declare_parameter(
+                    name, list(default) if default else Parameter.Type.STRING_ARRAY,
+                    descriptor).value
+                values[f.name] = tuple(str(v) for v in (value if value is not None else ()))
+            elif f.type is tuple:
                 descriptor.type = ParameterType.PARAMETER_DOUBLE_ARRAY
                 value = self.declare_parameter(
                     name, list(default) if default else Parameter.Type.DOUBLE_ARRAY,
@@ -162,10 +207,15 @@ class SimNode(Node):
             if self._started:
                 return
             c = self._config
+            if not c.start_when_subscribed and not self._go:
+                self._publish_clock()
+                return
             if c.start_when_subscribed:
                 ready = self.count_subscribers(topics.ODOM) > 0 and (
-                    c.mode != 'lockstep' or self.count_publishers(topics.CMD) > 0)
-                if not ready:
+                    c.mode != 'lockstep' or (
+                        self.count_publishers(topics.CMD) > 0 and self._have_path and all(
+                            self.count_publishers(t) > 0 for t in c.lockstep_wait_topics)))
+                if not (ready and self._go):
                     self._publish_clock()
                     return
             self.destroy_timer(self._start_timer)
@@ -220,13 +270,55 @@ class SimNode(Node):
                         _ns(msg.header.stamp) != self._stamp_ns():
                     self._counts['stale_commands'] += 1
                     return
+                if self._cmd_ok:
+                    return  # a duplicate answer to the same step
                 self._hold(omega, speed)
+                self._cmd_ok = True
                 self._counts['lockstep_matched'] += 1
-                self._advance()
+                self._advance_if_complete()
             else:
                 self._hold(omega, speed)
         except Exception as err:  # noqa: BLE001
             self.get_logger().error(f'command failed: {err!r}', throttle_duration_sec=1.0)
+
+    def _on_go(self, _msg):
+        if not self._go:
+            self._go = True
+            self.get_logger().info(f'start signal on {self._config.start_topic}')
+
+    def _on_ack(self, topic, msg):
+        try:
+            c = self._config
+            if msg.frame_id == PATH_FRAME and topic == c.lockstep_path_topic:
+                if not self._started:
+                    self._have_path = True
+                    return
+                if self._started and _ns(msg.stamp) == self._stamp_ns():
+                    self._path_ok = True
+                    self._advance_if_complete()
+                return
+            if not self._started or self._monitor.status.finished or \
+                    _ns(msg.stamp) != self._stamp_ns():
+                self._counts['stale_acks'] += 1
+                return
+            self._counts['acks'] += 1
+            if msg.frame_id == INTERRUPT_FRAME and not self._interrupted:
+                self._interrupted = True
+                self._counts['interrupt_steps'] += 1
+            self._acked.add(topic)
+            self._advance_if_complete()
+        except Exception as err:  # noqa: BLE001 - a callback must never raise
+            self.get_logger().error(f'ack failed: {err!r}', throttle_duration_sec=1.0)
+
+    def _complete(self):
+        c = self._config
+        if not self._cmd_ok or not self._acked.issuperset(c.lockstep_wait_topics):
+            return False
+        return self._path_ok or not (self._interrupted and c.lockstep_path_topic)
+
+    def _advance_if_complete(self):
+        if self._complete():
+            self._advance()
 
     def _hold(self, omega, speed):
         self._omega_cmd = omega
@@ -249,6 +341,8 @@ class SimNode(Node):
                                self._speed_cmd, wind, self._model)
         self._gust = gust_step(self._gust, c.dt, c.gust_std, c.gust_tau, self._gust_rng)
         self._k += 1
+        self._cmd_ok = self._interrupted = self._path_ok = False
+        self._acked.clear()
         self._truth = obstacle_states(self._tracks, self._time())
         self._monitor.update(self._time(), self._state[:2], self._truth)
         self._publish_step()

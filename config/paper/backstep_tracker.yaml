@@ -1,0 +1,10 @@
+# backstep_tracker in the paper's section 5 mission; defaults in
+# src/backstep_tracker/backstep_tracker/config.py.
+/**:
+  ros__parameters:
+    use_sim_time: true
+    law: 'backstepping_tuned'
+    speed: 50.0
+    omega_max: 0.5                # = uav_sim yaw_rate_limit
+    command_on_odom: true         # one command per odometry message, stamped like it
+    step_topic: 'tracker/step'    # lockstep acknowledgements (uav_sim lockstep_wait_topics)

@@ -1,0 +1,29 @@
+# uav_sim in the paper's section 5 mission (config/mission_paper.yaml). Only what differs from
+# the node's defaults (src/uav_sim/uav_sim/config.py) or matters to the scenario is listed.
+# The obstacle (start, velocity, radius) and R_s are NOT here: mission_paper.yaml sets
+# scenario.paper_scenario: true, so the orchestrator takes them from
+# vo_avoider.config.paper_scenario() (docs/vo_avoider.md: the start is fitted so that the
+# printed method reproduces Q = (215, 200), alpha = 76.4 deg), the one place they live.
+/**:
+  ros__parameters:
+    x0: 0.0
+    y0: 0.0
+    yaw0: 0.3490658503988659      # pi/9
+    speed: 50.0
+    yaw_rate_limit: 0.5
+    goal_x: 200.0
+    goal_y: 500.0
+    goal_tolerance: 10.0
+    timeout: 60.0
+    seed: 0
+    dt: 0.02
+    mode: lockstep
+    lockstep_timeout: 0.5
+    # Lockstep handshake (docs/orchestrator.md): the tracker acknowledges every step and every
+    # new path on tracker/step. When the avoider publishes vo_avoider/step, add it here.
+    lockstep_wait_topics: ['tracker/step']
+    lockstep_path_topic: 'tracker/step'
+    start_topic: 'uav_sim/start'  # the orchestrator's go, once every node is in the graph
+    start_when_subscribed: true
+    markers_period: 0.5
+    status_period: 0.2

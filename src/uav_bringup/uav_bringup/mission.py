@@ -1,0 +1,628 @@
+"""
+Mission files of ``uav-mission``: schema, validation and the command lines they give.
+
+Pure (stdlib, PyYAML and the packages' pure parameter schemas): everything a mission file can get
+wrong is found here, before any process starts. Every error names the file, the key and the
+value. The format is documented in docs/orchestrator.md; in short::
+
+    name: paper_section5
+    nodes:                        # node name -> how to start it
+      uav_sim:
+        package: uav_sim
+        executable: uav_sim_node
+        params: [paper/uav_sim.yaml]   # ROS params files, relative to the mission file
+        parameters: {seed: 3}          # optional inline values (win over the files)
+        remaps: {uav/odom: odom}       # -r from:=to
+        namespace: ''                  # -r __ns:=/ns
+        respawn: false
+        args: []                       # extra program arguments, before --ros-args
+    scenario: {mode: lockstep, timeout: 60.0, seed: 0, obstacles: {x: [...], ...}}
+    recording: {enabled: true, dir: null, topics: [], exclude: null}
+    result: null
+"""
+
+from dataclasses import dataclass, field, fields
+import importlib
+import importlib.metadata
+import math
+from pathlib import Path
+import re
+
+import yaml
+
+MODES = ('lockstep', 'realtime')
+#: Keys of a node entry and of the sections; anything else is a typo and an error.
+NODE_KEYS = {'package', 'executable', 'params', 'parameters', 'remaps', 'namespace', 'respawn',
+             'respawn_max', 'args', 'enabled'}
+SCENARIO_KEYS = {'mode', 'timeout', 'wall_timeout', 'startup_timeout', 'seed', 'obstacles',
+                 'sim_node', 'lockstep_timeout', 'paper_scenario'}
+#: Packages whose ``safety_radius`` R_s the paper scenario sets (one R_s for the whole stack).
+SAFETY_RADIUS_PACKAGES = ('uav_sim', 'ph_planner', 'vo_avoider')
+RECORDING_KEYS = {'enabled', 'dir', 'topics', 'exclude'}
+TOP_KEYS = {'name', 'description', 'nodes', 'scenario', 'recording', 'result'}
+OBSTACLE_KEYS = ('x', 'y', 'vx', 'vy', 'radius', 'waypoints')
+#: package -> (module, class) of its pure parameter schema; used to check values before start.
+SCHEMAS = {'uav_sim': ('uav_sim.config', 'SimConfig'),
+           'backstep_tracker': ('backstep_tracker.config', 'TrackerConfig'),
+           'ph_planner': ('ph_planner.config', 'PlannerConfig'),
+           'vo_avoider': ('vo_avoider.config', 'AvoiderConfig')}
+#: Parameters every rclpy node has, besides its schema.
+COMMON_PARAMETERS = {'use_sim_time'}
+_NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
+_NAMESPACE = re.compile(r'^(/[A-Za-z][A-Za-z0-9_]*)*$')
+_TOPIC = re.compile(r'^~?/?[A-Za-z_][A-Za-z0-9_/]*$')
+
+
+class MissionError(ValueError):
+    """A mission file or one of its params files is wrong; the message says where and why."""
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """
+    One node of a mission: what to run and with which ROS arguments.
+
+    Attributes
+    ----------
+    name : str
+        Node name (``-r __node:=name``), also the label of its log lines.
+    package, executable : str
+        Console script ``executable`` of the distribution ``package``.
+    params : tuple of Path
+        ROS params files, absolute, in the order given (later files win).
+    parameters : dict
+        Inline parameter values, applied after the files.
+    remaps : tuple of (str, str)
+        Topic remappings ``from:=to``.
+    namespace : str
+        '' or an absolute namespace.
+    respawn : bool
+        Restart the node when it dies (at most ``respawn_max`` times).
+    respawn_max : int
+        Restarts allowed.
+    args : tuple of str
+        Extra program arguments, placed before ``--ros-args``.
+
+    """
+
+    name: str
+    package: str
+    executable: str
+    params: tuple = ()
+    parameters: dict = field(default_factory=dict)
+    remaps: tuple = ()
+    namespace: str = ''
+    respawn: bool = False
+    respawn_max: int = 3
+    args: tuple = ()
+
+    @property
+    def fqn(self):
+        """Fully qualified node name, as the ROS graph shows it."""
+        return f'{self.namespace}/{self.name}' if self.namespace else f'/{self.name}'
+
+    def ros_arguments(self, extra_params_files=()):
+        """Return the argument list after the executable: args, then ``--ros-args ...``."""
+        out = [*self.args, '--ros-args', '-r', f'__node:={self.name}']
+        if self.namespace:
+            out += ['-r', f'__ns:={self.namespace}']
+        for path in (*self.params, *extra_params_files):
+            out += ['--params-file', str(path)]
+        for src, dst in self.remaps:
+            out += ['-r', f'{src}:={dst}']
+        return out
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """
+    Scenario settings that the orchestrator applies to the simulator node.
+
+    Attributes
+    ----------
+    mode : str
+        'lockstep' or 'realtime'.
+    timeout : float or None
+        Mission timeout, simulated time [s]; None keeps the sim's params file.
+    wall_timeout : float
+        The orchestrator gives up after this wall time [s].
+    startup_timeout : float
+        Wall time [s] allowed for every node to appear in the graph.
+    seed : int or None
+        Seed of the simulator's random streams; None keeps the params file.
+    obstacles : dict
+        Overrides of ``obstacles.x`` etc. of the simulator (lists of floats).
+    sim_node : str
+        Name of the simulator node in ``nodes``.
+    lockstep_timeout : float or None
+        Override of the simulator's lockstep_timeout [s].
+    paper_scenario : bool
+        Take the obstacle, R_s and the detection range from
+        ``vo_avoider.config.paper_scenario()`` (the one place the completed section 5 numbers
+        live), applied before ``obstacles``.
+
+    """
+
+    mode: str = 'lockstep'
+    timeout: float = None
+    wall_timeout: float = 600.0
+    startup_timeout: float = 60.0
+    seed: int = None
+    obstacles: dict = field(default_factory=dict)
+    sim_node: str = 'uav_sim'
+    lockstep_timeout: float = None
+    paper_scenario: bool = False
+
+    def sim_parameters(self, mode=None):
+        """Return the simulator parameters this scenario sets (ROS names)."""
+        out = {'mode': mode or self.mode}
+        if self.timeout is not None:
+            out['timeout'] = self.timeout
+        if self.seed is not None:
+            out['seed'] = self.seed
+        if self.lockstep_timeout is not None:
+            out['lockstep_timeout'] = self.lockstep_timeout
+        for key, values in self.obstacles.items():
+            out[f'obstacles.{key}'] = list(values)
+        return out
+
+
+def paper_overrides(package):
+    """
+    Return the parameters ``vo_avoider.config.paper_scenario()`` fixes for a package's node.
+
+    The simulator gets the obstacle (start, velocity, radius) and R_s; the planner R_s and
+    kappa_max; the avoider R_s, q_margin, kappa_max and the detection range.
+
+    Raises
+    ------
+    MissionError
+        vo_avoider is not importable.
+
+    """
+    try:
+        from vo_avoider.config import paper_scenario
+    except ImportError as err:
+        raise MissionError(f'scenario.paper_scenario = true needs vo_avoider: {err}') from None
+    sc = paper_scenario()
+    cfg = sc.config
+    if package == 'uav_sim':
+        return {'obstacles.x': [float(sc.obstacle_start[0])],
+                'obstacles.y': [float(sc.obstacle_start[1])],
+                'obstacles.vx': [float(sc.obstacle_velocity[0])],
+                'obstacles.vy': [float(sc.obstacle_velocity[1])],
+                'obstacles.radius': [float(sc.obstacle_radius)],
+                'safety_radius': float(cfg.safety_radius)}
+    if package == 'ph_planner':
+        return {'safety_radius': float(cfg.safety_radius), 'kappa_max': float(cfg.kappa_max)}
+    if package == 'vo_avoider':
+        return {'safety_radius': float(cfg.safety_radius), 'q_margin': float(cfg.q_margin),
+                'kappa_max': float(cfg.kappa_max),
+                'detection_range': float(cfg.detection_range)}
+    return {}
+
+
+@dataclass(frozen=True)
+class Recording:
+    """Bag recording: on or off, folder (None: ``<run dir>/bag``), topics (empty: all)."""
+
+    enabled: bool = True
+    dir: str = None
+    topics: tuple = ()
+    exclude: str = None
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A validated mission file."""
+
+    path: Path
+    name: str
+    nodes: tuple
+    scenario: Scenario
+    recording: Recording
+    result: str = None
+    description: str = ''
+
+    def node(self, name):
+        for spec in self.nodes:
+            if spec.name == name:
+                return spec
+        raise KeyError(name)
+
+
+def _err(path, key, value, why):
+    return MissionError(f'{path}: {key} = {value!r}: {why}')
+
+
+def _expect(cond, path, key, value, why):
+    if not cond:
+        raise _err(path, key, value, why)
+
+
+def known_executables(packages):
+    """
+    Return {package: set of console scripts} of the installed distributions named.
+
+    A package that is not installed maps to an empty set.
+
+    """
+    out = {}
+    for pkg in packages:
+        try:
+            eps = importlib.metadata.distribution(pkg).entry_points
+        except importlib.metadata.PackageNotFoundError:
+            out[pkg] = set()
+            continue
+        out[pkg] = {ep.name for ep in eps if ep.group == 'console_scripts'}
+    return out
+
+
+def load_yaml(path, what='file'):
+    """Read a YAML file; a missing or unparsable file is a :class:`MissionError`."""
+    path = Path(path)
+    if not path.is_file():
+        raise MissionError(f'{path}: {what} not found')
+    try:
+        return yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise MissionError(f'{path}: not valid YAML: {err}') from None
+
+
+def read_params_file(path, node_fqn):
+    """
+    Return the parameters a ROS params file gives the node ``node_fqn`` (flattened, dotted).
+
+    Sections that apply: ``/**``, the node's name, its fully qualified name and ``/ns/**``.
+
+    Raises
+    ------
+    MissionError
+        Missing file, bad YAML, no ``ros__parameters``, or no section for the node.
+
+    """
+    data = load_yaml(path, 'params file')
+    _expect(isinstance(data, dict) and data, path, '<top level>', data,
+            'a ROS params file maps node names (or /**) to {ros__parameters: {...}}')
+    name = node_fqn.rsplit('/', 1)[-1]
+    ns = node_fqn.rsplit('/', 1)[0]
+    matches = {'/**', name, node_fqn, node_fqn.lstrip('/'), f'{ns}/**'}
+    out, found = {}, False
+    for key, section in data.items():
+        _expect(isinstance(section, dict) and 'ros__parameters' in section, path, key,
+                section, 'each section needs a ros__parameters mapping')
+        params = section['ros__parameters']
+        _expect(isinstance(params, dict), path, f'{key}.ros__parameters', params,
+                'must be a mapping of parameter names to values')
+        if str(key) in matches:
+            found = True
+            out.update(_flatten(params))
+    if not found:
+        raise MissionError(f'{path}: no section for node {node_fqn!r} (sections: '
+                           f'{sorted(map(str, data))}; use /** or the node name)')
+    return out
+
+
+def _flatten(params, prefix=''):
+    out = {}
+    for key, value in params.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            out.update(_flatten(value, name + '.'))
+        else:
+            out[name] = value
+    return out
+
+
+def _schema(package):
+    """Return the pure parameter schema class of a package, or None if it has none here."""
+    if package not in SCHEMAS:
+        return None
+    module, cls = SCHEMAS[package]
+    try:
+        return getattr(importlib.import_module(module), cls)
+    except (ImportError, AttributeError):
+        return None
+
+
+def _parameter_names(schema):
+    names = {f.name for f in fields(schema)}
+    ros_name = getattr(importlib.import_module(schema.__module__), 'ros_name', None)
+    if ros_name is not None:
+        names |= {ros_name(n) for n in names}
+    return names | COMMON_PARAMETERS
+
+
+def check_parameters(package, values, where):
+    """
+    Check parameter values against the package's schema; raise MissionError naming ``where``.
+
+    Unknown names are errors (a typo would otherwise be ignored silently by the node). Packages
+    without a schema here are not checked.
+
+    """
+    schema = _schema(package)
+    if schema is None:
+        return
+    known = _parameter_names(schema)
+    for key, value in values.items():
+        if key not in known:
+            raise MissionError(f'{where}: parameter {key} = {value!r}: not a parameter of '
+                               f'{package} (known: {", ".join(sorted(known))})')
+    mine = {k: v for k, v in values.items() if k not in COMMON_PARAMETERS}
+    try:
+        schema().updated(mine)
+    except (TypeError, ValueError) as err:
+        raise MissionError(f'{where}: {err}') from None
+
+
+def _str_list(value, path, key):
+    if value is None:
+        return ()
+    if isinstance(value, str):
+        return (value,)
+    _expect(isinstance(value, list) and all(isinstance(v, str) for v in value), path, key,
+            value, 'must be a string or a list of strings')
+    return tuple(value)
+
+
+def _number(value, path, key, lo, hi, integer=False):
+    ok = isinstance(value, int) if integer else isinstance(value, (int, float))
+    _expect(ok and not isinstance(value, bool) and math.isfinite(value) and lo <= value <= hi,
+            path, key, value, f'must be {"an integer" if integer else "a number"} in '
+                              f'[{lo}, {hi}]')
+    return int(value) if integer else float(value)
+
+
+def _bool(value, path, key):
+    _expect(isinstance(value, bool), path, key, value, 'must be true or false')
+    return value
+
+
+def _unknown_keys(data, allowed, path, where):
+    for key in data:
+        if key not in allowed:
+            raise _err(path, f'{where}{key}', data[key],
+                       f'unknown key (allowed: {", ".join(sorted(allowed))})')
+
+
+def _node(name, data, path, base, known):
+    where = f'nodes.{name}'
+    _expect(isinstance(name, str) and _NAME.match(name), path, 'nodes', name,
+            'a node name is letters, digits and _, starting with a letter')
+    _expect(isinstance(data, dict), path, where, data, 'must be a mapping')
+    _unknown_keys(data, NODE_KEYS, path, where + '.')
+    for key in ('package', 'executable'):
+        _expect(isinstance(data.get(key), str) and data.get(key), path, f'{where}.{key}',
+                data.get(key), 'required, a non-empty string')
+    package, executable = data['package'], data['executable']
+    if known is not None:
+        _expect(package in known and known[package], path, f'{where}.package', package,
+                'unknown package: not installed (known: '
+                f'{", ".join(sorted(p for p, e in known.items() if e))})')
+        _expect(executable in known[package], path, f'{where}.executable', executable,
+                f'unknown executable of {package} (known: {", ".join(sorted(known[package]))})')
+    params = []
+    for i, rel in enumerate(_str_list(data.get('params'), path, f'{where}.params')):
+        p = Path(rel) if Path(rel).is_absolute() else base / rel
+        _expect(p.is_file(), path, f'{where}.params[{i}]', rel,
+                f'params file not found (looked for {p})')
+        params.append(p.resolve())
+    parameters = data.get('parameters') or {}
+    _expect(isinstance(parameters, dict), path, f'{where}.parameters', parameters,
+            'must be a mapping of parameter names to values')
+    remaps = data.get('remaps') or {}
+    _expect(isinstance(remaps, dict), path, f'{where}.remaps', remaps,
+            'must be a mapping from topic to topic')
+    for src, dst in remaps.items():
+        for v in (src, dst):
+            _expect(isinstance(v, str) and _TOPIC.match(v), path, f'{where}.remaps.{src}', v,
+                    'must be a topic name')
+    namespace = data.get('namespace') or ''
+    _expect(isinstance(namespace, str) and _NAMESPACE.match(namespace), path,
+            f'{where}.namespace', namespace, "must be '' or an absolute name like /uav1")
+    respawn = _bool(data.get('respawn', False), path, f'{where}.respawn')
+    respawn_max = _number(data.get('respawn_max', 3), path, f'{where}.respawn_max', 0, 1000,
+                          integer=True)
+    args = _str_list(data.get('args'), path, f'{where}.args')
+    enabled = _bool(data.get('enabled', True), path, f'{where}.enabled')
+    spec = NodeSpec(name, package, executable, tuple(params), dict(_flatten(parameters)),
+                    tuple(remaps.items()), namespace, respawn, respawn_max, args)
+    return spec if enabled else None
+
+
+def _scenario(data, path, nodes):
+    data = data or {}
+    _expect(isinstance(data, dict), path, 'scenario', data, 'must be a mapping')
+    _unknown_keys(data, SCENARIO_KEYS, path, 'scenario.')
+    mode = data.get('mode', 'lockstep')
+    _expect(mode in MODES, path, 'scenario.mode', mode, f'must be one of {MODES}')
+    timeout = data.get('timeout')
+    if timeout is not None:
+        timeout = _number(timeout, path, 'scenario.timeout', 0.1, 1e5)
+    seed = data.get('seed')
+    if seed is not None:
+        seed = _number(seed, path, 'scenario.seed', 0, 2**31 - 1, integer=True)
+    lockstep_timeout = data.get('lockstep_timeout')
+    if lockstep_timeout is not None:
+        lockstep_timeout = _number(lockstep_timeout, path, 'scenario.lockstep_timeout',
+                                   1e-3, 60.0)
+    obstacles = data.get('obstacles') or {}
+    _expect(isinstance(obstacles, dict), path, 'scenario.obstacles', obstacles,
+            f'must be a mapping with keys among {OBSTACLE_KEYS}')
+    out_obst = {}
+    for key, values in obstacles.items():
+        _expect(key in OBSTACLE_KEYS, path, f'scenario.obstacles.{key}', values,
+                f'unknown key (allowed: {", ".join(OBSTACLE_KEYS)})')
+        _expect(isinstance(values, list) and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in values), path, f'scenario.obstacles.{key}', values,
+            'must be a list of finite numbers')
+        out_obst[key] = tuple(float(v) for v in values)
+    paper = _bool(data.get('paper_scenario', False), path, 'scenario.paper_scenario')
+    sim_node = data.get('sim_node', 'uav_sim')
+    _expect(sim_node in nodes, path, 'scenario.sim_node', sim_node,
+            f'must name one of the nodes ({", ".join(sorted(nodes))})')
+    return Scenario(
+        mode=mode, timeout=timeout,
+        wall_timeout=_number(data.get('wall_timeout', 600.0), path, 'scenario.wall_timeout',
+                             1.0, 1e6),
+        startup_timeout=_number(data.get('startup_timeout', 60.0), path,
+                                'scenario.startup_timeout', 1.0, 3600.0),
+        seed=seed, obstacles=out_obst, sim_node=sim_node, lockstep_timeout=lockstep_timeout,
+        paper_scenario=paper)
+
+
+def _recording(data, path):
+    if isinstance(data, bool):
+        return Recording(enabled=data)
+    data = data or {}
+    _expect(isinstance(data, dict), path, 'recording', data, 'must be a mapping or a bool')
+    _unknown_keys(data, RECORDING_KEYS, path, 'recording.')
+    directory = data.get('dir')
+    _expect(directory is None or isinstance(directory, str), path, 'recording.dir', directory,
+            'must be a folder name or null')
+    exclude = data.get('exclude')
+    if exclude is not None:
+        _expect(isinstance(exclude, str), path, 'recording.exclude', exclude,
+                'must be a regular expression')
+        try:
+            re.compile(exclude)
+        except re.error as err:
+            raise _err(path, 'recording.exclude', exclude, f'bad regular expression: {err}') \
+                from None
+    return Recording(enabled=_bool(data.get('enabled', True), path, 'recording.enabled'),
+                     dir=directory, topics=_str_list(data.get('topics'), path,
+                                                     'recording.topics'),
+                     exclude=exclude)
+
+
+def parse_mission(data, path, known=None):
+    """
+    Validate a mission mapping; return a :class:`Mission`.
+
+    Parameters
+    ----------
+    data : object
+        The parsed YAML.
+    path : path
+        The mission file (relative params paths start from its folder; errors name it).
+    known : dict, optional
+        {package: set of executables} to check against (:func:`known_executables`); None
+        skips that check.
+
+    Raises
+    ------
+    MissionError
+        Anything wrong: unknown key, node, package or executable, missing params file, a bad
+        value in the file or in a params file (checked against the package's schema).
+
+    """
+    path = Path(path)
+    base = path.resolve().parent
+    _expect(isinstance(data, dict), path, '<top level>', data, 'a mission file is a mapping')
+    _unknown_keys(data, TOP_KEYS, path, '')
+    raw_nodes = data.get('nodes')
+    _expect(isinstance(raw_nodes, dict) and raw_nodes, path, 'nodes', raw_nodes,
+            'required: a mapping of node names to {package, executable, params, ...}')
+    nodes = [n for n in (_node(name, d, path, base, known) for name, d in raw_nodes.items())
+             if n is not None]
+    _expect(nodes, path, 'nodes', list(raw_nodes), 'every node is disabled')
+    by_name = {n.name: n for n in nodes}
+    fqns = [n.fqn for n in nodes]
+    _expect(len(set(fqns)) == len(fqns), path, 'nodes', fqns, 'two nodes share one name')
+    scenario = _scenario(data.get('scenario'), path, by_name)
+    recording = _recording(data.get('recording'), path)
+    result = data.get('result')
+    _expect(result is None or isinstance(result, str), path, 'result', result,
+            'must be a file name or null')
+    name = data.get('name', path.stem)
+    _expect(isinstance(name, str) and name, path, 'name', name, 'must be a non-empty string')
+    mission = Mission(path=path, name=name, nodes=tuple(nodes), scenario=scenario,
+                      recording=recording, result=result,
+                      description=str(data.get('description', '')))
+    check_mission_parameters(mission)
+    return mission
+
+
+def node_overrides(mission, spec, mode=None):
+    """
+    Return what the mission sets on a node after its params files (ROS names).
+
+    In order: the paper scenario (if on), the inline ``parameters``, and for the simulator node
+    the scenario's mode, timeout, seed, lockstep_timeout and obstacles.
+
+    """
+    out = {}
+    if mission.scenario.paper_scenario:
+        out.update(paper_overrides(spec.package))
+    out.update(spec.parameters)
+    if spec.name == mission.scenario.sim_node:
+        out.update(mission.scenario.sim_parameters(mode))
+    return out
+
+
+def node_parameters(mission, spec, mode=None):
+    """Return the merged parameters of a node: its params files, then its overrides."""
+    merged = {}
+    for p in spec.params:
+        merged.update(read_params_file(p, spec.fqn))
+    merged.update(node_overrides(mission, spec, mode))
+    return merged
+
+
+def check_mission_parameters(mission, mode=None):
+    """Check every params file alone, then each node's merged parameters, against schemas."""
+    for spec in mission.nodes:
+        for p in spec.params:
+            check_parameters(spec.package, read_params_file(p, spec.fqn),
+                             f'{p} (node {spec.name})')
+        if spec.parameters:
+            check_parameters(spec.package, spec.parameters,
+                             f'{mission.path}: nodes.{spec.name}.parameters')
+        check_parameters(spec.package, node_parameters(mission, spec, mode),
+                         f'{mission.path}: node {spec.name} (params files '
+                         f'{[str(p) for p in spec.params]} with the scenario)')
+    radii = {spec.name: node_parameters(mission, spec, mode).get('safety_radius')
+             for spec in mission.nodes if spec.package in SAFETY_RADIUS_PACKAGES}
+    given = {k: v for k, v in radii.items() if v is not None}
+    if len(set(given.values())) > 1:
+        raise MissionError(f'{mission.path}: safety_radius (R_s) differs between nodes: '
+                           f'{given}; the simulator, planner and avoider must use one R_s')
+
+
+def load_mission(path, known='installed'):
+    """
+    Read and validate a mission file.
+
+    Parameters
+    ----------
+    path : path
+        The mission YAML.
+    known : dict or 'installed' or None
+        Executables to check against; 'installed' asks the installed distributions.
+
+    Returns
+    -------
+    Mission
+
+    """
+    data = load_yaml(path, 'mission file')
+    if known == 'installed':
+        pkgs = {n.get('package') for n in (data.get('nodes') or {}).values()
+                if isinstance(n, dict)} if isinstance(data, dict) and isinstance(
+                    data.get('nodes'), dict) else set()
+        known = known_executables(sorted(p for p in pkgs if isinstance(p, str)))
+    return parse_mission(data, path, known)
+
+
+def overrides_yaml(values):
+    """Return a ROS params file text (``/**: ros__parameters:``) with these values."""
+    nested = {}
+    for key, value in values.items():
+        *parents, leaf = key.split('.')
+        d = nested
+        for part in parents:
+            d = d.setdefault(part, {})
+        d[leaf] = list(value) if isinstance(value, tuple) else value
+    return yaml.safe_dump({'/**': {'ros__parameters': nested}}, sort_keys=True)

@@ -1,0 +1,794 @@
+"""
+``uav-mission``: run a mission file, one process per node, supervise it, report the result.
+
+Steps: validate the mission file (nothing starts on an error), pick a ROS_DOMAIN_ID, start every
+node with :class:`uav_common.procs.Child` in an environment from
+:func:`uav_common.ros_env.ros_environment` (loopback discovery unless ``--discovery-range``),
+wait until each node is in the ROS graph, give the simulator its go on ``uav_sim/start``, watch
+the mission status, the nodes and the signals, stop everything (SIGINT, wait, escalate; clean
+/dev/shm), print the result table and write the result JSON. docs/orchestrator.md documents the
+command line, the mission file, the exit codes and the result keys.
+"""
+
+import argparse
+import datetime
+import json
+import math
+import os
+from pathlib import Path
+import random
+import signal
+import sys
+import threading
+import time
+
+from uav_bringup import mission as mission_mod
+from uav_bringup.mission import (
+    MissionError,
+    load_mission,
+    node_overrides,
+    node_parameters,
+    overrides_yaml,
+)
+from uav_common.procs import Child, clean_orphan_shm
+from uav_common.ros_env import DEFAULT_DISCOVERY_RANGE, DISCOVERY_RANGES, ros_environment
+
+EXIT_CODES = {'goal_reached': 0, 'collision': 1, 'usage': 2, 'timeout': 3, 'node_failed': 4,
+              'startup_failed': 5, 'interrupted': 130}
+CONFIG_ENV = 'UAV_CONFIG_DIR'
+DEFAULT_MISSION = 'mission_paper.yaml'
+START_TOPIC = 'uav_sim/start'
+POLL_S = 0.02            # [s] main-loop spin timeout
+CRASH_TAIL = 15          # log lines shown for a crashed node
+PROGRESS_TTY_S = 0.2     # [s] progress refresh on a terminal
+PROGRESS_PLAIN_S = 5.0   # [s] progress line period otherwise
+DRAIN_S = 10.0           # [s] wall, longest wait for queued odometry after the mission end
+PAPER_Q = (215.0, 200.0)
+PAPER_ALPHA_DEG = 76.4
+
+
+def config_dirs():
+    """Folders searched for mission files: $UAV_CONFIG_DIR, the repository's, the share one."""
+    out = []
+    if os.environ.get(CONFIG_ENV):
+        out.append(Path(os.environ[CONFIG_ENV]))
+    out.append(Path(__file__).resolve().parents[3] / 'config')
+    out.append(Path(sys.prefix) / 'share' / 'uav_bringup' / 'config')
+    return out
+
+
+def find_mission(name):
+    """Return the mission file path: ``name`` as given, else in :func:`config_dirs`."""
+    if name is not None and Path(name).is_file():
+        return Path(name)
+    target = name or DEFAULT_MISSION
+    for d in config_dirs():
+        if (d / target).is_file():
+            return d / target
+    raise MissionError(f'mission file {target!r} not found (looked in the current folder and '
+                       f'{", ".join(str(d) for d in config_dirs())})')
+
+
+def build_parser():
+    p = argparse.ArgumentParser(
+        prog='uav-mission',
+        description='Run a mission: start each node of the mission file as its own process on '
+                    'one ROS domain, wait for the graph, run the clock, supervise, and report '
+                    'the result (table + JSON). Exit 0 on goal reached; 1 collision, 2 bad '
+                    'command line or mission file, 3 timeout, 4 a node failed, 5 start-up '
+                    'failed, 130 interrupted.')
+    p.add_argument('mission', nargs='?', default=None,
+                   help=f'mission YAML (default: {DEFAULT_MISSION} from config/, '
+                        f'${CONFIG_ENV} or the installed share folder)')
+    rec = p.add_mutually_exclusive_group()
+    rec.add_argument('--record', metavar='DIR', help='record a bag into DIR (default: on, '
+                                                     'into <run folder>/bag)')
+    rec.add_argument('--no-record', action='store_true', help='do not record')
+    p.add_argument('--result', metavar='FILE.json', help='result JSON (default: '
+                                                         '<run folder>/result.json)')
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument('--realtime', action='store_const', const='realtime', dest='mode',
+                      help='simulator on a wall timer')
+    mode.add_argument('--lockstep', action='store_const', const='lockstep', dest='mode',
+                      help='simulator steps when every node has acted (deterministic)')
+    p.add_argument('--discovery-range', choices=sorted(DISCOVERY_RANGES),
+                   default=DEFAULT_DISCOVERY_RANGE,
+                   help='ROS_AUTOMATIC_DISCOVERY_RANGE of every node (default: localhost)')
+    p.add_argument('--domain-id', type=int, metavar='N',
+                   help='ROS_DOMAIN_ID (default: random in [10, 99], printed)')
+    p.add_argument('--log-dir', metavar='DIR',
+                   help='run folder: node logs, generated params, result, bag (default: '
+                        'runs/<timestamp>)')
+    p.add_argument('--quiet', action='store_true', help='do not echo node log lines')
+    p.add_argument('--no-progress', action='store_true', help='no progress line')
+    p.add_argument('--check', action='store_true',
+                   help='validate the mission file and exit (0 if valid)')
+    return p
+
+
+class Terminal:
+    """Node log lines prefixed with the node's name, and one progress line."""
+
+    def __init__(self, quiet=False, progress=True, stream=None):
+        self.stream = stream or sys.stdout
+        self.tty = self.stream.isatty()
+        self.quiet = quiet
+        self.progress_on = progress
+        self._lock = threading.Lock()
+        self._progress_shown = False
+        self._last_plain = 0.0
+
+    def _clear(self):
+        if self._progress_shown:
+            self.stream.write('\r\033[K')
+            self._progress_shown = False
+
+    def say(self, text):
+        with self._lock:
+            self._clear()
+            self.stream.write(text + '\n')
+            self.stream.flush()
+
+    def echo(self, name, line):
+        if not self.quiet:
+            self.say(f'[{name}] {line}')
+
+    def progress(self, text, force=False):
+        if not self.progress_on:
+            return
+        with self._lock:
+            if self.tty:
+                self.stream.write('\r\033[K' + text)
+                self._progress_shown = True
+            elif force or time.monotonic() - self._last_plain >= PROGRESS_PLAIN_S:
+                self._last_plain = time.monotonic()
+                self.stream.write(text + '\n')
+            self.stream.flush()
+
+    def done(self):
+        with self._lock:
+            if self._progress_shown:
+                self.stream.write('\n')
+                self._progress_shown = False
+            self.stream.flush()
+
+
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+class Watcher:
+    """
+    The orchestrator's own rclpy node: graph checks, the start signal, and what the result needs.
+
+    All message callbacks only store data; :meth:`result` computes the figures at the end.
+
+    """
+
+    def __init__(self, goal, detection, avoider_config):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import PoseStamped
+        from nav_msgs.msg import Odometry
+        from nav_msgs.msg import Path as PathMsg
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile
+        from rclpy.signals import SignalHandlerOptions
+        from sensor_msgs.msg import PointCloud2
+        from std_msgs.msg import Empty, Float64MultiArray
+
+        from uav_common import topics
+        from uav_common.qos_ros import LATCHED_QOS, SENSOR_QOS, STATE_QOS, STATUS_QOS
+
+        self._rclpy = rclpy
+        self.context = Context()
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node('uav_mission', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.goal = goal
+        self.detection_range, self.avoider_config = detection, avoider_config
+        # Deep queues: the orchestrator is not in the lockstep handshake and must lose nothing.
+        deep = QoSProfile(depth=100000, reliability=STATE_QOS.reliability,
+                          durability=STATE_QOS.durability)
+        self.odom = []            # (t, x, y, yaw, speed, yaw_rate)
+        self.odom_wall = []
+        self.by_stamp = {}        # stamp ns -> [odom row or None, obstacle rows or None]
+        self.errors = []          # (t, y_e)
+        self.interrupts = []      # (stamp ns, x, y, yaw, wall)
+        self.paths = []           # (stamp ns, wall, n poses, first xy, last xy)
+        self.planner_status = []
+        self.avoider_status = []
+        self.status = None        # latest mission status values
+        self.closest = math.inf   # current centre distance to the closest obstacle
+        self.min_center_own = math.inf
+        self.paper = None
+        self.first_wall = None
+        n = self.node
+        n.create_subscription(Odometry, topics.ODOM, self._on_odom, deep)
+        n.create_subscription(PointCloud2, topics.OBSTACLES, self._on_obstacles,
+                              QoSProfile(depth=100000, reliability=SENSOR_QOS.reliability,
+                                         durability=SENSOR_QOS.durability))
+        n.create_subscription(DiagnosticArray, topics.MISSION_STATUS, self._on_status,
+                              LATCHED_QOS)
+        n.create_subscription(Float64MultiArray, topics.TRACKING_ERROR, self._on_error,
+                              QoSProfile(depth=100000, reliability=STATUS_QOS.reliability,
+                                         durability=STATUS_QOS.durability))
+        n.create_subscription(PoseStamped, topics.INTERRUPT_POINT, self._on_interrupt,
+                              QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
+                                         durability=LATCHED_QOS.durability))
+        n.create_subscription(PathMsg, topics.PLANNED_PATH, self._on_path,
+                              QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
+                                         durability=LATCHED_QOS.durability))
+        n.create_subscription(DiagnosticArray, topics.PLANNER_STATUS,
+                              lambda m: self.planner_status.append(self._values(m)),
+                              QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
+                                         durability=LATCHED_QOS.durability))
+        n.create_subscription(DiagnosticArray, topics.AVOIDER_STATUS,
+                              lambda m: self.avoider_status.append(self._values(m)),
+                              QoSProfile(depth=1000, reliability=STATUS_QOS.reliability,
+                                         durability=STATUS_QOS.durability))
+        self._start_pub = n.create_publisher(Empty, START_TOPIC, LATCHED_QOS)
+        self._empty = Empty
+
+    # -- graph and start ------------------------------------------------------------------
+
+    def spin_once(self, timeout=POLL_S):
+        self.executor.spin_once(timeout_sec=timeout)
+
+    def visible_nodes(self):
+        return set(self.visible_node_list())
+
+    def visible_node_list(self):
+        return [f'{ns.rstrip("/")}/{name}'
+                for name, ns in self.node.get_node_names_and_namespaces()]
+
+    def send_start(self):
+        self._start_pub.publish(self._empty())
+
+    def close(self):
+        try:
+            self.executor.shutdown()
+            self.node.destroy_node()
+        finally:
+            self._rclpy.try_shutdown(context=self.context)
+
+    # -- callbacks (store only) -----------------------------------------------------------
+
+    @staticmethod
+    def _values(msg):
+        out = {}
+        for st in msg.status:
+            for kv in st.values:
+                out[kv.key] = kv.value
+            out.setdefault('message', st.message)
+        return out
+
+    def _on_odom(self, msg):
+        from uav_common.convert_ros import odometry_to_state
+        row = tuple(float(v) for v in odometry_to_state(msg))
+        if self.first_wall is None:
+            self.first_wall = time.monotonic()
+        self.odom.append(row)
+        self.odom_wall.append(time.monotonic())
+        self._pair(_ns(msg.header.stamp), 0, row)
+
+    def _on_obstacles(self, msg):
+        from uav_common.obstacles import split_valid
+        from uav_common.obstacles_ros import cloud_to_obstacles
+        try:
+            rows, _ = cloud_to_obstacles(msg)
+            good = split_valid(rows)[0] if len(rows) else rows
+        except (ValueError, TypeError, IndexError):
+            return
+        self._pair(_ns(msg.header.stamp), 1, good)
+
+    def _pair(self, stamp, slot, value):
+        entry = self.by_stamp.setdefault(stamp, [None, None])
+        entry[slot] = value
+        if entry[0] is None or entry[1] is None:
+            return
+        del self.by_stamp[stamp]
+        if len(self.by_stamp) > 1000:   # feed dropouts leave unpaired odometry behind
+            for k in sorted(self.by_stamp)[:-100]:
+                del self.by_stamp[k]
+        odom, obs = entry
+        if len(obs) == 0:
+            self.closest = math.inf
+            return
+        d = [math.hypot(float(o['x']) - odom[1], float(o['y']) - odom[2]) for o in obs]
+        self.closest = min(d)
+        self.min_center_own = min(self.min_center_own, self.closest)
+        if self.avoider_config is not None and self.closest <= self.detection_range and (
+                self.paper is None or not self.paper.get('needed', True)):
+            # the first detection: the first step with an obstacle in range on a collision
+            # course (the avoider's definition, vo_avoider.threats.first_detection)
+            first_in_range = (self.paper or {}).get('first_in_range_time_s', odom[0])
+            self.paper = self._paper_method(odom, obs, d)
+            self.paper['first_in_range_time_s'] = first_in_range
+
+    def _paper_method(self, odom, obs, dist):
+        """Return what the printed method of section 2.3 decides at the first detection."""
+        import numpy as np
+        try:
+            from vo_avoider.interrupt import decide
+            from vo_avoider.verify import verify_decision
+        except ImportError as err:
+            return {'error': f'vo_avoider core not importable: {err}'}
+        cfg = self.avoider_config
+        inr = [i for i, d in enumerate(dist) if d <= self.detection_range]
+        pos = np.array([[float(obs[i]['x']), float(obs[i]['y'])] for i in inr])
+        vel = np.array([[float(obs[i]['vx']), float(obs[i]['vy'])] for i in inr])
+        rad = np.array([float(obs[i]['radius']) + cfg.safety_radius for i in inr])
+        t, x, y, yaw, speed, yaw_rate = odom
+        speed = speed if speed >= cfg.min_speed else cfg.speed
+        out = {'detection_time_s': t, 'detection_point': [x, y],
+               'paper_interrupt_point': list(PAPER_Q), 'paper_turn_angle_deg': PAPER_ALPHA_DEG}
+        try:
+            d = decide((x, y), yaw, speed, pos, vel, rad, cfg)
+        except ValueError as err:
+            out['error'] = str(err)
+            return out
+        side = {1: 'anticlockwise', -1: 'clockwise'}.get(d.side, 'none')
+        out.update({'needed': bool(d.needed), 'interrupt_point': [float(v) for v in d.q],
+                    'turn_angle_deg': math.degrees(d.alpha) if math.isfinite(d.alpha) else None,
+                    'side': side, 'predicted_clearance_m': None})
+        if d.needed and self.goal is not None:
+            try:
+                v = verify_decision(d, (x, y, yaw), speed, t, self.goal, pos, vel, rad, cfg,
+                                    kappa_start=yaw_rate / speed)
+                out['predicted_clearance_m'] = float(v.printed.clearance)
+            except (ValueError, ArithmeticError) as err:
+                out['verify_error'] = str(err)
+        return out
+
+    def _on_status(self, msg):
+        self.status = self._values(msg)
+
+    def _on_error(self, msg):
+        from uav_common.convert_ros import msg_to_record
+        try:
+            rec = msg_to_record(msg)
+            self.errors.append((float(rec['t']), float(rec['y_e'])))
+        except (KeyError, ValueError, IndexError):
+            pass
+
+    def _on_interrupt(self, msg):
+        from uav_common.convert_ros import pose_stamped_to_array
+        x, y, yaw = (float(v) for v in pose_stamped_to_array(msg))
+        key = (_ns(msg.header.stamp), x, y)
+        if not any(i[:3] == key for i in self.interrupts):
+            self.interrupts.append((*key, yaw, time.monotonic()))
+
+    def _on_path(self, msg):
+        poses = msg.poses
+        first = [poses[0].pose.position.x, poses[0].pose.position.y] if poses else None
+        last = [poses[-1].pose.position.x, poses[-1].pose.position.y] if poses else None
+        self.paths.append((_ns(msg.header.stamp), time.monotonic(), len(poses), first, last))
+
+    # -- figures --------------------------------------------------------------------------
+
+    def finished(self):
+        return self.status is not None and self.status.get('outcome') not in (None, 'running')
+
+    def sim_time(self):
+        return self.odom[-1][0] if self.odom else 0.0
+
+    def real_time_factor(self):
+        if len(self.odom) < 2:
+            return 0.0
+        wall = self.odom_wall[-1] - self.odom_wall[0]
+        return (self.odom[-1][0] - self.odom[0][0]) / wall if wall > 0 else 0.0
+
+    def goal_distance(self):
+        if not self.odom or self.goal is None:
+            return math.nan
+        return math.hypot(self.odom[-1][1] - self.goal[0], self.odom[-1][2] - self.goal[1])
+
+    def result(self):
+        s = self.status or {}
+
+        def num(key):
+            try:
+                return float(s[key])
+            except (KeyError, ValueError):
+                return None
+
+        t_odom = {round(r[0] * 1e9): r for r in self.odom}
+        turn = []
+        for stamp, _x, _y, yaw, _w in self.interrupts:
+            at = t_odom.get(stamp)
+            turn.append(math.degrees(_wrap(yaw - at[3])) if at else None)
+        latencies = []
+        for stamp, _x, _y, _yaw, wall in self.interrupts:
+            seen = [p[1] for p in self.paths if p[0] == stamp]
+            latencies.append((seen[0] - wall) * 1e3 if seen else None)
+        ye = [e[1] for e in self.errors]
+        kappa_flown = [abs(r[5] / r[4]) for r in self.odom if r[4] > 1e-6]
+        planned = [float(v['max_curvature']) for v in self.planner_status
+                   if 'max_curvature' in v]
+        ok_lat = [v for v in latencies if v is not None]
+        return {
+            'outcome': s.get('outcome', 'running'),
+            'interrupt_points': [[i[1], i[2]] for i in self.interrupts],
+            'turn_angles_deg': turn,
+            'paper_method': self.paper,
+            'min_center_distance_m': num('min_center_distance'),
+            'min_clearance_m': num('min_clearance'),
+            'min_center_distance_seen_m': (self.min_center_own
+                                           if math.isfinite(self.min_center_own) else None),
+            'cross_track_rms_m': (math.sqrt(sum(v * v for v in ye) / len(ye)) if ye else None),
+            'cross_track_max_m': max((abs(v) for v in ye), default=None),
+            'max_curvature_planned': max(planned, default=None),
+            'max_curvature_flown': max(kappa_flown, default=None),
+            'replan_latency_ms': ok_lat[0] if ok_lat else None,
+            'replan_latencies_ms': latencies,
+            'real_time_factor': self.real_time_factor(),
+            'sim_time_s': num('sim_time'),
+            'event_time_s': num('event_time'),
+            'steps': len(self.odom),
+            'planned_paths': len(self.paths),
+            'path_changed': len({(p[0], tuple(p[4] or ())) for p in self.paths}) > 1,
+            'lockstep': {k: s.get(k) for k in ('lockstep_matched', 'lockstep_fallbacks',
+                                                'stale_commands', 'acks', 'stale_acks',
+                                                'interrupt_steps') if k in s},
+            'collision': ({'time': num('collision_time'), 'x': num('collision_x'),
+                           'y': num('collision_y')} if s.get('outcome') == 'collision'
+                          else None),
+            'avoider_status_first_colliding': next(
+                (v for v in self.avoider_status if v.get('colliding', '0') not in ('0', '')),
+                None),
+            'avoider_status_last': self.avoider_status[-1] if self.avoider_status else None,
+            'trajectory': [[r[0], r[1], r[2], r[3]] for r in self.odom],
+        }
+
+
+def _fmt(v, unit='', digits=3):
+    if v is None:
+        return '-'
+    if isinstance(v, float):
+        return f'{v:.{digits}f}{unit}'
+    return f'{v}{unit}'
+
+
+def result_table(res):
+    """Return the result as an aligned text table (the JSON has everything)."""
+    pm = res.get('paper_method') or {}
+    rows = [
+        ('outcome', res['outcome']),
+        ('interrupt points', ', '.join(f'({x:.1f}, {y:.1f})' for x, y in
+                                       res['interrupt_points']) or 'none'),
+        ('turn angles', ', '.join(_fmt(a, ' deg', 1) for a in res['turn_angles_deg']) or '-'),
+        ('paper method: Q', (f'({pm["interrupt_point"][0]:.1f}, {pm["interrupt_point"][1]:.1f})'
+                             if pm.get('interrupt_point') else '-') + f'  (paper {PAPER_Q})'),
+        ('paper method: alpha', f'{_fmt(pm.get("turn_angle_deg"), " deg", 1)} '
+                                f'{pm.get("side", "")}  (paper {PAPER_ALPHA_DEG} deg)'),
+        ('paper method: predicted clearance', _fmt(pm.get('predicted_clearance_m'), ' m', 2)),
+        ('min centre distance', _fmt(res['min_center_distance_m'], ' m', 2)),
+        ('min clearance (- R_obstacle - R_s)', _fmt(res['min_clearance_m'], ' m', 2)),
+        ('cross-track RMS / max', f'{_fmt(res["cross_track_rms_m"], " m")} / '
+                                  f'{_fmt(res["cross_track_max_m"], " m")}'),
+        ('max curvature planned / flown', f'{_fmt(res["max_curvature_planned"], " 1/m", 5)} / '
+                                          f'{_fmt(res["max_curvature_flown"], " 1/m", 5)}'),
+        ('replan latency', _fmt(res['replan_latency_ms'], ' ms', 2)),
+        ('real-time factor', _fmt(res['real_time_factor'], 'x', 1)),
+        ('sim time / steps', f'{_fmt(res["sim_time_s"], " s", 2)} / {res["steps"]}'),
+        ('lockstep', ', '.join(f'{k} {v}' for k, v in res['lockstep'].items()) or '-'),
+    ]
+    if res.get('failed_node'):
+        rows.insert(1, ('failed node', f'{res["failed_node"]["name"]} (exit '
+                                       f'{res["failed_node"]["exit_code"]})'))
+    width = max(len(k) for k, _ in rows)
+    return '\n'.join(f'  {k:<{width}}  {v}' for k, v in rows)
+
+
+class Orchestrator:
+    """One run of a mission (see the module docstring)."""
+
+    def __init__(self, args, mission, term):
+        self.args, self.mission, self.term = args, mission, term
+        self.mode = args.mode or mission.scenario.mode
+        stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S-%f')
+        self.run_dir = Path(args.log_dir) if args.log_dir else Path('runs') / stamp
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        (self.run_dir / 'logs').mkdir(exist_ok=True)
+        (self.run_dir / 'params').mkdir(exist_ok=True)
+        self.domain_id = args.domain_id if args.domain_id is not None else \
+            random.SystemRandom().randint(10, 99)
+        self.env = ros_environment(domain_id=self.domain_id,
+                                   discovery_range=args.discovery_range,
+                                   log_dir=self.run_dir / 'ros_log')
+        self.children = {}
+        self.respawns = {}
+        self.recorder = None
+        self.failed = None
+        self.startup_failed = False
+        self.bag_dir = None
+        self.stopping = False
+        self.bin = Path(sys.executable).parent
+
+    # -- processes ------------------------------------------------------------------------
+
+    def _argv(self, spec):
+        exe = self.bin / spec.executable
+        if not exe.exists():
+            alt = Path(sys.prefix) / 'lib' / spec.package / spec.executable
+            exe = alt if alt.exists() else exe
+        extra = []
+        values = node_overrides(self.mission, spec, self.mode)
+        if values:
+            f = self.run_dir / 'params' / f'{spec.name}_mission.yaml'
+            f.write_text(overrides_yaml(values))
+            extra.append(f)
+        return [str(exe), *spec.ros_arguments(extra)]
+
+    def _start(self, spec):
+        argv = self._argv(spec)
+        child = Child(spec.name, argv, env=self.env, echo=self.term.echo,
+                      log_path=self.run_dir / 'logs' / f'{spec.name}.log')
+        self.children[spec.name] = child
+        self.term.say(f'[uav-mission] started {spec.name} (pid {child.pid}): {" ".join(argv)}')
+        return child
+
+    def _start_recorder(self):
+        rec = self.mission.recording
+        if self.args.no_record or (not rec.enabled and not self.args.record):
+            return None
+        exe = self.bin / 'uav-bag'
+        if not exe.exists():
+            self.term.say('[uav-mission] warning: uav-bag is not installed; not recording')
+            return None
+        out = Path(self.args.record) if self.args.record else (
+            Path(rec.dir) if rec.dir else self.run_dir / 'bag')
+        argv = [str(exe), 'record', '-o', str(out)]
+        argv += list(rec.topics) if rec.topics else ['-a']
+        if rec.exclude:
+            argv += ['--exclude', rec.exclude]
+        self.bag_dir = out
+        self.recorder = Child('uav_bag', argv, env=self.env, echo=self.term.echo,
+                              log_path=self.run_dir / 'logs' / 'uav_bag.log')
+        return self.recorder
+
+    def stop_all(self):
+        """SIGINT every child at once (each escalates on its own), the recorder last."""
+        self.stopping = True
+        threads = [threading.Thread(target=c.stop, daemon=True)
+                   for c in self.children.values()]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(timeout=30.0)
+        if self.recorder is not None:
+            self.recorder.stop(grace=10.0)
+        clean_orphan_shm()
+
+    def _check_children(self):
+        """Return a failure dict for a node that exited, after a respawn if allowed."""
+        for name, child in list(self.children.items()):
+            code = child.poll()
+            if code is None:
+                continue
+            child.wait_for_line(lambda _line: False, 0.5)   # drain its last lines
+            spec = self.mission.node(name)
+            tail = child.tail(CRASH_TAIL)
+            if spec.respawn and self.respawns.get(name, 0) < spec.respawn_max:
+                self.respawns[name] = self.respawns.get(name, 0) + 1
+                self.term.say(f'[uav-mission] node {name} exited with {code}; respawning '
+                              f'({self.respawns[name]}/{spec.respawn_max})')
+                child.stop()
+                self._start(spec)
+                continue
+            return {'name': name, 'exit_code': code, 'last_lines': tail,
+                    'log': str(self.run_dir / 'logs' / f'{name}.log')}
+        return None
+
+    def _report_failure(self, failure):
+        self.term.say(f'[uav-mission] node {failure["name"]} died (exit code '
+                      f'{failure["exit_code"]}); its last log lines:')
+        for line in failure['last_lines']:
+            self.term.say(f'[uav-mission]   | {line}')
+
+    # -- run ------------------------------------------------------------------------------
+
+    def run(self):
+        m = self.mission
+        sim = m.node(m.scenario.sim_node)
+        sim_params = node_parameters(m, sim, self.mode)
+        goal = (float(sim_params.get('goal_x', 200.0)), float(sim_params.get('goal_y', 500.0)))
+        planner = [n for n in m.nodes if n.package == 'ph_planner']
+        if planner:
+            pp = node_parameters(m, planner[0])
+            goal3 = (float(pp.get('goal_x', goal[0])), float(pp.get('goal_y', goal[1])),
+                     float(pp.get('goal_yaw', 17.0 * math.pi / 18.0)))
+        else:
+            goal3 = (*goal, 17.0 * math.pi / 18.0)
+        avoider_cfg, detection = self._avoider_config()
+        for k, v in self.env.items():
+            if k.startswith('ROS_') or k == 'PYTHONUNBUFFERED':
+                os.environ[k] = v
+        self.term.say(f'[uav-mission] mission {m.name} ({m.path}), mode {self.mode}, '
+                      f'ROS_DOMAIN_ID={self.domain_id}, discovery {self.args.discovery_range}, '
+                      f'run folder {self.run_dir}')
+        watcher = Watcher(goal3, detection, avoider_cfg)
+        t0 = time.monotonic()
+        outcome, reason = None, ''
+        try:
+            self._start_recorder()
+            for spec in m.nodes:
+                self._start(spec)
+            outcome, reason = self._startup(watcher, t0)
+            if outcome is None:
+                outcome, reason = self._supervise(watcher)
+        except KeyboardInterrupt:
+            outcome, reason = 'interrupted', 'Ctrl-C or SIGTERM'
+        finally:
+            self.term.done()
+            self.term.say(f'[uav-mission] stopping ({reason or outcome})')
+            try:
+                for _ in range(5):
+                    watcher.spin_once(0.01)   # take what is already queued
+            except Exception:  # noqa: BLE001 - shutting down anyway
+                pass
+            self.stop_all()
+            res = watcher.result()
+            watcher.close()
+        res = self._finish(res, outcome, reason, time.monotonic() - t0)
+        return res['exit_code']
+
+    def _avoider_config(self):
+        av = [n for n in self.mission.nodes if n.package == 'vo_avoider']
+        try:
+            from vo_avoider.config import AvoiderConfig, paper_scenario
+        except ImportError:
+            return None, math.inf
+        if not av:
+            cfg = paper_scenario().config
+        else:
+            values = node_parameters(self.mission, av[0])
+            cfg = AvoiderConfig().updated(
+                {k: v for k, v in values.items() if k not in mission_mod.COMMON_PARAMETERS})
+        return cfg, cfg.detection_range
+
+    def _startup(self, watcher, t0):
+        m = self.mission
+        want = {n.fqn for n in m.nodes}
+        deadline = t0 + m.scenario.startup_timeout
+        while True:
+            watcher.spin_once(0.05)
+            fail = self._check_children()
+            if fail:
+                self.failed = fail
+                self._report_failure(fail)
+                return 'node_failed', f'{fail["name"]} died during start-up'
+            missing = want - watcher.visible_nodes()
+            if not missing:
+                break
+            if time.monotonic() > deadline:
+                self.startup_failed = True
+                return 'node_failed', (f'nodes not in the ROS graph after '
+                                       f'{m.scenario.startup_timeout} s: {sorted(missing)}')
+            self.term.progress(f'waiting for nodes: {", ".join(sorted(missing))}')
+        seen = watcher.visible_node_list()
+        twice = sorted({n for n in seen if seen.count(n) > 1} | (
+            {'/uav_mission'} if seen.count('/uav_mission') > 1 else set()))
+        if twice:
+            self.startup_failed = True
+            return 'node_failed', (f'another ROS graph shares ROS_DOMAIN_ID={self.domain_id} '
+                                   f'(nodes seen twice: {twice}); use another --domain-id')
+        self.term.say(f'[uav-mission] all {len(want)} nodes are up after '
+                      f'{time.monotonic() - t0:.1f} s; starting the clock')
+        watcher.send_start()
+        return None, ''
+
+    def _supervise(self, watcher):
+        m = self.mission
+        deadline = time.monotonic() + m.scenario.wall_timeout
+        last = 0.0
+        while True:
+            watcher.spin_once(POLL_S)
+            fail = self._check_children()
+            if fail:
+                self.failed = fail
+                self.term.done()
+                self._report_failure(fail)
+                return 'node_failed', f'{fail["name"]} died'
+            if watcher.finished():
+                # Take the backlog: every odometry up to the final step (0..step) is on its way.
+                try:
+                    final = int(watcher.status.get('step', '0')) + 1
+                except ValueError:
+                    final = 0
+                drain = time.monotonic() + DRAIN_S
+                while len(watcher.odom) < final and time.monotonic() < drain:
+                    watcher.spin_once(0.01)
+                for _ in range(10):
+                    watcher.spin_once(0.005)
+                return watcher.status['outcome'], 'mission ended'
+            if time.monotonic() > deadline:
+                return 'timeout', f'wall timeout {m.scenario.wall_timeout} s'
+            now = time.monotonic()
+            if now - last >= PROGRESS_TTY_S:
+                last = now
+                if not watcher.odom:
+                    self.term.progress('waiting for the clock to start')
+                else:
+                    self.term.progress(
+                        f't = {watcher.sim_time():7.2f} s  goal {watcher.goal_distance():7.1f} m'
+                        f'  closest obstacle {watcher.closest:7.1f} m  '
+                        f'{watcher.real_time_factor():5.1f}x real time')
+
+    def _finish(self, res, outcome, reason, wall):
+        if outcome in ('node_failed', 'interrupted', 'timeout') or res['outcome'] == 'running':
+            res['outcome'] = outcome
+        res['reason'] = reason
+        res['startup_failed'] = self.startup_failed
+        res['failed_node'] = self.failed
+        res['respawns'] = dict(self.respawns)
+        res['mission'] = str(self.mission.path)
+        res['mode'] = self.mode
+        res['domain_id'] = self.domain_id
+        res['run_dir'] = str(self.run_dir)
+        res['logs'] = {n: str(self.run_dir / 'logs' / f'{n}.log') for n in self.children}
+        res['bag'] = str(self.bag_dir) if self.recorder is not None else None
+        res['wall_time_s'] = wall
+        code = EXIT_CODES['startup_failed'] if res['startup_failed'] else \
+            EXIT_CODES.get(res['outcome'], EXIT_CODES['node_failed'])
+        res['exit_code'] = code
+        path = Path(self.args.result) if self.args.result else (
+            Path(self.mission.result) if self.mission.result else self.run_dir / 'result.json')
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(_sanitize(res), indent=1, allow_nan=False,
+                                   default=_json_default))
+        self.term.say('[uav-mission] result:\n' + result_table(res))
+        self.term.say(f'[uav-mission] result JSON {path}; node logs {self.run_dir / "logs"}; '
+                      f'exit code {code}')
+        return res
+
+
+def _json_default(obj):
+    raise TypeError(f'not JSON serializable: {obj!r}')
+
+
+def _sanitize(obj):
+    """Replace non-finite floats by None (JSON has no inf/NaN)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _sanitize(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_sanitize(v) for v in obj]
+    return obj
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    term = Terminal(quiet=args.quiet, progress=not args.no_progress)
+    try:
+        path = find_mission(args.mission)
+        mission = load_mission(path)
+        if args.mode:
+            mission_mod.check_mission_parameters(mission, args.mode)
+    except MissionError as err:
+        print(f'uav-mission: error: {err}', file=sys.stderr)
+        return EXIT_CODES['usage']
+    if args.domain_id is not None and not 0 <= args.domain_id <= 101:
+        print(f'uav-mission: error: --domain-id {args.domain_id} is outside [0, 101]',
+              file=sys.stderr)
+        return EXIT_CODES['usage']
+    if args.check:
+        print(f'{path}: valid mission {mission.name!r}, nodes: '
+              f'{", ".join(n.name for n in mission.nodes)}')
+        return 0
+    # SIGTERM behaves like Ctrl-C: a KeyboardInterrupt in the main loop, then a clean stop.
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    orch = Orchestrator(args, mission, term)
+    return orch.run()
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

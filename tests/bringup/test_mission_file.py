@@ -1,0 +1,162 @@
+"""Mission files of uav-mission: the paper's loads; every kind of mistake is named before start."""
+
+from pathlib import Path
+
+import pytest
+
+from uav_bringup import orchestrator
+from uav_bringup.mission import (
+    MissionError,
+    load_mission,
+    node_overrides,
+    node_parameters,
+    overrides_yaml,
+    read_params_file,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / 'config' / 'mission_paper.yaml'
+KNOWN = {'uav_sim': {'uav_sim_node'}, 'backstep_tracker': {'backstep_tracker_node'}}
+
+
+def _mission(tmp_path, text, params=None):
+    for name, body in (params or {}).items():
+        (tmp_path / name).write_text(body)
+    path = tmp_path / 'mission.yaml'
+    path.write_text(text)
+    return path
+
+
+SIM_PARAMS = '/**:\n  ros__parameters:\n    speed: 50.0\n'
+GOOD = """
+nodes:
+  uav_sim:
+    package: uav_sim
+    executable: uav_sim_node
+    params: [sim.yaml]
+scenario: {mode: lockstep, timeout: 30.0, seed: 4, obstacles: {x: [1.0], y: [2.0],
+           vx: [0.0], vy: [0.0], radius: [5.0]}}
+"""
+
+
+def _error(tmp_path, text, params=None):
+    path = _mission(tmp_path, text, {'sim.yaml': SIM_PARAMS, **(params or {})})
+    with pytest.raises(MissionError) as info:
+        load_mission(path, known=KNOWN)
+    return str(info.value), path
+
+
+def test_paper_mission_loads_with_the_installed_executables():
+    m = load_mission(PAPER)
+    assert {n.name for n in m.nodes} == {'uav_sim', 'ph_planner', 'vo_avoider',
+                                         'backstep_tracker'}
+    assert m.scenario.mode == 'lockstep'
+    assert m.scenario.paper_scenario
+    sim = m.node('uav_sim')
+    args = sim.ros_arguments()
+    assert args[:3] == ['--ros-args', '-r', '__node:=uav_sim']
+    assert '--params-file' in args
+    # one R_s for the whole stack, and the paper's obstacle reaches the simulator
+    radii = {node_parameters(m, n).get('safety_radius') for n in m.nodes
+             if n.package in ('uav_sim', 'ph_planner', 'vo_avoider')}
+    assert len(radii) == 1
+    from vo_avoider.config import paper_scenario
+    sc = paper_scenario()
+    sim_values = node_parameters(m, sim)
+    assert sim_values['obstacles.x'] == [sc.obstacle_start[0]]
+    assert sim_values['obstacles.vy'] == [sc.obstacle_velocity[1]]
+
+
+def test_good_mission_builds_ros_arguments_and_overrides(tmp_path):
+    text = GOOD.replace('params: [sim.yaml]', 'params: [sim.yaml]\n    remaps: {uav/odom: odom}'
+                        '\n    namespace: /uav1\n    args: [--flag]')
+    path = _mission(tmp_path, text, {'sim.yaml': SIM_PARAMS})
+    m = load_mission(path, known=KNOWN)
+    sim = m.node('uav_sim')
+    assert sim.fqn == '/uav1/uav_sim'
+    assert sim.ros_arguments(['x.yaml']) == [
+        '--flag', '--ros-args', '-r', '__node:=uav_sim', '-r', '__ns:=/uav1', '--params-file',
+        str((tmp_path / 'sim.yaml').resolve()), '--params-file', 'x.yaml', '-r',
+        'uav/odom:=odom']
+    over = node_overrides(m, sim)
+    assert over['mode'] == 'lockstep' and over['seed'] == 4 and over['timeout'] == 30.0
+    f = tmp_path / 'over.yaml'
+    f.write_text(overrides_yaml(over))
+    back = read_params_file(f, sim.fqn)
+    assert back == {k: (list(v) if isinstance(v, tuple) else v) for k, v in over.items()}
+
+
+@pytest.mark.parametrize('old, new, key, value', [
+    ('executable: uav_sim_node', 'executable: uav_sim_nod', 'nodes.uav_sim.executable',
+     'uav_sim_nod'),
+    ('package: uav_sim', 'package: uav_simm', 'nodes.uav_sim.package', 'uav_simm'),
+    ('params: [sim.yaml]', 'params: [nope.yaml]', 'nodes.uav_sim.params[0]', 'nope.yaml'),
+    ('mode: lockstep', 'mode: fast', 'scenario.mode', 'fast'),
+    ('timeout: 30.0', 'timeout: -1.0', 'scenario.timeout', '-1.0'),
+    ('seed: 4', 'seed: 4.5', 'scenario.seed', '4.5'),
+    ('radius: [5.0]', 'radius: [five]', 'scenario.obstacles.radius', 'five'),
+    ('params: [sim.yaml]', 'params: [sim.yaml]\n    respawn: maybe', 'nodes.uav_sim.respawn',
+     'maybe'),
+    ('params: [sim.yaml]', 'params: [sim.yaml]\n    colour: red', 'nodes.uav_sim.colour',
+     'red'),
+    ('params: [sim.yaml]', 'params: [sim.yaml]\n    namespace: uav1',
+     'nodes.uav_sim.namespace', 'uav1'),
+])
+def test_bad_mission_file_names_file_key_and_value(tmp_path, old, new, key, value):
+    assert old in GOOD
+    msg, path = _error(tmp_path, GOOD.replace(old, new))
+    assert str(path) in msg and key in msg and value in msg
+
+
+def test_unknown_node_executable_lists_the_known_ones(tmp_path):
+    msg, _ = _error(tmp_path, GOOD.replace('executable: uav_sim_node', 'executable: simulator'))
+    assert 'unknown executable' in msg and 'uav_sim_node' in msg
+
+
+@pytest.mark.parametrize('body, words', [
+    ('/**:\n  ros__parameters:\n    speed: -3.0\n', ('sim.yaml', 'speed', '-3.0')),
+    ('/**:\n  ros__parameters:\n    sped: 50.0\n', ('sim.yaml', 'sped', 'not a parameter')),
+    ('/**:\n  ros__parameters:\n    mode: fast\n', ('sim.yaml', 'mode', 'fast')),
+    ('other_node:\n  ros__parameters:\n    speed: 50.0\n', ('sim.yaml', 'no section')),
+    ('/**:\n  speed: 50.0\n', ('sim.yaml', 'ros__parameters')),
+    ('/**: [1, 2\n', ('sim.yaml', 'YAML')),
+])
+def test_bad_params_file_is_named_with_the_key_and_value(tmp_path, body, words):
+    msg, _ = _error(tmp_path, GOOD, {'sim.yaml': body})
+    for w in words:
+        assert w in msg, (w, msg)
+
+
+def test_different_safety_radii_are_refused(tmp_path):
+    # two simulators are not a real mission; the point is one R_s per mission
+    text = GOOD.replace('scenario:', """  other:
+    package: uav_sim
+    executable: uav_sim_node
+    params: [sim2.yaml]
+scenario:""")
+    msg, _ = _error(tmp_path, text.replace('params: [sim.yaml]', 'params: [sim1.yaml]'),
+                    {'sim1.yaml': '/**:\n  ros__parameters:\n    safety_radius: 5.0\n',
+                     'sim2.yaml': '/**:\n  ros__parameters:\n    safety_radius: 7.0\n'})
+    assert 'safety_radius' in msg and '5.0' in msg and '7.0' in msg
+
+
+def test_uav_mission_refuses_a_bad_file_before_starting_anything(tmp_path, capsys):
+    path = _mission(tmp_path, GOOD.replace('mode: lockstep', 'mode: fast'),
+                    {'sim.yaml': SIM_PARAMS})
+    run_dir = tmp_path / 'run'
+    code = orchestrator.main([str(path), '--log-dir', str(run_dir), '--no-record'])
+    err = capsys.readouterr().err
+    assert code == orchestrator.EXIT_CODES['usage']
+    assert 'scenario.mode' in err and 'fast' in err and str(path) in err
+    assert not run_dir.exists()   # nothing was started: no run folder, no logs
+
+
+def test_missing_mission_file_is_a_clear_error(tmp_path, capsys):
+    code = orchestrator.main([str(tmp_path / 'nope.yaml'), '--no-record'])
+    assert code == orchestrator.EXIT_CODES['usage']
+    assert 'nope.yaml' in capsys.readouterr().err
+
+
+def test_check_validates_the_default_mission(capsys):
+    assert orchestrator.main(['--check']) == 0
+    assert 'mission_paper.yaml' in capsys.readouterr().out

@@ -1,0 +1,142 @@
+"""
+uav-mission end to end over DDS: the paper's mission in lockstep, four node processes.
+
+Each run lets uav-mission pick its own random ROS_DOMAIN_ID (not the session's), so that a
+concurrent test session on the same machine is less likely to share its graph.
+
+One session-scoped run is shared by the outcome, replan and clearance tests; a second run checks
+determinism; a third has one node SIGKILLed mid-run.
+"""
+
+import json
+import os
+from pathlib import Path
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from uav_common.procs import SHM_DIR, Child
+
+pytestmark = pytest.mark.ros
+
+BIN = Path(sys.executable).parent
+ATOL_TRAJECTORY = 1e-9      # [m, rad] two lockstep runs (issue 6)
+CRASH_REPORT_S = 2.0        # [s] wall: the orchestrator names a dead node within this (issue 6)
+RUN_TIMEOUT_S = 150.0       # [s] wall: generous bound for one mission run
+
+
+def _run(tmp_path_factory, label):
+    run_dir = tmp_path_factory.mktemp(label)
+    out = subprocess.run(
+        [str(BIN / 'uav-mission'), '--no-record', '--log-dir', str(run_dir), '--no-progress',
+         '--lockstep'],
+        env=dict(os.environ), capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+    path = run_dir / 'result.json'
+    assert path.is_file(), out.stdout + out.stderr
+    return out, json.loads(path.read_text())
+
+
+@pytest.fixture(scope='session')
+def paper_run(tmp_path_factory):
+    return _run(tmp_path_factory, 'paper1')
+
+
+def test_paper_mission_reaches_the_goal_without_collision(paper_run):
+    out, res = paper_run
+    assert res['outcome'] == 'goal_reached', out.stdout[-3000:]
+    assert out.returncode == 0
+    assert res['exit_code'] == 0
+    assert res['lockstep']['lockstep_fallbacks'] == '0'
+    # the documented result keys are there
+    for key in ('interrupt_points', 'turn_angles_deg', 'paper_method', 'min_center_distance_m',
+                'min_clearance_m', 'cross_track_rms_m', 'cross_track_max_m',
+                'max_curvature_planned', 'max_curvature_flown', 'replan_latency_ms',
+                'real_time_factor'):
+        assert key in res
+
+
+def test_a_replan_happened(paper_run):
+    _, res = paper_run
+    assert res['interrupt_points'], 'no interrupt point was issued'
+    assert res['planned_paths'] >= 2 and res['path_changed']
+    assert res['replan_latency_ms'] is not None and res['replan_latency_ms'] >= 0.0
+    assert all(a is not None for a in res['turn_angles_deg'])
+
+
+def test_flown_path_kept_clear_of_the_obstacle(paper_run):
+    _, res = paper_run
+    assert res['min_clearance_m'] >= 0.0
+    # the sim's monitor and the orchestrator's own odometry/feed pairing agree (the sim also
+    # interpolates inside a step, so it can only be lower)
+    assert res['min_center_distance_m'] <= res['min_center_distance_seen_m'] + 1e-9
+
+
+def test_paper_method_is_reported_next_to_the_paper(paper_run):
+    _, res = paper_run
+    pm = res['paper_method']
+    assert pm['needed'] and pm['side'] == 'anticlockwise'
+    assert len(pm['interrupt_point']) == 2 and pm['turn_angle_deg'] > 0.0
+    assert pm['paper_interrupt_point'] == [215.0, 200.0]
+
+
+def test_two_lockstep_runs_fly_the_same_trajectory(paper_run, tmp_path_factory):
+    _, first = paper_run
+    _, second = _run(tmp_path_factory, 'paper2')
+    a, b = first['trajectory'], second['trajectory']
+    assert len(a) == len(b) == first['steps'] and len(a) > 100
+    worst = max(abs(u - v) for ra, rb in zip(a, b, strict=True) for u, v in zip(ra, rb,
+                                                                                strict=True))
+    assert worst <= ATOL_TRAJECTORY, worst
+    assert first['outcome'] == second['outcome']
+
+
+def _orphans():
+    """Fast DDS segments whose lock no live process holds (without removing them)."""
+    import fcntl
+    out = set()
+    for lock in SHM_DIR.glob('fastrtps_*_el'):
+        try:
+            with open(lock, 'rb') as fh:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                fcntl.flock(fh, fcntl.LOCK_UN)
+                out.add(lock.name)
+        except OSError:
+            continue
+    return out
+
+
+def test_sigkilled_node_is_reported_and_the_rest_stopped(tmp_path):
+    before = _orphans()
+    run_dir = tmp_path / 'crash'
+    orch = Child('uav-mission', [str(BIN / 'uav-mission'), '--no-record', '--log-dir',
+                                 str(run_dir), '--no-progress', '--lockstep'],
+                 env=dict(os.environ), log_path=tmp_path / 'orchestrator.log')
+    try:
+        line = orch.wait_for_line(lambda s: 'started backstep_tracker (pid' in s, 60.0)
+        assert line, orch.output()
+        pid = int(re.search(r'\(pid (\d+)\)', line).group(1))
+        pids = [int(m) for m in re.findall(r'started \w+ \(pid (\d+)\)', orch.output())]
+        assert orch.wait_for_line(lambda s: '[uav_sim]' in s and 'starting the clock' in s,
+                                  60.0), orch.output()
+        os.kill(pid, signal.SIGKILL)
+        killed = time.monotonic()
+        report = orch.wait_for_line(lambda s: 'node backstep_tracker died' in s, 30.0)
+        seen = time.monotonic()
+        assert report, orch.output()
+        assert seen - killed <= CRASH_REPORT_S, seen - killed
+        assert orch.proc.wait(timeout=60.0) == 4, orch.output()
+    finally:
+        code = orch.stop()
+    assert code == 4
+    res = json.loads((run_dir / 'result.json').read_text())
+    assert res['outcome'] == 'node_failed'
+    assert res['failed_node']['name'] == 'backstep_tracker'
+    assert res['failed_node']['exit_code'] == -signal.SIGKILL
+    for p in pids:   # every other node is gone
+        assert not Path(f'/proc/{p}').exists() or 'zombie' in Path(
+            f'/proc/{p}/status').read_text()
+    assert not (_orphans() - before)

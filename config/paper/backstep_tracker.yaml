@@ -5,6 +5,6 @@
     use_sim_time: true
     law: 'backstepping_tuned'
     speed: 50.0
-    omega_max: 0.5                # = uav_sim yaw_rate_limit
+    omega_max: 0.6                # = uav_sim yaw_rate_limit (plans need kappa_max v = 0.5)
     command_on_odom: true         # one command per odometry message, stamped like it
     step_topic: 'tracker/step'    # lockstep acknowledgements (uav_sim lockstep_wait_topics)

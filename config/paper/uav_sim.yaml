@@ -10,7 +10,8 @@
     y0: 0.0
     yaw0: 0.3490658503988659      # pi/9
     speed: 50.0
-    yaw_rate_limit: 0.5
+    # 0.6 rad/s: the plans use kappa_max v = 0.5 rad/s, which leaves 0.1 rad/s for feedback.
+    yaw_rate_limit: 0.6
     goal_x: 200.0
     goal_y: 500.0
     goal_tolerance: 10.0
@@ -18,10 +19,10 @@
     seed: 0
     dt: 0.02
     mode: lockstep
-    lockstep_timeout: 0.5
+    lockstep_timeout: 2.0
     # Lockstep handshake (docs/orchestrator.md): the tracker acknowledges every step and every
-    # new path on tracker/step. When the avoider publishes vo_avoider/step, add it here.
-    lockstep_wait_topics: ['tracker/step']
+    # new path on tracker/step; the avoider acknowledges every step on vo_avoider/step.
+    lockstep_wait_topics: ['tracker/step', 'vo_avoider/step']
     lockstep_path_topic: 'tracker/step'
     start_topic: 'uav_sim/start'  # the orchestrator's go, once every node is in the graph
     start_when_subscribed: true

@@ -175,13 +175,18 @@ def test_total_turning_matches_the_integral_of_curvature(start, goal, es, eg):
     assume(_chord(start, goal) > 1.0)
     c = ph_hermite(start, goal, es, eg)
     assume(c.max_abs_curvature()[0] < 1.0)
+    # exact: the total turning is the heading change modulo 2 pi
+    assert math.remainder(c.total_turning - (goal[2] - start[2]), 2 * math.pi) == \
+        pytest.approx(0.0, abs=1e-9)
+    # and its winding (the multiple of 2 pi) agrees with quadrature of kappa ds; quad is the
+    # less accurate side here (curvature peaks), so the tolerance is 1e-5 rad, far below 2 pi
     val, _ = quad(lambda t: float(c.curvature(t) * c.sigma(t)), 0, 1, limit=400,
                   epsabs=1e-11)
-    assert c.total_turning == pytest.approx(val, abs=1e-7)
+    assert c.total_turning == pytest.approx(val, abs=1e-5)
     absolute, _ = quad(lambda t: float(abs(c.curvature(t)) * c.sigma(t)), 0, 1, limit=400,
                        epsabs=1e-11)
-    assert c.absolute_turning == pytest.approx(absolute, abs=1e-6)
-    assert c.rotation_index == pytest.approx(absolute / (2 * math.pi), abs=1e-6)
+    assert c.absolute_turning == pytest.approx(absolute, abs=1e-5)
+    assert c.rotation_index == pytest.approx(absolute / (2 * math.pi), abs=1e-5)
 
 
 def test_batch_agrees_with_the_scalar_implementation():

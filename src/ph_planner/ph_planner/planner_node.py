@@ -55,6 +55,7 @@ class PlannerNode(Node):
         self._odom = deque()          # (t [s], state array) newest last
         self._goal = np.array(self._config.goal)
         self._plan = None             # last good PathPlan
+        self._pending_interrupt = None  # an interrupt newer than the latest odometry
         self._plans = 0
         self._last_error = ''
         self._path_pub = self.create_publisher(Path, topics.PLANNED_PATH, LATCHED_QOS)
@@ -117,6 +118,10 @@ class PlannerNode(Node):
             self._odom.append((state[0], state))
             while self._odom and self._odom[-1][0] - self._odom[0][0] > ODOM_HISTORY_S:
                 self._odom.popleft()
+            pending = self._pending_interrupt
+            if pending is not None and state[0] >= stamp_to_seconds(pending.header.stamp) - 1e-9:
+                self._pending_interrupt = None
+                self._on_interrupt(pending)
             if self._plan is None and self._config.start_from_odom and \
                     self._config.plan_on_start and self._plans == 0 and not self._last_error:
                 self._plan_and_publish([state[1:4], self._goal], 'initial plan from odometry')
@@ -164,10 +169,12 @@ class PlannerNode(Node):
             if not np.all(np.isfinite(q)):
                 self._fail(f'interrupt_point {q.tolist()} is not finite; keeping the last path')
                 return
-            pose, curvature = self._current_pose(stamp_to_seconds(msg.header.stamp))
-            if pose is None:
-                self._fail('interrupt_point received before any odometry; cannot replan')
+            stamp = stamp_to_seconds(msg.header.stamp)
+            if not self._odom or self._odom[-1][0] < stamp - 1e-9:
+                # Replan from the pose AT the interrupt's stamp (determinism): wait for it.
+                self._pending_interrupt = msg
                 return
+            pose, curvature = self._current_pose(stamp)
             kappa_start = curvature if self._config.g2_replan else None
             if kappa_start is not None and abs(kappa_start) >= self._config.kappa_max:
                 kappa_start = None

@@ -396,7 +396,7 @@ class PHQuintic:
         Return t(s), the inverse of the arc-length map, for s in [0, length] [m].
 
         Safeguarded Newton on the monotone quintic s(t) - s* (derivative sigma(t) > 0), kept
-        inside a shrinking bracket; converges to ~1e-15 relative.
+        inside a shrinking bracket, to |s(t) - s*| <= 1e-13 x the length.
 
         """
         return _parameter_at(self.arc_length_coefficients[None, :],
@@ -425,9 +425,13 @@ def _parameter_at(s_coeffs, s_target, w=None, iterations=60):
     lo = np.zeros_like(target)
     hi = np.ones_like(target)
     t = np.where(total > 0, target / np.where(total > 0, total, 1.0), 0.0)
-    tol = 4e-16 * np.maximum(total, 1e-300)
+    # |s(t) - s*| <= 1e-13 s_total is far inside the 1e-9 relative target; Newton from the
+    # chord-proportional start gets there in a handful of steps (quadratic convergence).
+    tol = 1e-13 * np.maximum(total, 1e-300)
     for _ in range(iterations):
         f = _polyval_rows(power, t) - target
+        if np.all(np.abs(f) <= tol):
+            break
         lo = np.where(f < 0, t, lo)
         hi = np.where(f >= 0, t, hi)
         df = _polyval_rows(dpower, t)
@@ -435,9 +439,10 @@ def _parameter_at(s_coeffs, s_target, w=None, iterations=60):
         t_new = t - step
         bad = ~((t_new > lo) & (t_new < hi))
         t_new = np.where(bad, 0.5 * (lo + hi), t_new)
-        if np.all(np.abs(f) <= tol):
-            break
+        done = np.all(np.abs(t_new - t) <= 1e-16)
         t = t_new
+        if done:
+            break
     return t
 
 

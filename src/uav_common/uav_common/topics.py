@@ -12,6 +12,7 @@ PLANNER_STATUS = 'ph_planner/status'     # diagnostic_msgs/DiagnosticArray
 GOAL_POSE = 'goal_pose'                  # geometry_msgs/PoseStamped
 INTERRUPT_POINT = 'interrupt_point'      # geometry_msgs/PoseStamped, latched
 AVOIDER_STATUS = 'vo_avoider/status'     # diagnostic_msgs/DiagnosticArray
+AVOIDER_STEP = 'vo_avoider/step'         # std_msgs/Header, lockstep acknowledgement
 ODOM = 'uav/odom'                        # nav_msgs/Odometry
 CMD = 'uav/cmd'                          # geometry_msgs/TwistStamped
 TRACKING_ERROR = 'tracker/errors'        # std_msgs/Float64MultiArray

@@ -5,8 +5,13 @@ Subscribes ``uav/odom`` (nav_msgs/Odometry), ``obstacles`` (sensor_msgs/PointClo
 :mod:`uav_common.obstacles_ros`), ``planned_path`` (nav_msgs/Path, for the goal) and
 ``planned_path/ph`` (exact PH segments). Publishes ``interrupt_point`` (PoseStamped in ``map``,
 latched, stamped with the odometry the decision was made on) and ``vo_avoider/status``
-(DiagnosticArray). Every decision is made on an odometry message, with the latest obstacle
-states propagated to its stamp at their constant velocities.
+(DiagnosticArray). Every decision is made on an odometry message, with the obstacle states of
+the same stamp (or, if they do not come within ``pair_wait`` wall seconds, the latest ones
+propagated to its stamp at their constant velocities; counted as ``unpaired``).
+
+Lockstep: after each decision it publishes a std_msgs/Header on ``vo_avoider/step`` stamped
+with the odometry it answered, frame_id ``interrupt`` when it issued an interrupt point on that
+step, so that the simulator can wait for it (docs/orchestrator.md).
 """
 
 from dataclasses import fields
@@ -17,9 +22,10 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, Header
 
 from ph_planner.path import PHPath
 from uav_common import topics
@@ -36,9 +42,16 @@ from uav_common.obstacles_ros import cloud_to_obstacles
 from uav_common.qos_ros import LATCHED_QOS, SENSOR_QOS, STATE_QOS, STATUS_QOS
 from vo_avoider.cones import ConeStatus
 from vo_avoider.config import AvoiderConfig
-from vo_avoider.threats import ThreatTracker, locate_on_path
+from vo_avoider.threats import ThreatTracker
 
 _SIDE_NAME = {1: 'anticlockwise', -1: 'clockwise', 0: 'none'}
+#: [s] of wall time an odometry message waits for the obstacle cloud of its own stamp.
+PAIR_WAIT_S = 0.05
+#: Obstacle clouds kept to pair with odometry.
+CLOUD_HISTORY = 50
+INTERRUPT_FRAME = 'interrupt'
+#: [m] sample spacing of the cached path used to locate the UAV on the path.
+LOCATE_SPACING = 1.0
 
 
 def _kv(key, value):
@@ -55,8 +68,13 @@ class AvoiderNode(Node):
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._tracker = ThreatTracker(self._config)
-        self._obstacles = None          # (good rows, stamp [s])
+        self._obstacles = None          # (good rows, stamp [s]) of the latest cloud
+        self._clouds = {}               # stamp [ns] -> good rows
+        self._pending = []              # (wall time [s], odometry) waiting for their cloud
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._unpaired = 0
         self._path = None
+        self._path_samples = None
         self._path_fresh = False     # a path arrived after the last interrupt point
         self._goal = None
         self._dropped = {'non_finite': 0, 'bad_radius': 0, 'unknown_frame': 0,
@@ -68,6 +86,9 @@ class AvoiderNode(Node):
                                             LATCHED_QOS)
         self._status_pub = self.create_publisher(DiagnosticArray, topics.AVOIDER_STATUS,
                                                  STATUS_QOS)
+        self._step_pub = self.create_publisher(Header, topics.AVOIDER_STEP, STATE_QOS)
+        # a steady-clock timer: sim time stands still while the simulator waits for our ack
+        self.create_timer(0.01, self._on_pair_timeout, clock=self._wall)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, STATE_QOS)
         self.create_subscription(PointCloud2, topics.OBSTACLES, self._on_obstacles, SENSOR_QOS)
         self.create_subscription(Path, topics.PLANNED_PATH, self._on_path, LATCHED_QOS)
@@ -124,7 +145,12 @@ class AvoiderNode(Node):
             self.get_logger().warn(f'{bad.size} bad obstacle row(s) dropped (ids '
                                    f'{bad["id"].tolist()}): NaN/inf or radius <= 0',
                                    throttle_duration_sec=self._config.warn_period)
-        self._obstacles = (good, stamp_to_seconds(msg.header.stamp))
+        stamp = stamp_to_seconds(msg.header.stamp)
+        self._obstacles = (good, stamp)
+        self._clouds[_ns(msg.header.stamp)] = good
+        while len(self._clouds) > CLOUD_HISTORY:
+            self._clouds.pop(min(self._clouds))
+        self._run_pending(timeout=False)
 
     def _on_path(self, msg):
         if msg.poses:
@@ -138,27 +164,72 @@ class AvoiderNode(Node):
                                    throttle_duration_sec=self._config.warn_period)
             return
         self._path = path
+        self._path_samples = path.sample(LOCATE_SPACING)
         self._path_fresh = True
         self._goal = path.end_pose()
 
     def _on_odom(self, msg):
-        try:
-            self._decide(msg)
-        except (ValueError, ArithmeticError) as err:
-            self.get_logger().error(f'decision skipped: {err}',
-                                    throttle_duration_sec=self._config.warn_period)
+        self._pending.append((self._wall.now().nanoseconds * 1e-9, msg))
+        self._run_pending(timeout=False)
+
+    def _on_pair_timeout(self):
+        if self._pending:
+            self._run_pending(timeout=True)
+
+    def _run_pending(self, timeout):
+        """Decide on the waiting odometry, in order, once its own cloud is here (or waited)."""
+        now = self._wall.now().nanoseconds * 1e-9
+        while self._pending:
+            t_wall, msg = self._pending[0]
+            rows = self._clouds.get(_ns(msg.header.stamp))
+            if rows is None and self._obstacles is not None and \
+                    not (timeout and now - t_wall >= PAIR_WAIT_S):
+                return
+            self._pending.pop(0)
+            if rows is not None:
+                cloud = (rows, stamp_to_seconds(msg.header.stamp))
+            else:
+                cloud = self._obstacles
+                if cloud is not None:
+                    self._unpaired += 1
+            issued = False
+            try:
+                issued = self._decide(msg, cloud)
+            except (ValueError, ArithmeticError) as err:
+                self.get_logger().error(f'decision skipped: {err}',
+                                        throttle_duration_sec=self._config.warn_period)
+            self._step_pub.publish(Header(stamp=msg.header.stamp,
+                                          frame_id=INTERRUPT_FRAME if issued else ''))
+
+    def _locate(self, x, y):
+        """Arc length [m] of the cached path's point nearest (x, y) (1 m samples, refined)."""
+        smp = self._path_samples
+        i = int(np.argmin((smp[:, 1] - x) ** 2 + (smp[:, 2] - y) ** 2))
+        best = smp[i, 0]
+        for j in (i - 1, i):   # project onto the two neighbouring chords
+            if 0 <= j < len(smp) - 1:
+                a, b = smp[j, 1:3], smp[j + 1, 1:3]
+                d = b - a
+                u = float(np.clip(np.dot((x, y) - a, d) / max(np.dot(d, d), 1e-300), 0, 1))
+                q = a + u * d
+                s = smp[j, 0] + u * (smp[j + 1, 0] - smp[j, 0])
+                if math.hypot(q[0] - x, q[1] - y) < math.hypot(
+                        *(self._path.evaluate(best)[:2] - np.array([x, y]))):
+                    best = s
+        return float(best)
 
     # -- decision -----------------------------------------------------------------------
-    def _decide(self, msg):
+    def _decide(self, msg, cloud):
+        """Decide on one odometry message; return True when an interrupt point was issued."""
         cfg = self._config
         t, x, y, yaw, speed, yaw_rate = odometry_to_state(msg)
         if not np.all(np.isfinite([t, x, y, yaw, speed, yaw_rate])):
             raise ValueError('odometry holds a non-finite value')
         if speed < cfg.min_speed:
             speed = cfg.speed
-        if self._obstacles is None:
-            return
-        obs, stamp = self._obstacles
+        if cloud is None:
+            return False
+        obs, stamp = cloud
         dt = t - stamp
         pos = np.stack([obs['x'] + obs['vx'] * dt, obs['y'] + obs['vy'] * dt], axis=1)
         vel = np.stack([obs['vx'], obs['vy']], axis=1)
@@ -166,7 +237,7 @@ class AvoiderNode(Node):
         path, path_s = None, 0.0
         if self._path is not None:
             path = self._path
-            path_s = locate_on_path(path, (x, y))
+            path_s = self._locate(x, y)
         step = self._tracker.step(t, (x, y, yaw), speed, obs['id'], pos, vel, rad,
                                   goal=self._goal, kappa_start=yaw_rate / speed, path=path,
                                   path_time=math.inf if self._path_fresh else -math.inf,
@@ -184,6 +255,7 @@ class AvoiderNode(Node):
         if step.issued is not None or t - self._last_status >= cfg.status_period:
             self._last_status = t
             self._status_pub.publish(self._status(msg, step, obs['id'], pos))
+        return step.issued is not None
 
     def _status(self, msg, step, ids, pos):
         cfg = self._config
@@ -227,10 +299,15 @@ class AvoiderNode(Node):
                        _kv('verified_clearance', active.clearance),
                        _kv('active_side', _SIDE_NAME[active.side])]
         values += [_kv(f'dropped_{k}', n) for k, n in self._dropped.items()]
+        values.append(_kv('unpaired', self._unpaired))
         top.values = values
         out.status.append(top)
         return out
 
 
+def _ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
 def main(args=None):
-    return run_node(AvoiderNode, args)
+    return run_node(AvoiderNode, args, name='vo_avoider')

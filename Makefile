@@ -13,7 +13,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 .PHONY: setup demo test lint bench clean help
 
 help:
-	@echo 'make demo   plan the paper section 5 path and draw it into $(OUT)/'
+	@echo 'make demo   fly the paper section 5 mission over DDS, record a bag, draw figures 3-8 into $(OUT)/'
 	@echo 'make test   lint and run the whole test suite'
 	@echo 'make setup  create .venv with pinned dependencies and editable installs'
 	@echo 'make bench  run the benchmarks (by hand; results go to docs/BENCHMARKS.md)'
@@ -29,8 +29,12 @@ $(STAMP): requirements.lock $(foreach p,$(PACKAGES),src/$(p)/setup.py) scripts/c
 	@touch $(STAMP)
 
 demo: setup
-	@mkdir -p $(OUT)
+	@rm -rf $(OUT) && mkdir -p $(OUT)
 	$(BIN)/ph-plan --plot $(OUT)/ph_path.png --json-out $(OUT)/ph_path.json
+	$(BIN)/uav-mission --record $(OUT)/bag --result $(OUT)/result.json --log-dir $(OUT)/run
+	$(BIN)/uav-bag info $(OUT)/bag
+	$(BIN)/uav-bag plot $(OUT)/bag -o $(OUT)/figures --safety-radius 5.0
+	@echo "demo: figures in $(OUT)/figures, result in $(OUT)/result.json, bag in $(OUT)/bag"
 
 lint: setup
 	$(BIN)/ruff check .

@@ -78,9 +78,9 @@ def _parser():
                        'files (no ROS needed).')
     g.add_argument('bag', help='bag directory')
     g.add_argument('-o', '--output', required=True, help='folder for the PNG files')
-    g.add_argument('--safety-radius', type=float, default=7.0, metavar='M',
+    g.add_argument('--safety-radius', type=float, default=5.0, metavar='M',
                    help='R_s added to the obstacle radius for the safety circle [m] '
-                   '(default 7.0, the avoider default)')
+                   '(default 5.0, the R_s of the simulator, planner and avoider)')
     g.add_argument('--zoom', type=float, default=80.0, metavar='M',
                    help='half width of the zoomed panel of figure 8 [m] (default 80)')
     g.add_argument('--dpi', type=int, default=120, help='PNG resolution (default 120)')

@@ -36,7 +36,7 @@ from uav_common.convert_ros import msg_to_record, quaternion_to_yaw
 from uav_common.obstacles_ros import cloud_to_obstacles
 
 #: Default safety radius R_s [m] added to the obstacle radius (vo_avoider's default).
-DEFAULT_SAFETY_RADIUS = 7.0
+DEFAULT_SAFETY_RADIUS = 5.0
 #: Default half width [m] of figure 8's zoomed panel.
 DEFAULT_ZOOM = 80.0
 FIGURE_NAMES = ('fig3_planning', 'fig4_x_error', 'fig5_y_error', 'fig6_heading_error',

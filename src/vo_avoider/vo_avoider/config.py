@@ -34,7 +34,7 @@ class AvoiderConfig:
     """Detection, decision, verification and hysteresis settings of the avoider (SI units)."""
 
     detection_range: float = _param(100.0, 1.0, 1.0e5, 'sensor detection range r [m]')
-    safety_radius: float = _param(7.0, 0.0, 1.0e4,
+    safety_radius: float = _param(5.0, 0.0, 1.0e4,
                                   'UAV safety radius R_s; R_i = R_obstacle + R_s [m]')
     q_margin: float = _param(0.0, -1.0e4, 1.0e4,
                              'R of the interrupt point Q is max(R_i + q_margin, 0) [m]')

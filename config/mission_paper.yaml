@@ -1,6 +1,6 @@
 # The paper's section 5 mission: start (0, 0, pi/9), goal (200, 500, 17 pi/18), 50 m/s, one
 # obstacle of radius 20 m at 40 m/s, 6.6 deg, detection range 100 m. Run it with `uav-mission`.
-# Format: docs/orchestrator.md. Params files are relative to this file.
+# Format: README.md (uav-mission). Params files are relative to this file.
 name: paper_section5
 description: Section 5 of the paper, four nodes in lockstep over DDS.
 nodes:
@@ -28,7 +28,7 @@ scenario:
   seed: 0
   sim_node: uav_sim
   # Obstacle start/velocity/radius, R_s, kappa_max, detection range from
-  # vo_avoider.config.paper_scenario() (the completed section 5, docs/vo_avoider.md).
+  # vo_avoider.config.paper_scenario() (the completed section 5, README.md (vo_avoider)).
   paper_scenario: true
   # obstacles: {x: [...], y: [...], vx: [...], vy: [...], radius: [...]}  (overrides the sim's)
 recording:

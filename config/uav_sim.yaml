@@ -1,4 +1,4 @@
-# uav_sim parameters: the paper's section 5 scenario (docs/uav_sim.md has the full table).
+# uav_sim parameters: the paper's section 5 scenario (README.md (uav_sim) has the full table).
 # Doubles carry a decimal point (rclpy types each parameter from its default).
 uav_sim:
   ros__parameters:

@@ -2,7 +2,7 @@
 # the node's defaults (src/uav_sim/uav_sim/config.py) or matters to the scenario is listed.
 # The obstacle (start, velocity, radius) and R_s are NOT here: mission_paper.yaml sets
 # scenario.paper_scenario: true, so the orchestrator takes them from
-# vo_avoider.config.paper_scenario() (docs/vo_avoider.md: the start is fitted so that the
+# vo_avoider.config.paper_scenario() (README.md (vo_avoider): the start is fitted so that the
 # printed method reproduces Q = (215, 200), alpha = 76.4 deg), the one place they live.
 /**:
   ros__parameters:
@@ -20,7 +20,7 @@
     dt: 0.02
     mode: lockstep
     lockstep_timeout: 2.0
-    # Lockstep handshake (docs/orchestrator.md): the tracker acknowledges every step and every
+    # Lockstep handshake (README.md (uav-mission)): the tracker acknowledges every step and every
     # new path on tracker/step; the avoider acknowledges every step on vo_avoider/step.
     lockstep_wait_topics: ['tracker/step', 'vo_avoider/step']
     lockstep_path_topic: 'tracker/step'

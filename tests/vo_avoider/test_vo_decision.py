@@ -150,7 +150,7 @@ def _paper_decision(rule):
 
 
 def test_paper_scenario_reproduction():
-    # Regression of the fit of tests/vo_avoider/paper_fit.py (see docs/vo_avoider.md): the
+    # Regression of the fit of tests/vo_avoider/paper_fit.py (see README.md (vo_avoider)): the
     # printed method with the 'opposite_obstacle_velocity' rule reproduces Q = (215, 200) to
     # within ~9 m and alpha = 76.4 deg to within ~2 deg. The bounds are loose on purpose: the
     # nominal path comes from ph_planner's tangent-length search and moves when it changes.

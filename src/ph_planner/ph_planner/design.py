@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ph_planner.quintic import (
     DegenerateCurveError,
@@ -282,8 +283,6 @@ def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
         falls back to G1 and reports the curvature jump.
 
     """
-    from scipy.optimize import brentq
-
     if not math.isfinite(kappa_start):
         raise ValueError(f'kappa_start={kappa_start!r} must be finite [1/m]')
     start, goal, lo, hi = _validate(start, goal, float(kappa_max), eps_bounds, eps_ratio)

@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 from numpy.polynomial import polynomial as P
+from scipy.optimize import minimize_scalar
 
 from ph_planner.quintic import _B2M_5
 
@@ -223,8 +224,6 @@ def min_separation(path_a, speed_a, path_b, speed_b, radius_a, radius_b, t_start
     minimum on the grid is refined with Brent's method (xtol 1e-9 s).
 
     """
-    from scipy.optimize import minimize_scalar
-
     for name, v in (('speed_a', speed_a), ('speed_b', speed_b)):
         if not (math.isfinite(v) and v > 0):
             raise ValueError(f'{name}={v!r} must be a finite value > 0 [m/s]')

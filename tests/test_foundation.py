@@ -121,3 +121,13 @@ def test_colcon_builds_every_package_into_an_install_space(tmp_path):
         for script in _console_scripts(pkg):
             exe = ws / 'install' / pkg / 'lib' / pkg / script
             assert exe.is_file(), f'{exe} missing'
+
+
+def test_a_process_started_by_hand_defaults_to_loopback():
+    from uav_common.ros_env import default_to_loopback
+
+    env = {}
+    assert default_to_loopback(env) == 'LOCALHOST' and env == {
+        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+    env = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}
+    assert default_to_loopback(env) == 'SUBNET'   # an explicit choice is respected

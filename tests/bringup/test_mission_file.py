@@ -160,3 +160,22 @@ def test_missing_mission_file_is_a_clear_error(tmp_path, capsys):
 def test_check_validates_the_default_mission(capsys):
     assert orchestrator.main(['--check']) == 0
     assert 'mission_paper.yaml' in capsys.readouterr().out
+
+
+def test_orchestrator_hands_loopback_discovery_to_its_children(tmp_path, monkeypatch):
+    """The default reaches every child whatever the caller's shell says (issue 2, item 5)."""
+    from uav_bringup import orchestrator as orch_mod
+
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'SUBNET')
+    monkeypatch.setenv('ROS_STATIC_PEERS', '192.0.2.7')
+    mission = orch_mod.load_mission(orch_mod.find_mission(None))
+    args = orch_mod.build_parser().parse_args(['--log-dir', str(tmp_path), '--no-record'])
+    orch = orch_mod.Orchestrator(args, mission, orch_mod.Terminal(quiet=True, progress=False))
+    assert orch.env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    assert 'ROS_STATIC_PEERS' not in orch.env
+    assert orch.env['ROS_DOMAIN_ID'] == str(orch.domain_id)
+    # and only an explicit option opens it up
+    args = orch_mod.build_parser().parse_args(['--log-dir', str(tmp_path), '--no-record',
+                                               '--discovery-range', 'subnet'])
+    orch = orch_mod.Orchestrator(args, mission, orch_mod.Terminal(quiet=True, progress=False))
+    assert orch.env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SUBNET'

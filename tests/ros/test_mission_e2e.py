@@ -29,11 +29,12 @@ CRASH_REPORT_S = 2.0        # [s] wall: the orchestrator names a dead node withi
 RUN_TIMEOUT_S = 150.0       # [s] wall: generous bound for one mission run
 
 
-def _run(tmp_path_factory, label):
+def _run(tmp_path_factory, label, record=False):
     run_dir = tmp_path_factory.mktemp(label)
     out = subprocess.run(
-        [str(BIN / 'uav-mission'), '--no-record', '--log-dir', str(run_dir), '--no-progress',
-         '--lockstep'],
+        [str(BIN / 'uav-mission'), *(['--record', str(run_dir / 'bag')] if record else
+                                     ['--no-record']),
+         '--log-dir', str(run_dir), '--no-progress', '--lockstep'],
         env=dict(os.environ), capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
     path = run_dir / 'result.json'
     assert path.is_file(), out.stdout + out.stderr
@@ -42,7 +43,8 @@ def _run(tmp_path_factory, label):
 
 @pytest.fixture(scope='session')
 def paper_run(tmp_path_factory):
-    return _run(tmp_path_factory, 'paper1')
+    """Run the paper mission once, recorded (issue 7's tests use its bag)."""
+    return _run(tmp_path_factory, 'paper1', record=True)
 
 
 def test_paper_mission_reaches_the_goal_without_collision(paper_run):
@@ -140,3 +142,69 @@ def test_sigkilled_node_is_reported_and_the_rest_stopped(tmp_path):
         assert not Path(f'/proc/{p}').exists() or 'zombie' in Path(
             f'/proc/{p}/status').read_text()
     assert not (_orphans() - before)
+
+
+# ---- the mission's bag (issue 7) ------------------------------------------------------------
+
+def _bag(paper_run):
+    _, res = paper_run
+    bag = Path(res['run_dir']) / 'bag'
+    assert (bag / 'metadata.yaml').is_file(), f'no finalized bag in {bag}'
+    return bag
+
+
+def test_mission_bag_opens_in_rosbags_and_mcap_and_every_message_decodes(paper_run):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    bag = _bag(paper_run)
+    store = get_typestore(Stores.ROS2_JAZZY)
+    counts = {}
+    with Reader(bag) as reader:
+        for conn, _, raw in reader.messages():
+            store.deserialize_cdr(raw, conn.msgtype)
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+    for topic in ('/uav/odom', '/obstacles', '/planned_path', '/planned_path/ph',
+                  '/interrupt_point', '/tracker/errors', '/uav/cmd'):
+        assert counts.get(topic, 0) > 0, (topic, counts)
+    assert counts['/planned_path'] >= 2      # the latched first plan and the replan
+    decoded = 0
+    with open(next(bag.glob('*.mcap')), 'rb') as fh:
+        for _, _, _, msg in make_reader(fh, decoder_factories=[DecoderFactory()]) \
+                .iter_decoded_messages():
+            decoded += 1
+            assert msg is not None
+    assert decoded == sum(counts.values())
+    # every odometry message the simulator stepped is in the bag (reliable, loopback)
+    _, res = paper_run
+    assert counts['/uav/odom'] == res['steps']
+
+
+def test_plot_of_the_mission_bag_draws_what_the_bag_holds(paper_run, tmp_path):
+    import numpy as np
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    from uav_bringup.bag_plot import FIGURE_NAMES, figure_data, load_mission
+
+    bag = _bag(paper_run)
+    run = subprocess.run([str(BIN / 'uav-bag'), 'plot', str(bag), '-o', str(tmp_path)],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    for name in FIGURE_NAMES:
+        png = tmp_path / f'{name}.png'
+        assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and png.stat().st_size > 10_000
+    # the flown path of figure 3 is the bag's odometry, decoded independently here
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bag) as reader:
+        conns = [c for c in reader.connections if c.topic == '/uav/odom']
+        xy = [(m.pose.pose.position.x, m.pose.pose.position.y)
+              for m in (store.deserialize_cdr(raw, c.msgtype)
+                        for c, _, raw in reader.messages(connections=conns))]
+    data = figure_data(load_mission(bag))
+    np.testing.assert_array_equal(data['fig3_planning']['flown'], np.array(xy))
+    _, res = paper_run
+    np.testing.assert_allclose(data['fig3_planning']['interrupt'], res['interrupt_points'][0],
+                               rtol=0, atol=1e-9)

@@ -19,6 +19,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from uav_common.ros_env import default_to_loopback
+
 #: [s] longest the executor waits before Python gets a chance to run a signal handler
 SIGNAL_POLL_S = 0.1
 
@@ -29,6 +31,7 @@ class ToolError(Exception):
 
 def init_ros(args=None):
     """Initialize rclpy without its signal handler; SIGINT and SIGTERM raise KeyboardInterrupt."""
+    default_to_loopback()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.default_int_handler)

@@ -16,6 +16,8 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from uav_common.ros_env import default_to_loopback
+
 #: [s] longest the executor waits before Python gets a chance to run a signal handler
 SIGNAL_POLL_S = 0.1
 
@@ -31,6 +33,7 @@ def run_node(factory, args=None, name='node'):
     Returns the process exit status: 0 on a clean stop, 2 when the node refused to start.
 
     """
+    default_to_loopback()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGINT)
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     node = None

@@ -65,3 +65,17 @@ def ros_environment(base=None, *, domain_id=None, discovery_range=DEFAULT_DISCOV
         env['ROS_LOG_DIR'] = str(log_dir)
     env.setdefault('PYTHONUNBUFFERED', '1')
     return env
+
+
+def default_to_loopback(environ=None):
+    """
+    Set ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` in ``environ`` unless it is set already.
+
+    Called by every node's and tool's ``main()`` before rclpy starts, so that a process started
+    by hand from a shell without the variable still stays on loopback; an explicit value (for
+    example ``SUBNET``) is respected. Returns the value in force.
+
+    """
+    environ = os.environ if environ is None else environ
+    return environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE',
+                              DISCOVERY_RANGES[DEFAULT_DISCOVERY_RANGE])

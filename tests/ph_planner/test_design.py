@@ -269,3 +269,13 @@ def test_safety_input_errors_name_the_value():
         min_distance_to_circle(p, (1.0, 1.0), -1.0, 1.0)
     with pytest.raises(ValueError, match='speed'):
         min_distance_to_moving_circle(p, 0.0, 0.0, (0, 0), (0, 0), 0.0, 1.0, 1.0)
+
+
+def test_scalar_and_array_evaluation_agree():
+    p = _plan().path
+    s = np.linspace(-5.0, p.length + 5.0, 501)
+    arrays = np.stack(p.evaluate(s))
+    scalars = np.array([p.evaluate(float(v)) for v in s]).T
+    assert np.allclose(scalars[:2], arrays[:2], rtol=0, atol=1e-9 * p.length)
+    assert np.allclose(scalars[2:], arrays[2:], rtol=0, atol=1e-12)
+    assert all(isinstance(v, float) for v in p.evaluate(12.5))

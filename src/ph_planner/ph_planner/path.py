@@ -9,6 +9,7 @@ each jump is reported. With ``start_curvature`` the first segment also matches t
 the UAV is flying when it replans (G2 at the start).
 """
 
+import bisect
 from dataclasses import dataclass
 import math
 
@@ -45,6 +46,15 @@ class PHPath:
         self._s_coeffs = np.stack([c.arc_length_coefficients for c in segments])
         self._cp = np.stack([c.control_points for c in segments])
         self._w = np.array([[c.w0, c.w1, c.w2] for c in segments])
+        # Scalar fast path (one s at a time, as a tracker asks 50 times a second): per segment,
+        # plain-float power coefficients of s(t), sigma(t) = s'(t), r(t) and w(t).
+        from ph_planner.quintic import _B2M_5
+        self._scalar = []
+        for c, cp in zip(segments, self._cp, strict=True):
+            sp = [float(v) for v in _B2M_5 @ c.arc_length_coefficients]
+            rp = [complex(v) for v in _B2M_5 @ (cp[:, 0] + 1j * cp[:, 1])]
+            self._scalar.append((sp, [k * sp[k] for k in range(1, 6)], rp,
+                                 (c.w0, 2.0 * (c.w1 - c.w0), c.w0 - 2.0 * c.w1 + c.w2)))
 
     @classmethod
     def from_control_points(cls, control_points):
@@ -76,9 +86,12 @@ class PHPath:
         Return (x, y, heading, curvature) at global arc lengths s [m], each shaped like s.
 
         s is clamped to [0, length]. Heading [rad] is REP-103; curvature [1/m] is exact (signed,
-        positive anticlockwise).
+        positive anticlockwise). A plain float s takes a scalar path (same formulas, ~10 x
+        faster than numpy on one value) and returns floats.
 
         """
+        if isinstance(s, (float, int)) and not isinstance(s, bool):
+            return self._evaluate_scalar(float(s))
         k, t = self.locate(s)
         w = self._w[k]
         tt = t
@@ -91,6 +104,38 @@ class PHPath:
         heading = np.angle(wt * wt)
         kappa = 2.0 * (np.conj(wt) * dwt).imag / np.abs(wt) ** 4
         return xy[..., 0], xy[..., 1], heading, kappa
+
+    def _evaluate_scalar(self, s):
+        s = min(max(s, 0.0), self.length)
+        k = bisect.bisect_right(self.breaks, s) - 1
+        k = min(max(k, 0), len(self.segments) - 1)
+        sp, dsp, rp, (a0, a1, a2) = self._scalar[k]
+        target = s - float(self.breaks[k])
+        total = float(self.segment_lengths[k])
+        t, lo, hi = (target / total if total > 0 else 0.0), 0.0, 1.0
+        tol = 1e-13 * max(total, 1e-300)
+        for _ in range(60):   # safeguarded Newton on the monotone quintic, as _parameter_at
+            f = ((((sp[5] * t + sp[4]) * t + sp[3]) * t + sp[2]) * t + sp[1]) * t + sp[0] - target
+            if abs(f) <= tol:
+                break
+            if f < 0:
+                lo = t
+            else:
+                hi = t
+            df = (((dsp[4] * t + dsp[3]) * t + dsp[2]) * t + dsp[1]) * t + dsp[0]
+            t_new = t - f / df if df > 0 else 0.5 * (lo + hi)
+            if not lo < t_new < hi:
+                t_new = 0.5 * (lo + hi)
+            if abs(t_new - t) <= 1e-16:
+                t = t_new
+                break
+            t = t_new
+        z = ((((rp[5] * t + rp[4]) * t + rp[3]) * t + rp[2]) * t + rp[1]) * t + rp[0]
+        w = a0 + (a1 + a2 * t) * t
+        dw = a1 + 2.0 * a2 * t
+        h = w * w
+        kappa = 2.0 * (w.conjugate() * dw).imag / abs(w) ** 4
+        return z.real, z.imag, math.atan2(h.imag, h.real), kappa
 
     def sample(self, spacing):
         """

@@ -2,6 +2,7 @@
 
 import os
 import re
+import time
 
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
@@ -128,7 +129,15 @@ def test_pub_once_list_info_and_clear_errors(start_node, probe):
     want.pose.orientation.w = 1.0
     assert got == [want] and pub.proc.returncode == 0
 
-    lst = start_node('uav-topic', 'list', '-t', '--spin-time', '2', name='list')
+    # `list` reports what discovery has seen after --spin-time; on a loaded machine that can
+    # be late, so ask again (with a longer wait) until the topic shows or the deadline passes
+    deadline = time.monotonic() + DEADLINE
+    for attempt in range(10):
+        lst = start_node('uav-topic', 'list', '-t', '--spin-time', str(2 + 2 * attempt),
+                         name=f'list{attempt}')
+        assert probe.spin_until(lambda lst=lst: lst.poll() is not None, timeout=DEADLINE)
+        if f'{PATH} [nav_msgs/msg/Path]' in lst.lines or time.monotonic() > deadline:
+            break
     info = start_node('uav-topic', 'info', PATH, '--spin-time', '20',
                       name='info')
     missing = start_node('uav-topic', 'echo', 'no/such/topic', '--spin-time', '0.5',

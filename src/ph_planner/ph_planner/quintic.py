@@ -117,23 +117,40 @@ def _real_roots_01(coeffs_high_first):
     return np.sort(r[(r > 0.0) & (r < 1.0)])
 
 
-def _quadratic_roots_01(a, b, c):
-    """Real roots in (0, 1) of a t^2 + b t + c (plain floats; a or b may vanish)."""
+def _quadratic_roots_01(a, b, c, out=None):
+    """
+    Real roots in (0, 1) of a t^2 + b t + c (plain floats; a or b may vanish).
+
+    Appended to ``out`` when given (unsorted), else returned sorted. Roots within 1e-12 of an
+    end are dropped: the ends are always sampled.
+
+    """
+    if out is None:
+        out = []
+        _quadratic_roots_01(a, b, c, out)
+        out.sort()
+        return out
     scale = max(abs(a), abs(b), abs(c))
     if scale == 0.0:
-        return []
+        return out
     a, b, c = a / scale, b / scale, c / scale
-    roots = []
-    if abs(a) <= 1e-14:
-        if abs(b) > 1e-14:
-            roots = [-c / b]
-    else:
-        disc = b * b - 4.0 * a * c
-        if disc >= 0.0:
-            q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
-            roots = [q / a] + ([c / q] if q != 0.0 else [])
-    # roots within 1e-12 of an end add nothing (the ends are always sampled)
-    return sorted(t for t in roots if 1e-12 < t < 1.0 - 1e-12)
+    if -1e-14 <= a <= 1e-14:
+        if not -1e-14 <= b <= 1e-14:
+            t = -c / b
+            if 1e-12 < t < 1.0 - 1e-12:
+                out.append(t)
+        return out
+    disc = b * b - 4.0 * a * c
+    if disc >= 0.0:
+        q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
+        t = q / a
+        if 1e-12 < t < 1.0 - 1e-12:
+            out.append(t)
+        if q != 0.0:
+            t = c / q
+            if 1e-12 < t < 1.0 - 1e-12:
+                out.append(t)
+    return out
 
 
 def _phase(z):
@@ -159,21 +176,23 @@ def _turning(w0, w1, w2):
     n0 = 2.0 * (a0.conjugate() * a1).imag
     n1 = 4.0 * (a0.conjugate() * a2).imag
     n2 = 2.0 * (a1.conjugate() * a2).imag
-    ts = sorted([0.0, *_quadratic_roots_01(a2.imag, a1.imag, a0.imag),
-                 *_quadratic_roots_01(n2, n1, n0), 1.0])
+    ts = _quadratic_roots_01(a2.imag, a1.imag, a0.imag, [0.0, 1.0])
+    _quadratic_roots_01(n2, n1, n0, ts)
+    ts.sort()
+    atan2 = math.atan2    # not cmath.phase: it raises OverflowError on subnormal parts
     total = absolute = 0.0
-    za = a0
-    for i in range(len(ts) - 1):
-        tb = ts[i + 1]
-        tm = 0.5 * (ts[i] + tb)
-        side = (a0 + a1 * tm + a2 * tm * tm).imag
-        zb = a0 + a1 * tb + a2 * tb * tb
+    pa = abs(atan2(a0.imag, a0.real))
+    ta = 0.0
+    for tb in ts[1:]:
+        tm = 0.5 * (ta + tb)
+        side = a0.imag + (a1.imag + a2.imag * tm) * tm
+        zb = a0 + (a1 + a2 * tb) * tb
+        pb = abs(atan2(zb.imag, zb.real))
         if side != 0.0:
-            pa, pb = abs(_phase(za)), abs(_phase(zb))
             d = (pb - pa) if side > 0.0 else (pa - pb)
             total += d
-            absolute += abs(d)
-        za = zb
+            absolute += d if d >= 0.0 else -d
+        pa, ta = pb, tb
     return 2.0 * total, 2.0 * absolute
 
 

@@ -34,6 +34,7 @@ from ph_planner.quintic import (
     PHQuintic,
     _batch_curvature_polys,
     _polyval_rows,
+    _select_batch,
     batch_bending_energy,
     batch_max_abs_curvature,
     candidates,
@@ -170,18 +171,25 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
     screen_t = np.linspace(0.0, 1.0, SCREEN_POINTS)
     pool = {'w': [], 'p0': None, 'le': [], 'k': [], 'c': []}
 
+    p0 = complex(start[0], start[1])
+    p5 = complex(goal[0], goal[1])
+    u0 = complex(math.cos(start[2]), math.sin(start[2]))
+    u1 = complex(math.cos(goal[2]), math.sin(goal[2]))
+    pool['p0'] = p0
+
     def measure(le_s, le_f):
-        es, ef = np.exp(le_s), np.exp(le_f)
-        n = es.size
-        batch = ph_hermite_batch(np.broadcast_to(start, (n, 3)), np.broadcast_to(goal, (n, 3)),
-                                 es, ef)
-        kmax = batch_screen_curvature(batch.w0, batch.w1, batch.w2, screen_t)
+        n = le_s.size
+        # the inputs were validated once above: go straight to construction and selection
+        w0, w1, w2 = _select_batch(np.full(n, p0), np.exp(le_s) * u0, np.full(n, p5),
+                                   np.exp(le_f) * u1)
+        kmax = batch_screen_curvature(w0, w1, w2, screen_t)
         if objective == 'length':
-            cost = batch.lengths
+            a0, a1, a2 = np.abs(w0) ** 2, np.abs(w1) ** 2, np.abs(w2) ** 2
+            cost = (a0 + (w0 * np.conj(w1)).real + (2.0 * a1 + (w0 * np.conj(w2)).real) / 3.0
+                    + (w1 * np.conj(w2)).real + a2) / 5.0
         else:
-            cost = batch_bending_energy(batch.w0, batch.w1, batch.w2)
-        pool['w'].append(np.stack([batch.w0, batch.w1, batch.w2], axis=1))
-        pool['p0'] = batch.p0[0]
+            cost = batch_bending_energy(w0, w1, w2)
+        pool['w'].append(np.stack([w0, w1, w2], axis=1))
         pool['le'].append(np.stack([le_s, le_f], axis=1))
         pool['k'].append(kmax)
         pool['c'].append(cost)

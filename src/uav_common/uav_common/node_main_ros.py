@@ -8,6 +8,7 @@ that a node without timers still wakes up to run the signal handler. A node that
 parameters) logs the reason and exits with status 2.
 """
 
+import os
 import signal
 import sys
 
@@ -26,6 +27,22 @@ class NodeStartError(Exception):
     """A node cannot start; the message says why (for example a bad parameter)."""
 
 
+#: Executor of every node: ``events`` (rclpy.experimental.EventsExecutor, the default: about 3x
+#: less overhead per message, TOOLCHAIN.md) or ``single`` (the standard SingleThreadedExecutor),
+#: chosen by the environment variable UAV_EXECUTOR.
+EXECUTORS = ('events', 'single')
+
+
+def _make_executor():
+    kind = os.environ.get('UAV_EXECUTOR', 'events')
+    if kind not in EXECUTORS:
+        raise NodeStartError(f'UAV_EXECUTOR={kind!r} is not one of {EXECUTORS}')
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
 def run_node(factory, args=None, name='node'):
     """
     Create the node with ``factory()`` and spin it until SIGINT or SIGTERM.
@@ -39,7 +56,7 @@ def run_node(factory, args=None, name='node'):
     node = None
     try:
         node = factory()
-        executor = SingleThreadedExecutor()
+        executor = _make_executor()
         executor.add_node(node)
         # spin_once with a timeout, not spin(): a node with no timer would otherwise block in
         # the middleware wait forever and never see the SIGTERM -> KeyboardInterrupt.

@@ -104,13 +104,24 @@ def test_echo_once_prints_yaml_equal_to_the_published_message(start_node, probe)
 
 
 def test_hz_is_within_5_percent_of_a_timer_driven_publisher(start_node, probe):
+    # The probe listens too: on a loaded machine the publisher's timer can miss ticks, so the
+    # rate hz must report is the one actually published, which the probe measures
+    # independently; it must also be close to the nominal rate.
+    arrivals = []
+    probe.node.create_subscription(String, HZ, lambda _m: arrivals.append(time.monotonic()),
+                                   STATE_QOS)
     start_node('uav-topic', 'pub', HZ, 'std_msgs/msg/String', '{data: tick}', '--rate',
                RATE, '-q', name='publisher')
+    assert probe.spin_until(lambda: len(arrivals) >= 3, timeout=DEADLINE)
     hz = start_node('uav-topic', 'hz', HZ, '--count', '4', '--spin-time', '20')
     assert probe.spin_until(lambda: hz.poll() is not None, timeout=DEADLINE), hz.output()
     rates = [float(m.group(1)) for m in map(HZ_LINE.search, hz.lines) if m]
     assert rates, hz.output()
-    assert abs(rates[-1] - RATE) <= RTOL_HZ * RATE, hz.output()
+    windows = [int(w) for w in re.findall(r'window: (\d+)', hz.output())]
+    recent = arrivals[-windows[-1]:]
+    published = (len(recent) - 1) / (recent[-1] - recent[0])
+    assert abs(published - RATE) <= 0.25 * RATE, (published, hz.output())
+    assert abs(rates[-1] - published) <= RTOL_HZ * published, (published, hz.output())
     assert re.search(r'min: [0-9.]+s max: [0-9.]+s std dev: [0-9.]+s window: \d+',
                      hz.output())
 

@@ -517,8 +517,14 @@ class Orchestrator:
     def _argv(self, spec):
         exe = self.bin / spec.executable
         if not exe.exists():
-            alt = Path(sys.prefix) / 'lib' / spec.package / spec.executable
-            exe = alt if alt.exists() else exe
+            # a colcon/ament install: <prefix>/lib/<package>/<executable> on AMENT_PREFIX_PATH
+            prefixes = [Path(sys.prefix)] + [Path(p) for p in os.environ.get(
+                'AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+            for prefix in prefixes:
+                alt = prefix / 'lib' / spec.package / spec.executable
+                if alt.exists():
+                    exe = alt
+                    break
         extra = []
         values = node_overrides(self.mission, spec, self.mode)
         if values:

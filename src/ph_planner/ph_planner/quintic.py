@@ -500,10 +500,23 @@ def ph_hermite(start, goal, eps_start, eps_goal, select='rotation_index'):
 
     """
     p0, d0, p5, d1 = _hermite_data(start, goal, eps_start, eps_goal)
+    if select == 'rotation_index':
+        # the same rule as select_interpolant, without building the three losing curves
+        ws = hermite_coefficients(p0, d0, p5, d1)
+        ri = [_turning(*w)[1] for w in ws]
+        best = min(ri)
+        tied = [w for w, r in zip(ws, ri, strict=True) if r <= best + 1e-9 * 2.0 * math.pi]
+        if len(tied) == 1:
+            return PHQuintic(p0, *tied[0])
+        return min((PHQuintic(p0, *w) for w in tied), key=lambda c: c.bending_energy)
     return select_interpolant(candidates(p0, d0, p5, d1), select)
 
 
 def _hermite_data(start, goal, eps_start, eps_goal):
+    if isinstance(start, np.ndarray):
+        start = start.tolist()
+    if isinstance(goal, np.ndarray):
+        goal = goal.tolist()
     try:
         vals = [float(v) for v in (*start, *goal, eps_start, eps_goal)]
     except TypeError:   # numpy arrays of another shape, scalars...

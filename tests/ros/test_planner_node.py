@@ -146,3 +146,30 @@ def test_bad_parameter_refuses_to_start(start_node):
         time.sleep(0.05)
     assert child.poll() == 2
     assert 'kappa_max' in child.output()
+
+
+def test_a_goal_from_a_volatile_publisher_as_rviz_sends_it_is_planned_to(planner, probe):
+    from uav_common.qos_ros import COMMAND_QOS
+
+    seen = Listener(probe)
+    assert probe.spin_until(lambda: seen.segments, 30.0), planner.output()
+    n = probe.node
+    goal_pub = n.create_publisher(PoseStamped, topics.GOAL_POSE, COMMAND_QOS)   # volatile
+    assert probe.spin_until(lambda: goal_pub.get_subscription_count() > 0, 30.0)
+    goal = (350.0, 420.0, 1.2)
+    goal_pub.publish(convert_ros.pose_stamped(*goal, n.get_clock().now().to_msg()))
+    assert probe.spin_until(lambda: len(seen.segments) >= 2, 30.0), planner.output()
+    path = PHPath.from_control_points(convert_ros.msg_to_segments(seen.segments[-1]))
+    assert np.allclose(path.end_pose()[:2], goal[:2], atol=1e-9)
+    assert math.remainder(path.end_pose()[2] - goal[2], 2 * math.pi) == pytest.approx(0.0,
+                                                                                     abs=1e-9)
+    # another frame is refused, and the path stays (first let the new goal's status arrive)
+    assert probe.spin_until(lambda: seen.last_status()[1] == 'new goal', 30.0)
+    before = len(seen.status)
+    bad = convert_ros.pose_stamped(10.0, 10.0, 0.0, n.get_clock().now().to_msg(), 'odom')
+    goal_pub.publish(bad)
+    assert probe.spin_until(lambda: len(seen.status) > before, 30.0)
+    level, message, _ = seen.last_status()
+    assert level == 2 and "'odom'" in message
+    probe.spin_for(0.3)
+    assert len(seen.segments) == 2

@@ -8,6 +8,8 @@ with its unit. The node declares its ROS parameters from this schema (HOUSE_STYL
 from dataclasses import dataclass, field, fields, replace
 import math
 
+from uav_common.topics import TRACKER_STEP
+
 #: Names of the selectable laws (see :mod:`backstep_tracker.laws`).
 LAWS = ('backstepping', 'backstepping_tuned', 'lsp', 'l1', 'pure_pursuit')
 #: Ways to obtain psi_d' in the paper's law (20).
@@ -77,7 +79,7 @@ class TrackerConfig:
                                   '(lockstep); the timer then only runs the watchdog')
     plain_twist: bool = _flag(False, 'publish geometry_msgs/Twist instead of TwistStamped',
                               read_only=True)
-    step_topic: str = _text('tracker/step', "lockstep acknowledgement topic (std_msgs/Header: "
+    step_topic: str = _text(TRACKER_STEP, "lockstep acknowledgement topic (std_msgs/Header: "
                                             "stamp of each odometry answered; frame_id 'path' "
                                             "with a new path's stamp); '' = none",
                             read_only=True)

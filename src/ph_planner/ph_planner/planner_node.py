@@ -38,7 +38,7 @@ from uav_common.convert_ros import (
     stamp_to_seconds,
 )
 from uav_common.node_main_ros import run_node
-from uav_common.qos_ros import LATCHED_QOS, STATE_QOS
+from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS
 
 _TYPES = {float: ParameterType.PARAMETER_DOUBLE, bool: ParameterType.PARAMETER_BOOL,
           str: ParameterType.PARAMETER_STRING, list: ParameterType.PARAMETER_DOUBLE_ARRAY}
@@ -64,7 +64,9 @@ class PlannerNode(Node):
         self._status_pub = self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS,
                                                  LATCHED_QOS)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, STATE_QOS)
-        self.create_subscription(PoseStamped, topics.GOAL_POSE, self._on_goal, LATCHED_QOS)
+        # reliable volatile: matches RViz's and uav-topic's volatile publishers as well as a
+        # latched one (a transient-local subscription would refuse the volatile ones)
+        self.create_subscription(PoseStamped, topics.GOAL_POSE, self._on_goal, COMMAND_QOS)
         self.create_subscription(PoseStamped, topics.INTERRUPT_POINT, self._on_interrupt,
                                  LATCHED_QOS)
         if self._config.plan_on_start and not self._config.start_from_odom:
@@ -105,6 +107,13 @@ class PlannerNode(Node):
 
     def _apply_parameters(self, params):
         self._config = self._config.updated({p.name: p.value for p in params})
+        names = {p.name for p in params}
+        if names & {'goal_x', 'goal_y', 'goal_yaw'}:
+            # a new goal by parameter is a new goal: plan to it from where the UAV is
+            pose, _ = self._current_pose()
+            start = pose if pose is not None else np.array(self._config.start)
+            if self._plan_and_publish([start, np.array(self._config.goal)], 'new goal'):
+                self._goal = np.array(self._config.goal)
 
     # ---- inputs -----------------------------------------------------------------------------
 
@@ -168,6 +177,10 @@ class PlannerNode(Node):
             q = pose_stamped_to_array(msg)
             if not np.all(np.isfinite(q)):
                 self._fail(f'interrupt_point {q.tolist()} is not finite; keeping the last path')
+                return
+            if msg.header.frame_id and msg.header.frame_id != self._config.frame_id:
+                self._fail(f'interrupt_point frame {msg.header.frame_id!r} is not '
+                           f'{self._config.frame_id!r}; keeping the last path')
                 return
             stamp = stamp_to_seconds(msg.header.stamp)
             if not self._odom or self._odom[-1][0] < stamp - 1e-9:

@@ -30,6 +30,7 @@ from uav_bringup.mission import (
     node_parameters,
     overrides_yaml,
 )
+from uav_common import topics
 from uav_common.procs import Child, clean_orphan_shm
 from uav_common.ros_env import DEFAULT_DISCOVERY_RANGE, DISCOVERY_RANGES, ros_environment
 
@@ -37,7 +38,7 @@ EXIT_CODES = {'goal_reached': 0, 'collision': 1, 'usage': 2, 'timeout': 3, 'node
               'startup_failed': 5, 'interrupted': 130}
 CONFIG_ENV = 'UAV_CONFIG_DIR'
 DEFAULT_MISSION = 'mission_paper.yaml'
-START_TOPIC = 'uav_sim/start'
+START_TOPIC = topics.START
 POLL_S = 0.02            # [s] main-loop spin timeout
 CRASH_TAIL = 15          # log lines shown for a crashed node
 PROGRESS_TTY_S = 0.2     # [s] progress refresh on a terminal

@@ -9,7 +9,7 @@ entry into an ``rclpy`` ``QoSProfile``.
 PLANNED_PATH = 'planned_path'            # nav_msgs/Path, latched
 PLANNED_PATH_PH = 'planned_path/ph'      # std_msgs/Float64MultiArray, latched (exact segments)
 PLANNER_STATUS = 'ph_planner/status'     # diagnostic_msgs/DiagnosticArray
-GOAL_POSE = 'goal_pose'                  # geometry_msgs/PoseStamped
+GOAL_POSE = 'goal_pose'                  # geometry_msgs/PoseStamped, reliable volatile
 INTERRUPT_POINT = 'interrupt_point'      # geometry_msgs/PoseStamped, latched
 AVOIDER_STATUS = 'vo_avoider/status'     # diagnostic_msgs/DiagnosticArray
 AVOIDER_STEP = 'vo_avoider/step'         # std_msgs/Header, lockstep acknowledgement
@@ -21,6 +21,9 @@ OBSTACLES = 'obstacles'                  # sensor_msgs/PointCloud2 (layout in ob
 MARKERS = 'uav_sim/markers'              # visualization_msgs/MarkerArray
 MISSION_STATUS = 'uav_sim/mission_status'  # diagnostic_msgs/DiagnosticArray
 CLOCK = '/clock'                         # rosgraph_msgs/Clock
+# Lockstep handshake (README, uav-mission): per-step acks and the orchestrator's go.
+TRACKER_STEP = 'tracker/step'            # std_msgs/Header, reliable transient local, depth 10
+START = 'uav_sim/start'                  # std_msgs/Empty, latched
 
 #: QoS kinds: reliability, durability, depth.
 LATCHED = {'reliability': 'reliable', 'durability': 'transient_local', 'depth': 1}

@@ -1,0 +1,114 @@
+"""
+``uav-eval``: Monte Carlo evaluation of the guidance stack (docs/evaluation.md).
+
+Runs N seeded encounters under each configuration (local process pool, or dask.distributed
+with ``--scheduler``) and writes results.json, results.md, encounters.jsonl and the PNG plots
+into ``--out``. ``--replay ID`` writes the mission file of one encounter instead.
+"""
+
+import argparse
+import shlex
+import sys
+import time
+
+from uav_eval.encounters import parse_id
+from uav_eval.runner import DEFAULT_CHUNK, DEFAULT_WORKERS, run_batch
+from uav_eval.simulate import CONFIGURATIONS, DEFAULT_CONFIGS, parse_configs
+
+
+class ProgressBar:
+    """A one-line progress bar on a stream (rewritten in place on a TTY)."""
+
+    def __init__(self, stream=sys.stderr, width=30):
+        self.stream = stream
+        self.width = width
+        self.t0 = time.monotonic()
+        self.tty = hasattr(stream, 'isatty') and stream.isatty()
+        self._last = -1.0
+
+    def __call__(self, done, total):
+        now = time.monotonic()
+        if not self.tty and done < total and now - self._last < 5.0:
+            return
+        self._last = now
+        frac = done / total if total else 1.0
+        filled = int(round(self.width * frac))
+        elapsed = now - self.t0
+        eta = elapsed / frac - elapsed if frac > 0 else 0.0
+        line = (f'[{"#" * filled}{"." * (self.width - filled)}] {done}/{total} encounters '
+                f'{elapsed:6.1f} s elapsed, ~{eta:5.0f} s left')
+        end = '\r' if self.tty and done < total else '\n'
+        self.stream.write(line + end)
+        self.stream.flush()
+
+
+def build_parser():
+    p = argparse.ArgumentParser(
+        prog='uav-eval',
+        description='Monte Carlo evaluation: N seeded encounters (moving obstacles on a '
+                    'collision course) flown by the planner, avoider and tracker cores, '
+                    'configurations side by side. Writes results.json, results.md, '
+                    'encounters.jsonl and PNG plots into --out.')
+    p.add_argument('--n', type=int, default=1000, help='number of encounters (default 1000)')
+    p.add_argument('--seed', type=int, default=0, help='root seed (default 0)')
+    p.add_argument('--out', default='eval_out', help='output folder (default eval_out)')
+    p.add_argument('--workers', type=int, default=DEFAULT_WORKERS,
+                   help=f'local worker processes (default {DEFAULT_WORKERS}; 1 = in-process)')
+    p.add_argument('--configs', default=None,
+                   help='comma-separated configurations, or "all" (default: '
+                        f'{",".join(DEFAULT_CONFIGS)}); known: {", ".join(CONFIGURATIONS)}')
+    p.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                   help='dask.distributed scheduler address (e.g. tcp://127.0.0.1:8786); '
+                        'the chunks run there instead of the local pool')
+    p.add_argument('--chunk', type=int, default=DEFAULT_CHUNK,
+                   help=f'encounters per task (default {DEFAULT_CHUNK})')
+    p.add_argument('--no-plots', action='store_true', help='skip the PNG plots')
+    p.add_argument('--no-progress', action='store_true', help='no progress bar')
+    p.add_argument('--replay', metavar='ID', default=None,
+                   help="write the uav-mission file of encounter 'seed:index' into --out "
+                        'and exit (configuration: the first of --configs, default '
+                        'paper_verified)')
+    p.add_argument('--replay-gusts', action='store_true',
+                   help='keep the gusts in the replay mission (their stream differs)')
+    return p
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        configs = parse_configs(args.configs) if args.configs else DEFAULT_CONFIGS
+        if args.replay is not None:
+            from pathlib import Path
+
+            from uav_eval.replay import write_mission
+            seed, index = parse_id(args.replay)
+            config = configs[0] if args.configs else 'paper_verified'
+            path = write_mission(Path(args.out) / f'mission_{seed}_{index}.yaml',
+                                 (seed, index), config, gusts=args.replay_gusts)
+            print(path)
+            return 0
+        if args.n < 1:
+            raise ValueError(f'--n must be >= 1, got {args.n}')
+    except ValueError as err:
+        print(f'uav-eval: error: {err}', file=sys.stderr)
+        return 2
+    from uav_eval.report import write_all
+
+    progress = None if args.no_progress else ProgressBar()
+    t0 = time.perf_counter()
+    records = run_batch(args.n, args.seed, configs, workers=args.workers,
+                        scheduler=args.scheduler, chunk=args.chunk, progress=progress)
+    wall = time.perf_counter() - t0
+    meta = {'seed': args.seed, 'n': args.n, 'configs': list(configs),
+            'workers': None if args.scheduler else args.workers,
+            'scheduler': args.scheduler, 'chunk': args.chunk, 'wall_time_s': wall,
+            'command': 'uav-eval ' + ' '.join(shlex.quote(a) for a in (
+                argv if argv is not None else sys.argv[1:]))}
+    write_all(args.out, records, meta, plots=not args.no_plots)
+    print(f'{args.n} encounters x {len(configs)} configurations in {wall:.1f} s; results in '
+          f'{args.out}/results.json, results.md', file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,143 @@
+"""
+Statistics of a batch: Wilson score intervals, quantiles, per-configuration summaries.
+
+The summary of one configuration is the ``configurations[name]`` object of results.json
+(docs/evaluation.md documents every key).
+"""
+
+import math
+
+import numpy as np
+
+#: Quantile levels of min_clearance_m and the other distributions, as keys p0 ... p100.
+QUANTILES = (0, 5, 25, 50, 75, 95, 100)
+#: z of the two-sided 95 % normal interval.
+Z95 = 1.959963984540054
+
+
+def wilson_interval(successes, n, z=Z95):
+    """
+    Return the Wilson score interval [low, high] of a binomial proportion.
+
+    Parameters
+    ----------
+    successes : int
+        Number of successes, 0 <= successes <= n.
+    n : int
+        Number of trials, >= 0.
+    z : float
+        Normal quantile (1.96 for 95 %).
+
+    Returns
+    -------
+    list of float
+        [low, high]; [0.0, 1.0] when n = 0 (nothing is known).
+
+    Notes
+    -----
+    Wilson (1927): centre (p + z^2 / 2n) / (1 + z^2 / n), half-width
+    z sqrt(p (1 - p) / n + z^2 / 4n^2) / (1 + z^2 / n), p = successes / n.
+
+    """
+    if int(n) != n or n < 0:
+        raise ValueError(f'n must be an integer >= 0, got {n!r}')
+    if int(successes) != successes or not 0 <= successes <= n:
+        raise ValueError(f'successes must be an integer in [0, n={n}], got {successes!r}')
+    if n == 0:
+        return [0.0, 1.0]
+    p = successes / n
+    z2 = z * z
+    denom = 1.0 + z2 / n
+    centre = (p + z2 / (2.0 * n)) / denom
+    half = z * math.sqrt(p * (1.0 - p) / n + z2 / (4.0 * n * n)) / denom
+    return [max(0.0, centre - half), min(1.0, centre + half)]
+
+
+def quantiles(values, levels=QUANTILES):
+    """
+    Return {'p<level>': value} of ``values`` (numpy's default linear interpolation).
+
+    An empty input gives None for every level.
+
+    """
+    v = np.asarray([x for x in values if x is not None], dtype=float)
+    if v.size == 0:
+        return {f'p{q}': None for q in levels}
+    return {f'p{q}': float(np.percentile(v, q)) for q in levels}
+
+
+def _rate(rows, key):
+    n = len(rows)
+    k = sum(1 for r in rows if r[key])
+    return k, n
+
+
+def summarize(rows):
+    """
+    Summarize the per-encounter records of one configuration (results.json schema).
+
+    Parameters
+    ----------
+    rows : list of dict
+        Records of :func:`uav_eval.simulate.run_encounter`, one configuration.
+
+    Returns
+    -------
+    dict
+
+    """
+    n = len(rows)
+    free = sum(1 for r in rows if not r['collision'])
+    by_kind = {}
+    for kind in sorted({r['kind'] for r in rows}):
+        sub = [r for r in rows if r['kind'] == kind]
+        k = sum(1 for r in sub if not r['collision'])
+        by_kind[kind] = {'n': len(sub), 'collision_free_rate': k / len(sub),
+                         'collision_free_ci95': wilson_interval(k, len(sub))}
+    by_count = {}
+    for m in sorted({r['n_obstacles'] for r in rows}):
+        sub = [r for r in rows if r['n_obstacles'] == m]
+        k = sum(1 for r in sub if not r['collision'])
+        by_count[str(m)] = {'n': len(sub), 'collision_free_rate': k / len(sub),
+                            'collision_free_ci95': wilson_interval(k, len(sub))}
+    sum_sq = sum(r['cross_track_sum_sq'] for r in rows)
+    steps = sum(r['cross_track_steps'] for r in rows)
+    ratio = [r['max_curvature_ratio'] for r in rows]
+    overhead = [r['overhead'] for r in rows if r['overhead'] is not None]
+    decision = [r['decision_time_ms'] for r in rows if r['decision_time_ms'] > 0.0]
+    dec_max = [r['decision_time_max_ms'] for r in rows if r['decision_time_max_ms'] > 0.0]
+    replan = [r['replan_time_ms'] for r in rows if r['replan_time_ms'] > 0.0]
+    replan_max = [r['replan_time_max_ms'] for r in rows if r['replan_time_max_ms'] > 0.0]
+    goal, _ = _rate(rows, 'goal_reached')
+    timeouts, _ = _rate(rows, 'timeout')
+    return {
+        'n': n,
+        'collisions': n - free,
+        'collision_free_rate': free / n if n else None,
+        'collision_free_ci95': wilson_interval(free, n),
+        'goal_reached_rate': goal / n if n else None,
+        'timeout_rate': timeouts / n if n else None,
+        'min_clearance_m': quantiles([r['min_clearance_m'] for r in rows]),
+        'min_clearance_mean_m': float(np.mean([r['min_clearance_m'] for r in rows]))
+        if n else None,
+        'max_curvature_ratio': max(ratio) if ratio else None,
+        'kappa_max_respected': all(x <= 1.0 + 1e-9 for x in ratio),
+        'paths_planned': sum(r['plans'] for r in rows),
+        'plans_refused': sum(r['refused_plans'] for r in rows),
+        'refused_curvature_ratio_max': max((r['refused_curvature_ratio'] for r in rows),
+                                           default=0.0),
+        'interrupts': sum(r['interrupts'] for r in rows),
+        'unverified_interrupts': sum(r['unverified_interrupts'] for r in rows),
+        'cross_track_rms_m': math.sqrt(sum_sq / steps) if steps else 0.0,
+        'cross_track_rms_per_encounter_m': quantiles([r['cross_track_rms_m'] for r in rows]),
+        'cross_track_max_m': max((r['cross_track_max_m'] for r in rows), default=0.0),
+        'cross_track_max_per_encounter_m': quantiles([r['cross_track_max_m'] for r in rows]),
+        'path_overhead': quantiles(overhead),
+        'path_overhead_mean': float(np.mean(overhead)) if overhead else None,
+        'decision_time_ms': quantiles(decision),
+        'decision_time_max_ms': max(dec_max, default=0.0),
+        'replan_time_ms': quantiles(replan),
+        'replan_time_max_ms': max(replan_max, default=0.0),
+        'by_kind': by_kind,
+        'by_obstacle_count': by_count,
+    }

@@ -131,3 +131,15 @@ def test_a_process_started_by_hand_defaults_to_loopback():
         'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
     env = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}
     assert default_to_loopback(env) == 'SUBNET'   # an explicit choice is respected
+
+
+@pytest.mark.parametrize('script', ['ph_planner_node', 'vo_avoider_node',
+                                    'backstep_tracker_node', 'uav_sim_node', 'ph-plan',
+                                    'uav-mission', 'uav-bag', 'uav-topic', 'uav-eval'])
+def test_every_command_has_help(script):
+    run = subprocess.run([str(BIN / script), '--help'], capture_output=True, text=True,
+                         timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.startswith('usage:'), run.stdout[:200]
+    if script.endswith('_node'):
+        assert 'ROS parameters' in run.stdout

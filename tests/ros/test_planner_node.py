@@ -173,3 +173,17 @@ def test_a_goal_from_a_volatile_publisher_as_rviz_sends_it_is_planned_to(planner
     assert level == 2 and "'odom'" in message
     probe.spin_for(0.3)
     assert len(seen.segments) == 2
+
+
+def test_sigterm_stops_the_node_cleanly(start_node, probe):
+    import signal as _signal
+
+    child = start_node('ph_planner_node')
+    seen = Listener(probe)
+    assert probe.spin_until(lambda: seen.paths, 30.0), child.output()
+    child.proc.send_signal(_signal.SIGTERM)
+    deadline = time.monotonic() + 30.0
+    while child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert child.poll() == 0, child.output()
+    assert 'Traceback' not in child.output() and 'FATAL' not in child.output()

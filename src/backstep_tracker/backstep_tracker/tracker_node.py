@@ -307,7 +307,8 @@ class TrackerNode(Node):
 
 
 def main(args=None):
-    return run_node(TrackerNode, args=args)
+    return run_node(TrackerNode, args, name='backstep_tracker', description=__doc__,
+                    schema=TrackerConfig)
 
 
 if __name__ == '__main__':

@@ -268,7 +268,8 @@ class PlannerNode(Node):
 
 
 def main(args=None):
-    return run_node(PlannerNode, args, name='ph_planner')
+    return run_node(PlannerNode, args, name='ph_planner', description=__doc__,
+                    schema=PlannerConfig)
 
 
 if __name__ == '__main__':

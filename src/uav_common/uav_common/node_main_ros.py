@@ -2,9 +2,9 @@
 The one ``main()`` every node of the stack uses: robust SIGINT/SIGTERM handling on Jazzy.
 
 Pattern measured in ../shared/TOOLCHAIN.md: rclpy handles SIGINT only, SIGTERM is routed to
-``signal.default_int_handler`` (so both raise ``KeyboardInterrupt`` in the spin loop), and the
-node is destroyed and the context shut down in ``finally``. The loop spins with a timeout so
-that a node without timers still wakes up to run the signal handler. A node that cannot start (bad
+a flag that the spin loop checks, and the node is destroyed and the context shut down in
+``finally``. The loop spins with a timeout so that a node without timers still wakes up to see
+the signal. A node that cannot start (bad
 parameters) logs the reason and exits with status 2.
 """
 
@@ -43,24 +43,58 @@ def _make_executor():
     return SingleThreadedExecutor()
 
 
-def run_node(factory, args=None, name='node'):
+def node_help(name, description, schema=None):
+    """Return the ``--help`` text of a node: usage, description and parameters of its schema."""
+    lines = [f'usage: {name}_node [-h] [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] '
+             f'[-r FROM:=TO ...]]', '', (description or '').strip(), '']
+    if schema is not None:
+        from dataclasses import MISSING, fields
+        lines.append('ROS parameters (name, default: description):')
+        for f in fields(schema):
+            default = f.default if f.default is not MISSING else None
+            extra = f.metadata.get('range') or f.metadata.get('choices')
+            lines.append(f'  {f.name} = {default!r}: {f.metadata.get("doc", "")}'
+                         + (f' {list(extra)}' if extra and None not in extra else ''))
+        lines.append('')
+    lines.append('Stop with SIGINT (Ctrl-C) or SIGTERM. Exit status 2 when a parameter is '
+                 'refused at start.')
+    return '\n'.join(lines)
+
+
+def _wants_help(argv):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if '--ros-args' in argv:
+        argv = argv[:argv.index('--ros-args')]
+    return '-h' in argv or '--help' in argv
+
+
+def run_node(factory, args=None, name='node', description='', schema=None):
     """
     Create the node with ``factory()`` and spin it until SIGINT or SIGTERM.
 
-    Returns the process exit status: 0 on a clean stop, 2 when the node refused to start.
+    ``-h``/``--help`` (before any ``--ros-args``) prints the node's description and its
+    parameters from ``schema`` (a config dataclass) instead. Returns the process exit status:
+    0 on a clean stop, 2 when the node refused to start.
 
     """
+    if _wants_help(args):
+        print(node_help(name, description, schema))
+        return 0
     default_to_loopback()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGINT)
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    stop = []
+    # SIGTERM only sets a flag that the spin loop checks (within SIGNAL_POLL_S): raising from
+    # the handler would land inside whatever callback runs, and the events executor logs that
+    # as a fatal callback error.
+    signal.signal(signal.SIGTERM, lambda signum, frame: stop.append(signum))
     node = None
     try:
         node = factory()
         executor = _make_executor()
         executor.add_node(node)
         # spin_once with a timeout, not spin(): a node with no timer would otherwise block in
-        # the middleware wait forever and never see the SIGTERM -> KeyboardInterrupt.
-        while rclpy.ok():
+        # the middleware wait forever and never see the SIGTERM flag.
+        while rclpy.ok() and not stop:
             executor.spin_once(timeout_sec=SIGNAL_POLL_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -492,7 +492,7 @@ class SimNode(Node):
 
 
 def main(args=None):
-    return run_node(SimNode, args=args)
+    return run_node(SimNode, args, name='uav_sim', description=__doc__, schema=SimConfig)
 
 
 if __name__ == '__main__':

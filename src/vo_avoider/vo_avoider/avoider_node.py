@@ -310,4 +310,5 @@ def _ns(stamp):
 
 
 def main(args=None):
-    return run_node(AvoiderNode, args, name='vo_avoider')
+    return run_node(AvoiderNode, args, name='vo_avoider', description=__doc__,
+                    schema=AvoiderConfig)

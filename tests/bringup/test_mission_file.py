@@ -138,6 +138,11 @@ scenario:""")
                     {'sim1.yaml': '/**:\n  ros__parameters:\n    safety_radius: 5.0\n',
                      'sim2.yaml': '/**:\n  ros__parameters:\n    safety_radius: 7.0\n'})
     assert 'safety_radius' in msg and '5.0' in msg and '7.0' in msg
+    # a node left at its schema default counts too (the default R_s is 5.0 everywhere)
+    msg, _ = _error(tmp_path, text.replace('params: [sim.yaml]', 'params: [sim1.yaml]'),
+                    {'sim1.yaml': '/**:\n  ros__parameters:\n    dt: 0.02\n',
+                     'sim2.yaml': '/**:\n  ros__parameters:\n    safety_radius: 7.0\n'})
+    assert 'safety_radius' in msg and '7.0' in msg
 
 
 def test_uav_mission_refuses_a_bad_file_before_starting_anything(tmp_path, capsys):

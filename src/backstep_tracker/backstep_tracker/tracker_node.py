@@ -185,7 +185,7 @@ class TrackerNode(Node):
             samples = convert_ros.path_to_array(msg)
             self._take_path(PolylinePath(samples, chord=self._config.polyline_chord),
                             'polyline', msg.header.stamp)
-        except ValueError as err:
+        except Exception as err:  # noqa: BLE001 - a callback must never end the spin
             self.get_logger().error(f'planned_path ignored: {err}', throttle_duration_sec=2.0)
 
     def _on_ph(self, msg):
@@ -200,14 +200,14 @@ class TrackerNode(Node):
             self._take_path(ExactPath(PHPath.from_control_points(cp)), 'exact PH',
                             self._ph_stamp())
             self._have_ph = True
-        except (ValueError, TypeError) as err:
+        except Exception as err:  # noqa: BLE001 - a callback must never end the spin
             self.get_logger().error(f'planned_path/ph ignored: {err}', throttle_duration_sec=2.0)
 
     def _on_odom(self, msg):
         try:
             prev = None if self._odom_t is None else (self._odom_t, self._beta)
             t, state, beta = odometry_to_vehicle(msg, prev)
-        except ValueError as err:
+        except Exception as err:  # noqa: BLE001 - a callback must never end the spin
             self.get_logger().error(f'odometry ignored: {err}', throttle_duration_sec=2.0)
             return
         self._state, self._odom_t, self._beta = state, t, beta
@@ -239,7 +239,7 @@ class TrackerNode(Node):
             return 0.0, cfg.speed
         try:
             cmd = self._tracker.step(self._state, t)
-        except ValueError as err:
+        except Exception as err:  # noqa: BLE001 - any failure gives the safe command
             self._warning = f'command failed ({err}): safe command'
             self.get_logger().error(self._warning, throttle_duration_sec=1.0)
             return 0.0, cfg.speed

@@ -571,6 +571,21 @@ def node_parameters(mission, spec, mode=None):
     return merged
 
 
+def _schema_default(package, name):
+    """Return the default of parameter ``name`` in a package's config schema, or None."""
+    import dataclasses
+    import importlib
+
+    if package not in SCHEMAS:
+        return None
+    module, cls = SCHEMAS[package]
+    schema = getattr(importlib.import_module(module), cls)
+    for f in dataclasses.fields(schema):
+        if f.name == name and f.default is not dataclasses.MISSING:
+            return f.default
+    return None
+
+
 def check_mission_parameters(mission, mode=None):
     """Check every params file alone, then each node's merged parameters, against schemas."""
     for spec in mission.nodes:
@@ -583,9 +598,10 @@ def check_mission_parameters(mission, mode=None):
         check_parameters(spec.package, node_parameters(mission, spec, mode),
                          f'{mission.path}: node {spec.name} (params files '
                          f'{[str(p) for p in spec.params]} with the scenario)')
-    radii = {spec.name: node_parameters(mission, spec, mode).get('safety_radius')
-             for spec in mission.nodes if spec.package in SAFETY_RADIUS_PACKAGES}
-    given = {k: v for k, v in radii.items() if v is not None}
+    radii = {spec.name: node_parameters(mission, spec, mode).get(
+        'safety_radius', _schema_default(spec.package, 'safety_radius'))
+        for spec in mission.nodes if spec.package in SAFETY_RADIUS_PACKAGES}
+    given = {k: float(v) for k, v in radii.items() if v is not None}
     if len(set(given.values())) > 1:
         raise MissionError(f'{mission.path}: safety_radius (R_s) differs between nodes: '
                            f'{given}; the simulator, planner and avoider must use one R_s')

@@ -113,16 +113,24 @@ class Child:
         return code
 
 
-def clean_orphan_shm(shm_dir=SHM_DIR):
+def clean_orphan_shm(shm_dir=SHM_DIR, min_age=1.0):
     """
     Remove Fast DDS segments in ``shm_dir`` whose owner is dead; return how many were removed.
 
     A segment ``fastrtps_X`` has a lock file ``fastrtps_X_el``; if that file can be locked
-    exclusively no live process holds it (TOOLCHAIN.md), so both files can go.
+    exclusively no live process holds it (TOOLCHAIN.md), so both files can go. Lock files
+    younger than ``min_age`` seconds are left alone: a process that is starting has created its
+    file but may not hold the lock yet.
 
     """
     removed = 0
+    now = time.time()
     for lock in Path(shm_dir).glob('fastrtps_*_el'):
+        try:
+            if now - lock.stat().st_mtime < min_age:
+                continue
+        except OSError:
+            continue
         try:
             with open(lock, 'rb') as fh:
                 fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)

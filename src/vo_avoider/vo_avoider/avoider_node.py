@@ -195,8 +195,8 @@ class AvoiderNode(Node):
             issued = False
             try:
                 issued = self._decide(msg, cloud)
-            except (ValueError, ArithmeticError) as err:
-                self.get_logger().error(f'decision skipped: {err}',
+            except Exception as err:  # noqa: BLE001 - never end the spin; the step is acked
+                self.get_logger().error(f'decision skipped: {err!r}',
                                         throttle_duration_sec=self._config.warn_period)
             self._step_pub.publish(Header(stamp=msg.header.stamp,
                                           frame_id=INTERRUPT_FRAME if issued else ''))

@@ -13,6 +13,7 @@
   <exec_depend>vo_avoider</exec_depend>
   <exec_depend>backstep_tracker</exec_depend>
   <exec_depend>uav_sim</exec_depend>
+  <exec_depend>uav_eval</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>

@@ -104,6 +104,13 @@ def build_parser():
     p.add_argument('--no-progress', action='store_true', help='no progress line')
     p.add_argument('--check', action='store_true',
                    help='validate the mission file and exit (0 if valid)')
+    p.add_argument('--encounter', metavar='SEED:INDEX',
+                   help='fly encounter INDEX of the uav-eval seed SEED on the nodes instead of '
+                        'a mission file (the mission is written by uav_eval.replay into the '
+                        'run folder)')
+    p.add_argument('--encounter-config', default='paper_verified', metavar='NAME',
+                   help='uav-eval configuration of the replayed encounter (default '
+                        'paper_verified)')
     return p
 
 
@@ -772,11 +779,39 @@ def _sanitize(obj):
     return obj
 
 
+def _encounter_mission(args):
+    """Write the replay mission of ``--encounter SEED:INDEX``; return its path."""
+    try:
+        from uav_eval.encounters import parse_id
+        from uav_eval.replay import write_mission
+    except ImportError as err:   # uav_eval is a separate package
+        raise MissionError(f'--encounter needs the uav_eval package: {err}') from None
+    try:
+        seed, index = parse_id(args.encounter)
+    except (TypeError, ValueError) as err:
+        raise MissionError(f'--encounter {args.encounter!r}: {err}') from None
+    folder = Path(args.log_dir) if args.log_dir else Path('runs') / f'encounter_{seed}_{index}'
+    folder.mkdir(parents=True, exist_ok=True)
+    if args.log_dir is None:
+        args.log_dir = str(folder)
+    try:
+        base = next((d for d in config_dirs() if (d / 'paper').is_dir()), None)
+        return write_mission(folder / f'mission_{seed}_{index}.yaml', (seed, index),
+                             config=args.encounter_config, config_dir=base)
+    except (TypeError, ValueError, KeyError) as err:
+        raise MissionError(f'--encounter {args.encounter!r}: {err}') from None
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
     term = Terminal(quiet=args.quiet, progress=not args.no_progress)
     try:
-        path = find_mission(args.mission)
+        if args.encounter is not None:
+            if args.mission is not None:
+                raise MissionError('give a mission file or --encounter, not both')
+            path = _encounter_mission(args)
+        else:
+            path = find_mission(args.mission)
         mission = load_mission(path)
         if args.mode:
             mission_mod.check_mission_parameters(mission, args.mode)

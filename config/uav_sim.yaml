@@ -29,11 +29,12 @@ uav_sim:
     safety_radius: 5.0
     timeout: 60.0
     # The paper's obstacle: radius 20, speed 40 at 6.6 deg from the x axis.
-    # PROVISIONAL start (-50, 150): the paper does not give it (ERRATA 2.3); the VO avoider
-    # issue (4) chooses and documents the start that reproduces Q = (215, 200), alpha = 76.4 deg.
+    # The start is not in the paper (ERRATA 2.3): this is the fitted one of
+    # vo_avoider.config.PAPER_OBSTACLE_START (README, vo_avoider, section 5), with which the
+    # printed method gives Q = (203.4, 207.2), alpha = 74.5 deg (paper: (215, 200), 76.4 deg).
     obstacles:
-      x: [-50.0]
-      y: [150.0]
+      x: [-38.94212506]
+      y: [179.20346632]
       vx: [39.73491062401586]
       vy: [4.597486019714664]
       radius: [20.0]

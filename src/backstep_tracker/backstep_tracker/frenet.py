@@ -1,17 +1,22 @@
 """
 Serret-Frenet tracking errors and their kinematics (paper section 3), in REP-103.
 
-Convention (the one place where the paper's section 3 is converted)
---------------------------------------------------------------------
-The paper's (6), (7) write xi' = v sin(gamma), eta' = v cos(gamma): heading measured from the
-eta axis. ERRATA (sections 3-4) and DESIGN.md ask for REP-103 instead: x east (= xi),
-y north (= eta), heading psi [rad] measured from +x, anticlockwise, so that
+Convention (the one place where it is stated)
+---------------------------------------------
+The paper's section 3 is not consistent about its axes: (6) and (7) measure the
+heading from the eta axis (xi' = v sin gamma, eta' = v cos gamma), while its tracking errors
+project on psi_o measured from the xi axis; no relabelling of (xi, eta) makes both literal. So
+the stack does not convert the paper's symbols at all: it writes everything in REP-103 (x east,
+y north, psi from +x anticlockwise, omega = ROS ``angular.z``, anticlockwise positive, beta the
+sideslip, anticlockwise positive) and re-derives the error kinematics there. (With eta = x,
+xi = y, the paper's (6) holds verbatim and its gamma is psi; with xi = x its error definitions
+do, and gamma = pi/2 - psi.) This docstring is the one statement of the convention; uav_sim's
+dynamics follow it. In REP-103
 
     x' = v cos(psi),   y' = v sin(psi),   psi' = omega + beta'                      (6)
 
-with psi = pi/2 - gamma, omega the yaw rate about +z (ROS ``angular.z``) and psi the course
-(direction of the velocity; yaw + sideslip beta). The paper's error definitions already use
-psi_o as "the angle of v_o and the xi axis", so they are taken literally in REP-103:
+with psi the course (direction of the velocity; yaw + sideslip beta), and the errors relative to
+the virtual target at arc length s, whose path heading psi_o is measured from +x:
 
     x_e   = (x_o - x) cos psi_o + (y_o - y) sin psi_o      (target ahead of UAV > 0)
     y_e   = (x_o - x) sin psi_o - (y_o - y) cos psi_o      (UAV left of the path > 0)
@@ -45,8 +50,11 @@ def paper_heading_to_rep103(gamma):
 
     Notes
     -----
-    psi = pi/2 - gamma maps xi' = v sin(gamma), eta' = v cos(gamma) of (6) onto
-    x' = v cos(psi), y' = v sin(psi).
+    Under the reading xi = x (east), eta = y (north), in which the paper's error definitions are
+    literal: psi = pi/2 - gamma maps xi' = v sin(gamma), eta' = v cos(gamma) of (6) onto
+    x' = v cos(psi), y' = v sin(psi), and the paper's yaw rate then turns clockwise. The stack
+    itself works in REP-103 throughout (module docstring); this helper is for reading the
+    paper's figures.
 
     """
     return wrap_angle(0.5 * math.pi - np.asarray(gamma, dtype=float))

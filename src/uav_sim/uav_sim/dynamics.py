@@ -3,15 +3,14 @@ Kinematic fixed-wing UAV of the paper's equation (6), in REP-103, integrated wit
 
 Conventions
 -----------
-The paper's section 3 writes (6) as ξ̇_B = v sin γ_B, η̇_B = v cos γ_B, γ̇_B = ω + β̇, so its angle
-γ_B is measured from the η axis towards ξ (ERRATA, sections 3-4). We identify η with x (east) and
-ξ with y (north). Then γ_B is exactly the REP-103 angle ψ (from +x, anticlockwise), (6) reads
+REP-103, as stated once in ``backstep_tracker/frenet.py`` (the paper's section 3 is not
+consistent about its axes, so nothing is converted symbol by symbol):
 
     ẋ = v cos ψ,   ẏ = v sin ψ,   ψ̇ = ω + β̇,
 
-with no change of sign of ω (positive ω turns left, anticlockwise), and the heading θ of the
-paper's sections 2 and 5 (measured from OX) is the same ψ. This is the one place where the
-conversion is made. (Identifying ξ with x instead would give ψ = π/2 - γ_B and flip ω.)
+with ψ from +x anticlockwise and ω (ROS ``angular.z``) and β anticlockwise positive. Read with
+η = x (east) and ξ = y (north), this is the paper's (6) verbatim, γ_B = ψ, and the heading θ of
+its sections 2 and 5 (measured from OX) is the same ψ.
 
 What ψ means. In the paper γ_B is the direction of the resultant velocity and ψ_B = γ_B - β the
 heading of the body; ω is the body's yaw rate. So the state ``psi`` here is the **course of the

@@ -108,15 +108,26 @@ def cmd_echo(args):
     topic = absolute_topic(args.topic)
     cls = _topic_class(node, executor, topic, args.type, args.spin_time)
     if args.field:
+        # check the field names up front on an empty message, up to the first list index
+        # (an empty message has no elements to index)
+        head = []
+        for part in args.field.split('.'):
+            if part.isdigit():
+                break
+            head.append(part)
         try:
-            get_field(cls(), args.field)
+            get_field(cls(), '.'.join(head))
         except ValueError as err:
             raise ToolError(str(err)) from None
     qos = _sub_qos(node, executor, topic, args, args.spin_time)
     state = {'n': 0}
 
     def on_msg(msg):
-        value = get_field(msg, args.field) if args.field else msg
+        try:
+            value = get_field(msg, args.field) if args.field else msg
+        except ValueError as err:   # e.g. an index beyond this message's list
+            print(f'uav-topic echo: {err}', file=sys.stderr, flush=True)
+            return
         text = to_yaml(value, truncate_length=args.truncate_length)
         if text.endswith('\n...\n'):
             text = text[:-4]  # PyYAML's document end marker after a plain scalar

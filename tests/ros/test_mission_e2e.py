@@ -52,7 +52,7 @@ def test_paper_mission_reaches_the_goal_without_collision(paper_run):
     assert res['outcome'] == 'goal_reached', out.stdout[-3000:]
     assert out.returncode == 0
     assert res['exit_code'] == 0
-    assert res['lockstep']['lockstep_fallbacks'] == '0'
+    assert res['lockstep']['lockstep_fallbacks'] == 0
     # the documented result keys are there
     for key in ('interrupt_points', 'turn_angles_deg', 'paper_method', 'min_center_distance_m',
                 'min_clearance_m', 'cross_track_rms_m', 'cross_track_max_m',

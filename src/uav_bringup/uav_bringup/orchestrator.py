@@ -442,9 +442,9 @@ class Watcher:
             'steps': len(self.odom),
             'planned_paths': len(self.paths),
             'path_changed': len({(p[0], tuple(p[4] or ())) for p in self.paths}) > 1,
-            'lockstep': {k: s.get(k) for k in ('lockstep_matched', 'lockstep_fallbacks',
-                                                'stale_commands', 'acks', 'stale_acks',
-                                                'interrupt_steps') if k in s},
+            'lockstep': {k: _count(s.get(k)) for k in ('lockstep_matched', 'lockstep_fallbacks',
+                                                        'stale_commands', 'acks', 'stale_acks',
+                                                        'interrupt_steps') if k in s},
             'collision': ({'time': num('collision_time'), 'x': num('collision_x'),
                            'y': num('collision_y')} if s.get('outcome') == 'collision'
                           else None),
@@ -454,6 +454,14 @@ class Watcher:
             'avoider_status_last': self.avoider_status[-1] if self.avoider_status else None,
             'trajectory': [[r[0], r[1], r[2], r[3]] for r in self.odom],
         }
+
+
+def _count(text):
+    """Return a DiagnosticStatus count value as an int (the text when it is not one)."""
+    try:
+        return int(text)
+    except (TypeError, ValueError):
+        return text
 
 
 def _fmt(v, unit='', digits=3):

@@ -113,8 +113,8 @@ def _validate(start, goal, kappa_max, eps_bounds, eps_ratio=DEFAULT_EPS_RATIO):
         raise ValueError(f'kappa_max={kappa_max!r} must be a finite value > 0 [1/m]')
     chord = math.hypot(goal[0] - start[0], goal[1] - start[1])
     if chord <= 0.0:
-        raise DegenerateCurveError(f'start and goal coincide at ({start[0]}, {start[1]}); '
-                                   'a PH segment needs distinct end points')
+        raise DegenerateCurveError(f'the end points of the segment coincide at ({start[0]}, '
+                                   f'{start[1]}); a PH segment needs distinct end points')
     lo, hi = eps_bounds if eps_bounds is not None else (eps_ratio[0] * chord,
                                                         eps_ratio[1] * chord)
     lo, hi = float(lo), float(hi)

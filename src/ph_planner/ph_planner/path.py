@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ph_planner.design import DEFAULT_EPS_RATIO, design_segment, design_segment_g2, start_curvature
-from ph_planner.quintic import PHQuintic, _parameter_at
+from ph_planner.quintic import DegenerateCurveError, PHQuintic, _parameter_at
 
 
 class PHPath:
@@ -91,7 +91,11 @@ class PHPath:
 
         """
         if isinstance(s, (float, int)) and not isinstance(s, bool):
+            if not math.isfinite(s):
+                raise ValueError(f's={s!r} must be a finite arc length [m]')
             return self._evaluate_scalar(float(s))
+        if not np.all(np.isfinite(s)):
+            raise ValueError('s must be finite arc lengths [m]; got non-finite entries')
         k, t = self.locate(s)
         w = self._w[k]
         tt = t
@@ -264,6 +268,11 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
                     err.best_curvature, err.kappa_max, err.eps,
                     f'Segment {k} of {poses.shape[0] - 1}, from {poses[k].round(3).tolist()} '
                     f'to {poses[k + 1].round(3).tolist()}.') from None
+            except DegenerateCurveError as err:
+                raise DegenerateCurveError(
+                    f'segment {k} of {poses.shape[0] - 1}: {err} (poses '
+                    f'{poses[k].round(3).tolist()} and {poses[k + 1].round(3).tolist()})'
+                ) from None
         segments.append(result.curve)
         eps.append((result.eps_start, result.eps_goal))
         kmax.append(result.max_curvature)

@@ -235,7 +235,9 @@ class PHQuintic:
         """
         cp = np.asarray(control_points, dtype=float)
         if cp.shape != (6, 2) or not np.all(np.isfinite(cp)):
-            raise ValueError(f'control_points must be a finite (6, 2) array, got {cp.shape}')
+            raise ValueError(f'control_points must be a finite (6, 2) array, got shape '
+                             f'{cp.shape}' + ('' if cp.shape != (6, 2) else ' with non-finite '
+                                              'entries'))
         z = [complex(x, y) for x, y in cp]
         w0 = cmath.sqrt(5.0 * (z[1] - z[0]))
         if w0 == 0:

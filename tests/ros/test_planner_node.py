@@ -187,3 +187,27 @@ def test_sigterm_stops_the_node_cleanly(start_node, probe):
         time.sleep(0.05)
     assert child.poll() == 0, child.output()
     assert 'Traceback' not in child.output() and 'FATAL' not in child.output()
+
+
+def test_a_bad_runtime_parameter_is_refused_with_its_reason(planner, probe):
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    client = probe.node.create_client(SetParameters, '/ph_planner/set_parameters')
+    assert probe.spin_until(client.service_is_ready, 30.0), planner.output()
+
+    def set_double(name, value):
+        req = SetParameters.Request(parameters=[ParameterMsg(
+            name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                            double_value=value))])
+        future = client.call_async(req)
+        assert probe.spin_until(future.done, 30.0)
+        return future.result().results[0]
+
+    bad = set_double('kappa_max', -0.5)            # outside the descriptor's range
+    assert not bad.successful and 'kappa_max' in bad.reason
+    bad = set_double('eps_min_ratio', 5.0)         # in range, but >= eps_max_ratio (schema)
+    assert not bad.successful and 'eps_min_ratio' in bad.reason
+    good = set_double('kappa_max', 0.02)
+    assert good.successful, good.reason

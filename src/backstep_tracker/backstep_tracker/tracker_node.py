@@ -33,7 +33,7 @@ import math
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, Header
@@ -44,6 +44,7 @@ from backstep_tracker.laws import Tracker, VehicleState
 from backstep_tracker.paths import ExactPath, PolylinePath
 from uav_common import convert_ros, topics
 from uav_common.node_main_ros import run_node
+from uav_common.params_ros import check_parameters
 from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS, STATUS_QOS
 
 ERROR_NAMES = ('t', 'x_e', 'y_e', 'psi_e', 's', 'omega')
@@ -133,11 +134,7 @@ class TrackerNode(Node):
         return values
 
     def _check_parameters(self, params):
-        try:
-            self._config.updated({p.name: p.value for p in params})
-        except (TypeError, ValueError) as err:
-            return SetParametersResult(successful=False, reason=str(err))
-        return SetParametersResult(successful=True)
+        return check_parameters(self._config, params)
 
     def _apply_parameters(self, params):
         self._config = self._config.updated({p.name: p.value for p in params})

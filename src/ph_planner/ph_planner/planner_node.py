@@ -19,7 +19,6 @@ from rcl_interfaces.msg import (
     FloatingPointRange,
     ParameterDescriptor,
     ParameterType,
-    SetParametersResult,
 )
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -38,6 +37,7 @@ from uav_common.convert_ros import (
     stamp_to_seconds,
 )
 from uav_common.node_main_ros import run_node
+from uav_common.params_ros import check_parameters
 from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS
 
 _TYPES = {float: ParameterType.PARAMETER_DOUBLE, bool: ParameterType.PARAMETER_BOOL,
@@ -99,11 +99,7 @@ class PlannerNode(Node):
         return values
 
     def _check_parameters(self, params):
-        try:
-            self._config.updated({p.name: p.value for p in params})
-        except (TypeError, ValueError) as err:
-            return SetParametersResult(successful=False, reason=str(err))
-        return SetParametersResult(successful=True)
+        return check_parameters(self._config, params)
 
     def _apply_parameters(self, params):
         self._config = self._config.updated({p.name: p.value for p in params})

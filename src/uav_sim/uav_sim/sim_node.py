@@ -48,7 +48,6 @@ from rcl_interfaces.msg import (
     IntegerRange,
     ParameterDescriptor,
     ParameterType,
-    SetParametersResult,
 )
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -63,6 +62,7 @@ from uav_common import topics
 from uav_common.convert_ros import seconds_to_stamp, yaw_to_quaternion
 from uav_common.node_main_ros import run_node
 from uav_common.obstacles_ros import obstacles_to_cloud
+from uav_common.params_ros import check_parameters
 from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, STATE_QOS
 from uav_sim.config import SimConfig, ros_name
 from uav_sim.disturbances import gust_initial, gust_step
@@ -188,11 +188,7 @@ class SimNode(Node):
         return values
 
     def _check_parameters(self, params):
-        try:
-            self._config.updated({p.name: p.value for p in params})
-        except (TypeError, ValueError) as err:
-            return SetParametersResult(successful=False, reason=str(err))
-        return SetParametersResult(successful=True)
+        return check_parameters(self._config, params)
 
     def _apply_parameters(self, params):
         self._config = self._config.updated({p.name: p.value for p in params})

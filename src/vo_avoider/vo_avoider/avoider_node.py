@@ -21,7 +21,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
@@ -39,6 +39,7 @@ from uav_common.convert_ros import (
 from uav_common.node_main_ros import run_node
 from uav_common.obstacles import OBSTACLE_FRAME, count_bad, split_valid
 from uav_common.obstacles_ros import cloud_to_obstacles
+from uav_common.params_ros import check_parameters
 from uav_common.qos_ros import LATCHED_QOS, SENSOR_QOS, STATE_QOS, STATUS_QOS
 from vo_avoider.cones import ConeStatus
 from vo_avoider.config import AvoiderConfig
@@ -112,11 +113,7 @@ class AvoiderNode(Node):
         return values
 
     def _check_parameters(self, params):
-        try:
-            self._config.updated({p.name: p.value for p in params})
-        except (TypeError, ValueError) as err:
-            return SetParametersResult(successful=False, reason=str(err))
-        return SetParametersResult(successful=True)
+        return check_parameters(self._config, params)
 
     def _apply_parameters(self, params):
         self._config = self._config.updated({p.name: p.value for p in params})

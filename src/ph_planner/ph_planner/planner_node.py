@@ -106,10 +106,7 @@ class PlannerNode(Node):
         names = {p.name for p in params}
         if names & {'goal_x', 'goal_y', 'goal_yaw'}:
             # a new goal by parameter is a new goal: plan to it from where the UAV is
-            pose, _ = self._current_pose()
-            start = pose if pose is not None else np.array(self._config.start)
-            if self._plan_and_publish([start, np.array(self._config.goal)], 'new goal'):
-                self._goal = np.array(self._config.goal)
+            self._plan_to_goal(np.array(self._config.goal))
 
     # ---- inputs -----------------------------------------------------------------------------
 
@@ -151,32 +148,37 @@ class PlannerNode(Node):
         curvature = yaw_rate / speed if speed > 1e-6 else 0.0
         return state[1:4].copy(), float(curvature)
 
+    def _checked_pose(self, msg, what):
+        """Return (x, y, yaw) of a PoseStamped, or None after reporting why it is refused."""
+        pose = pose_stamped_to_array(msg)
+        if not np.all(np.isfinite(pose)):
+            self._fail(f'{what} {pose.tolist()} is not finite; keeping the last path')
+            return None
+        if msg.header.frame_id and msg.header.frame_id != self._config.frame_id:
+            self._fail(f'{what} frame {msg.header.frame_id!r} is not '
+                       f'{self._config.frame_id!r}; keeping the last path')
+            return None
+        return pose
+
+    def _plan_to_goal(self, goal):
+        """Plan from the current odometry pose (or the configured start) to a new goal."""
+        pose, _ = self._current_pose()
+        start = pose if pose is not None else np.array(self._config.start)
+        if self._plan_and_publish([start, goal], 'new goal'):
+            self._goal = goal
+
     def _on_goal(self, msg):
         try:
-            goal = pose_stamped_to_array(msg)
-            if not np.all(np.isfinite(goal)):
-                self._fail(f'goal_pose {goal.tolist()} is not finite; keeping the last path')
-                return
-            if msg.header.frame_id and msg.header.frame_id != self._config.frame_id:
-                self._fail(f'goal_pose frame {msg.header.frame_id!r} is not '
-                           f'{self._config.frame_id!r}; keeping the last path')
-                return
-            pose, _ = self._current_pose()
-            start = pose if pose is not None else np.array(self._config.start)
-            if self._plan_and_publish([start, goal], 'new goal'):
-                self._goal = goal
+            goal = self._checked_pose(msg, 'goal_pose')
+            if goal is not None:
+                self._plan_to_goal(goal)
         except Exception as err:  # noqa: BLE001
             self._fail(f'goal callback failed: {err}')
 
     def _on_interrupt(self, msg):
         try:
-            q = pose_stamped_to_array(msg)
-            if not np.all(np.isfinite(q)):
-                self._fail(f'interrupt_point {q.tolist()} is not finite; keeping the last path')
-                return
-            if msg.header.frame_id and msg.header.frame_id != self._config.frame_id:
-                self._fail(f'interrupt_point frame {msg.header.frame_id!r} is not '
-                           f'{self._config.frame_id!r}; keeping the last path')
+            q = self._checked_pose(msg, 'interrupt_point')
+            if q is None:
                 return
             stamp = stamp_to_seconds(msg.header.stamp)
             if not self._odom or self._odom[-1][0] < stamp - 1e-9:

@@ -191,6 +191,9 @@ def test_turn_angles_put_relative_velocity_on_the_boundary(v, th, so, tho, radiu
 
 def _colliding_obstacle(v, th, vel, radius, horizon, frac):
     """Return an obstacle position whose relative-motion line passes frac * R from the UAV."""
+    # Equal speeds put the cone's apex (zero relative velocity) on the circle of reachable
+    # relative velocities: the turn to the apex is then decided by rounding, on either side.
+    assume(abs(v - float(np.linalg.norm(vel))) > 1e-6 * v)
     w = heading_velocity(v, th) - vel
     wn = np.linalg.norm(w)
     assume(wn > 1.0 and wn * horizon > 2.0 * radius)
@@ -201,9 +204,6 @@ def _colliding_obstacle(v, th, vel, radius, horizon, frac):
 @given(st.floats(10.0, 70.0), angle, speed_o, angle, st.floats(5.0, 60.0),
        st.floats(0.5, 30.0), st.floats(-0.95, 0.95), angle)
 def test_mirrored_and_rotated_scenes(v, th, so, tho, radius, horizon, frac, rot):
-    # Equal speeds put the cone's apex (zero relative velocity) on the circle of reachable
-    # relative velocities: the turn to the apex is then decided by rounding, on either side.
-    assume(abs(v - so) > 1e-6 * v)
     vel = so * np.array([math.cos(tho), math.sin(tho)])
     pos = _colliding_obstacle(v, th, vel, radius, horizon, frac)
     rep, psi, phi = _scene((0, 0), th, v, pos, vel, radius)

@@ -21,7 +21,7 @@ class _ConstantLaw:
     def rebase(self):
         pass
 
-    def command(self, state, path, s, config, dt=0.0):
+    def command(self, state, path, s, config, dt=0.0, errors=None):
         return LawOutput(self.omega, 0.0, {})
 
 

@@ -116,7 +116,7 @@ def write_mission_bag(path):
         c_path = conn('/planned_path', 'nav_msgs/msg/Path', 'latched')
         c_odom = conn('/uav/odom', 'nav_msgs/msg/Odometry')
         c_obs = conn('/obstacles', 'sensor_msgs/msg/PointCloud2')
-        c_q = conn('/interrupt_point', 'geometry_msgs/msg/PoseStamped', 'latched')
+        c_q = conn('/interrupt_point', 'nav_msgs/msg/Path', 'latched')
         c_err = conn('/tracker/errors', 'std_msgs/msg/Float64MultiArray')
         c_other = conn('/uav/cmd', 'geometry_msgs/msg/TwistStamped')
 
@@ -147,7 +147,7 @@ def write_mission_bag(path):
                 header=header(ti), twist=Twist(linear=Vec3(x=50.0, y=0.0, z=0.0),
                                                angular=Vec3(x=0.0, y=0.0, z=0.1))))
             if abs(ti - T_INTERRUPT) < 1e-9:
-                put(c_q, ti, PoseStamped(header=header(ti), pose=pose(215.0, 200.0, 1.2)))
+                put(c_q, ti, path_msg(ti, [odom[i, 1:], (215.0, 200.0, 1.2)]))
                 put(c_path, ti + 1e-3, path_msg(ti, replanned))
     return MissionTruth(planned, replanned, odom, np.array(obstacles), interrupt, errors,
                         counts)

@@ -1,20 +1,20 @@
-"""vo_avoider over real DDS: a colliding obstacle gives exactly one interrupt point."""
+"""vo_avoider over real DDS: a colliding obstacle gives one verified interrupt; bad rows go."""
 
 import math
-import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 import numpy as np
 import pytest
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64MultiArray
 
 from ph_planner.path import plan_path
+from ph_planner.replan import PlanningConfig, replan
+from ph_planner.safety import min_distance_to_moving_circle
 from uav_common import topics
 from uav_common.convert_ros import (
-    quaternion_to_yaw,
+    interrupt_from_message,
     seconds_to_stamp,
     segments_to_msg,
     yaw_to_quaternion,
@@ -39,28 +39,38 @@ def _odom(t, x, y, yaw):
     return msg
 
 
-def test_one_interrupt_point_per_threat_and_bad_rows_dropped(start_node, probe):
+def test_one_verified_interrupt_per_threat_and_bad_rows_dropped(start_node, probe):
     node = probe.node
     got, status = [], []
-    node.create_subscription(PoseStamped, topics.INTERRUPT_POINT, got.append, LATCHED_QOS)
+    ph_pub = node.create_publisher(Float64MultiArray, topics.PLANNED_PATH_PH, LATCHED_QOS)
+    planning = PlanningConfig()       # the avoider's defaults: kappa_max 0.01, R_s 5 m, ...
+    goal = (1500.0, 0.0, 0.0)
+
+    def on_interrupt(msg):            # play the planner: publish the path the request asks for
+        got.append(msg)
+        _, start, kappa, via = interrupt_from_message(msg)
+        result = replan(start, kappa, via, goal, planning)
+        if result.ok:
+            ph_pub.publish(segments_to_msg(result.path.control_points))
+
+    node.create_subscription(Path, topics.INTERRUPT_POINT, on_interrupt, LATCHED_QOS)
     node.create_subscription(DiagnosticArray, topics.AVOIDER_STATUS, status.append, STATUS_QOS)
     odom_pub = node.create_publisher(Odometry, topics.ODOM, STATE_QOS)
     cloud_pub = node.create_publisher(PointCloud2, topics.OBSTACLES, SENSOR_QOS)
-    ph_pub = node.create_publisher(Float64MultiArray, topics.PLANNED_PATH_PH, LATCHED_QOS)
     start_node('vo_avoider_node', '--ros-args', '-p', 'detection_range:=2000.0',
                '-p', 'status_period:=0.0')
     assert probe.spin_until(lambda: odom_pub.get_subscription_count() > 0
                             and cloud_pub.get_subscription_count() > 0
                             and ph_pub.get_subscription_count() > 0, timeout=30.0)
-    plan = plan_path([(0.0, 0.0, 0.0), (1500.0, 0.0, 0.0)], 0.01)
+    plan = plan_path([(0.0, 0.0, 0.0), goal], 0.01)
     ph_pub.publish(segments_to_msg(plan.path.control_points))
-    t0 = time.time()
+    probe.spin_for(0.5)
+    t0 = 100.0
     # obstacle 7 crosses the track (collides at ~14 s); row 9 has a NaN and row 11 a bad radius
     pos = np.array([[700.0, 350.0], [np.nan, 0.0], [100.0, 100.0]])
     vel = np.array([[0.0, -25.0], [0.0, 0.0], [0.0, 0.0]])
     rad = np.array([30.0, 5.0, -1.0])
     obstacles = make_obstacles([7, 9, 11], pos, vel, rad)
-    first_stamp = None
     for k in range(30):
         t = t0 + 0.05 * k
         moved = obstacles.copy()
@@ -69,18 +79,22 @@ def test_one_interrupt_point_per_threat_and_bad_rows_dropped(start_node, probe):
         cloud_pub.publish(obstacles_to_cloud(moved, seconds_to_stamp(t), 'map'))
         probe.spin_for(0.02)
         odom_pub.publish(_odom(t, SPEED * (t - t0), 0.0, 0.0))
-        if first_stamp is None:
-            first_stamp = t
         probe.spin_for(0.05)
     assert probe.spin_until(lambda: len(got) >= 1, timeout=20.0)
     probe.spin_for(1.0)
-    assert len(got) == 1, [(m.pose.position.x, m.pose.position.y) for m in got]
-    q = got[0]
-    assert q.header.frame_id == 'map'
-    stamp = q.header.stamp.sec + 1e-9 * q.header.stamp.nanosec
-    assert t0 - 1e-6 <= stamp <= t0 + 0.05 * 30
-    assert math.isfinite(quaternion_to_yaw(q.pose.orientation))
-    assert math.hypot(q.pose.position.x - 700.0, q.pose.position.y) < 400.0
+    assert len(got) == 1, [interrupt_from_message(m) for m in got]
+    msg = got[0]
+    assert msg.header.frame_id == 'map'
+    stamp, start, kappa, via = interrupt_from_message(msg)
+    assert t0 - 1e-6 <= stamp <= t0 + 0.05 * 30 and len(via) >= 1
+    assert start[1] == pytest.approx(0.0, abs=1e-9) and kappa == pytest.approx(0.0, abs=1e-12)
+    # independent check: the requested path clears the obstacle by clearance_margin (5 m), by
+    # the exact root-based separation, flown at 50 m/s from the decision stamp
+    path = replan(start, kappa, via, goal, planning).path
+    exact = min_distance_to_moving_circle(path, SPEED, stamp, pos[0] + vel[0] * (stamp - t0),
+                                          vel[0], stamp, rad[0], 5.0)
+    assert exact.margin >= 5.0
+    assert path.max_abs_curvature() <= 0.01 * (1 + 1e-9)
     assert probe.spin_until(lambda: any(
         kv.key == 'dropped_non_finite' and int(kv.value) >= 1
         for m in status for s in m.status for kv in s.values), timeout=10.0)
@@ -88,3 +102,5 @@ def test_one_interrupt_point_per_threat_and_bad_rows_dropped(start_node, probe):
             for kv in s.values}
     assert int(last['dropped_bad_radius']) >= 1
     assert int(last['interrupt_points_issued']) == 1
+    assert int(last['path_mismatches']) == 0
+    assert math.isfinite(float(last['predicted_clearance']))

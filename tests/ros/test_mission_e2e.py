@@ -29,11 +29,11 @@ CRASH_REPORT_S = 2.0        # [s] wall: the orchestrator names a dead node withi
 RUN_TIMEOUT_S = 150.0       # [s] wall: generous bound for one mission run
 
 
-def _run(tmp_path_factory, label, record=False):
+def _run(tmp_path_factory, label, record=False, mission=()):
     run_dir = tmp_path_factory.mktemp(label)
     out = subprocess.run(
-        [str(BIN / 'uav-mission'), *(['--record', str(run_dir / 'bag')] if record else
-                                     ['--no-record']),
+        [str(BIN / 'uav-mission'), *mission,
+         *(['--record', str(run_dir / 'bag')] if record else ['--no-record']),
          '--log-dir', str(run_dir), '--no-progress', '--lockstep'],
         env=dict(os.environ), capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
     path = run_dir / 'result.json'
@@ -77,12 +77,31 @@ def test_flown_path_kept_clear_of_the_obstacle(paper_run):
     assert res['min_center_distance_m'] <= res['min_center_distance_seen_m'] + 1e-9
 
 
-def test_paper_method_is_reported_next_to_the_paper(paper_run):
-    _, res = paper_run
+@pytest.fixture(scope='session')
+def paper_method_run(tmp_path_factory):
+    """The paper mission flown with the paper's own decision (config/mission_paper_method)."""
+    mission = Path(__file__).resolve().parents[2] / 'config' / 'mission_paper_method.yaml'
+    return _run(tmp_path_factory, 'paper_method', mission=(str(mission),))
+
+
+def test_paper_method_is_reported_next_to_the_paper(paper_method_run):
+    out, res = paper_method_run
+    assert res['outcome'] == 'goal_reached', out.stdout[-3000:]
     pm = res['paper_method']
     assert pm['needed'] and pm['side'] == 'anticlockwise'
     assert len(pm['interrupt_point']) == 2 and pm['turn_angle_deg'] > 0.0
     assert pm['paper_interrupt_point'] == [215.0, 200.0]
+    # the verified paper decision issues its interrupt at that first detection
+    assert res['interrupt_points'] and res['min_clearance_m'] >= 0.0
+
+
+def test_bands_turns_before_the_paper_method_detects(paper_run, paper_method_run):
+    _, bands = paper_run
+    _, paper = paper_method_run
+    # the default decision sees the conflict as soon as the obstacle is in range and turns,
+    # so the printed method's collision course never comes (README, section 5 table)
+    assert bands['min_clearance_m'] > paper['min_clearance_m'] > 0.0
+    assert not bands['paper_method']['needed']
 
 
 def test_two_lockstep_runs_fly_the_same_trajectory(paper_run, tmp_path_factory):

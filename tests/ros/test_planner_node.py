@@ -12,7 +12,7 @@ from std_msgs.msg import Float64MultiArray
 
 from ph_planner.path import PHPath
 from uav_common import convert_ros, topics
-from uav_common.qos_ros import LATCHED_QOS, STATE_QOS
+from uav_common.qos_ros import LATCHED_QOS
 
 pytestmark = pytest.mark.ros
 
@@ -79,31 +79,29 @@ def test_latched_path_reaches_a_subscriber_and_a_late_one(planner, probe):
     assert len(late.paths[0].poses) == len(path.poses)
 
 
-def test_interrupt_point_replans_from_the_current_pose_through_q(planner, probe):
+def test_interrupt_replans_from_its_detection_pose_through_q_g2(planner, probe):
     seen = Listener(probe)
     assert probe.spin_until(lambda: seen.segments, 30.0), planner.output()
     n = probe.node
-    odom_pub = n.create_publisher(Odometry, topics.ODOM, STATE_QOS)
-    q_pub = n.create_publisher(PoseStamped, topics.INTERRUPT_POINT, LATCHED_QOS)
+    q_pub = n.create_publisher(Path, topics.INTERRUPT_POINT, LATCHED_QOS)
+    assert probe.spin_until(lambda: n.count_subscribers(topics.INTERRUPT_POINT) > 0, 30.0)
     pose = (40.0, 15.0, math.pi / 9 + 0.05)
-    assert probe.spin_until(lambda: n.count_subscribers(topics.ODOM) > 0, 30.0)
-    # an odometry history; the interrupt is stamped at t = 3.0 s, the pose we expect
-    for k in range(0, 60):
-        t = 0.1 * k
-        x = pose[0] + (t - 3.0) * 50.0 * math.cos(pose[2])
-        y = pose[1] + (t - 3.0) * 50.0 * math.sin(pose[2])
-        odom_pub.publish(_odom(x, y, pose[2], 50.0, 0.0, t))
-        probe.spin_for(0.005)
-    probe.spin_for(0.3)
+    kappa = 0.002                    # flown curvature at the detection pose [1/m]
     q = (215.0, 200.0, math.pi / 9 + 0.9)
-    q_pub.publish(convert_ros.pose_stamped(*q, convert_ros.seconds_to_stamp(3.0)))
+    q_pub.publish(convert_ros.interrupt_message(convert_ros.seconds_to_stamp(3.0), pose, kappa,
+                                                [q]))
     assert probe.spin_until(lambda: len(seen.segments) >= 2, 30.0), planner.output()
     cp = convert_ros.msg_to_segments(seen.segments[-1])
     assert cp.shape == (2, 6, 2)
+    # an independent evaluation of the published control points: Bezier derivatives at t = 0
+    p0, p1, p2 = (complex(*c) for c in cp[0, :3])
+    d1, d2 = 5.0 * (p1 - p0), 20.0 * (p2 - 2.0 * p1 + p0)
+    assert (p0.real, p0.imag) == pytest.approx(pose[:2], abs=1e-9)
+    assert math.remainder(math.atan2(d1.imag, d1.real) - pose[2], 2 * math.pi) == \
+        pytest.approx(0.0, abs=1e-9)
+    kappa0 = (d1.conjugate() * d2).imag / abs(d1) ** 3
+    assert kappa0 == pytest.approx(kappa, abs=1e-9)              # G2 at the start
     path = PHPath.from_control_points(cp)
-    assert np.allclose(path.start_pose()[:2], pose[:2], atol=1e-6)
-    assert math.remainder(path.start_pose()[2] - pose[2], 2 * math.pi) == pytest.approx(0,
-                                                                                      abs=1e-9)
     x, y, h, _ = path.evaluate(path.breaks[1])
     assert (float(x), float(y)) == pytest.approx(q[:2], abs=1e-9)
     assert math.remainder(float(h) - q[2], 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
@@ -112,6 +110,8 @@ def test_interrupt_point_replans_from_the_current_pose_through_q(planner, probe)
     assert np.max(np.abs(path.heading_jumps())) < 1e-9
     assert probe.spin_until(lambda: len(seen.paths) >= 2, 30.0)
     assert convert_ros.stamp_to_seconds(seen.paths[-1].header.stamp) == pytest.approx(3.0)
+    assert probe.spin_until(lambda: seen.last_status()[2].get('plans') == '2', 30.0)
+    assert seen.last_status()[2]['g2_start'] == 'true'
 
 
 def test_bad_goals_keep_the_old_path_and_report_the_error(planner, probe):

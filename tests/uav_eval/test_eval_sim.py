@@ -1,4 +1,4 @@
-"""The batch simulator: exact-path shortcut, direct VO, collision course, determinism."""
+"""The batch simulator: path geometry, direct VO, collision course, determinism, bands."""
 
 import math
 
@@ -11,13 +11,11 @@ from eval_tolerances import (
 import numpy as np
 import pytest
 from uav_eval.encounters import generate
-from uav_eval.fastpath import FastPHPath
 from uav_eval.report import strip_timing
-from uav_eval.simulate import direct_vo_heading, locate, run_encounter
+from uav_eval.simulate import direct_vo_heading, run_encounter
 
 from ph_planner.path import plan_path
 from vo_avoider.cones import ConeStatus, collision_cones, heading_velocity
-from vo_avoider.threats import locate_on_path
 
 
 @pytest.fixture(scope='module')
@@ -26,31 +24,35 @@ def three_segment_path():
     return plan_path(poses, 0.01).path
 
 
-def test_fast_path_equals_ph_path(three_segment_path):
+def test_scalar_evaluation_equals_the_vectorized_one(three_segment_path):
     path = three_segment_path
-    fast = FastPHPath(path)
     s = np.concatenate([np.linspace(0.0, path.length, 777), path.breaks, [-5.0, 1e6]])
     x, y, h, k = path.evaluate(s)
-    got = np.array([fast.evaluate(float(v)) for v in s])
+    got = np.array([path.evaluate(float(v)) for v in s])
     assert np.max(np.abs(got[:, 0] - x)) <= ATOL_FASTPATH_XY
     assert np.max(np.abs(got[:, 1] - y)) <= ATOL_FASTPATH_XY
     dh = np.angle(np.exp(1j * (got[:, 2] - h)))
     assert np.max(np.abs(dh)) <= ATOL_FASTPATH_ANGLE
     assert np.max(np.abs(got[:, 3] - k)) <= ATOL_FASTPATH_KAPPA
-    # arrays go to PHPath itself
-    assert np.array_equal(fast.evaluate(s)[0], x)
 
 
-def test_locate_agrees_with_locate_on_path(three_segment_path):
-    fast = FastPHPath(three_segment_path)
+def test_project_finds_the_nearest_point_of_a_dense_scan(three_segment_path):
+    path = three_segment_path
+    dense = np.linspace(0.0, path.length, 200001)         # 1e-2 m apart
+    xs, ys, _, _ = path.evaluate(dense)
     rng = np.random.default_rng(5)
     for _ in range(40):
-        s = rng.uniform(0.0, fast.length)
-        x, y, h, _ = fast.evaluate(s)
+        s = rng.uniform(0.0, path.length)
+        x, y, h, _ = path.evaluate(s)
         off = rng.uniform(-30.0, 30.0)
         p = (x - off * math.sin(h), y + off * math.cos(h))
-        assert locate(fast, p) == pytest.approx(locate_on_path(three_segment_path, p),
-                                                abs=ATOL_LOCATE)
+        got = path.project(p)
+        gx, gy, _, _ = path.evaluate(got)
+        best = float(np.min(np.hypot(xs - p[0], ys - p[1])))
+        # as close as the dense scan's best point (whose spacing bounds its own error)
+        assert math.hypot(gx - p[0], gy - p[1]) <= best + ATOL_LOCATE
+        local = path.project(p, s_hint=got, window=20.0)
+        assert local == pytest.approx(got, abs=ATOL_LOCATE)
 
 
 def test_direct_vo_keeps_a_free_preferred_heading():
@@ -98,3 +100,13 @@ def test_paper_verified_is_deterministic_and_plans_within_kappa_max():
 def test_bad_configuration_name():
     with pytest.raises(ValueError, match='config_name'):
         run_encounter(generate(0, 0), 'no_such_config')
+
+
+def test_bands_avoids_encounters_the_paper_method_does_not():
+    ids = (3, 5)                     # paper_verified collides in both (docs/evaluation.md)
+    for i in ids:
+        enc = generate(0, i)
+        bands = run_encounter(enc, 'bands')
+        assert not bands['collision'] and bands['goal_reached'], enc.id
+        assert bands['min_clearance_m'] > 0.0
+        assert bands['max_curvature_ratio'] <= 1.0 + 1e-9

@@ -145,6 +145,9 @@ angle = st.floats(-math.pi, math.pi)
 
 @given(coord, coord, speed_o, angle, st.floats(10.0, 70.0), angle, st.floats(5.0, 60.0))
 def test_random_encounters(x, y, so, tho, v, th, radius):
+    # equal speeds put the cone's apex on the circle of reachable relative velocities (see
+    # _colliding_obstacle): the turn to it is decided by rounding
+    assume(abs(v - so) > 1e-6 * v)
     pos = np.array([x, y])
     vel = so * np.array([math.cos(tho), math.sin(tho)])
     rep, psi, phi = _scene((0, 0), th, v, pos, vel, radius)

@@ -9,7 +9,7 @@ from vo_tolerances import ATOL_ANGLE, ATOL_POINT
 from ph_planner.path import plan_path
 from vo_avoider.config import AvoiderConfig, paper_scenario
 from vo_avoider.interrupt import ANTICLOCKWISE, CLOCKWISE, decide, velocity_side
-from vo_avoider.threats import ThreatTracker, first_detection
+from vo_avoider.threats import Reason, ThreatTracker, first_detection
 from vo_avoider.verify import path_clearance, verify_decision
 
 CFG = AvoiderConfig(safety_radius=0.0)
@@ -99,23 +99,23 @@ def test_hysteresis_issues_once_and_reissues_on_a_maneuver_only():
     start, goal, pos, vel, r = _crossing_scene()
     tracker = ThreatTracker(AvoiderConfig(safety_radius=0.0, detection_range=2000.0))
     s1 = tracker.step(0.0, start, 50.0, [7], pos, vel, r, goal=goal)
-    assert s1.issued is not None and s1.reason == 'new_threat'
+    assert s1.issued is not None and s1.reason is Reason.NEW_THREAT
     side = s1.issued.side
     for k in range(1, 4):   # same threat, obstacle where it was predicted: no repeat
         t = 0.1 * k
         uav = start + [50.0 * t, 0.0, 0.0]
         s = tracker.step(t, uav, 50.0, [7], pos + vel * t, vel, r, goal=goal)
-        assert s.issued is None and s.reason == 'active'
+        assert s.issued is None and s.reason is Reason.ACTIVE
     t = 0.5
     turned = vel + [-3.0, 0.0]       # 3 m/s > maneuver_speed = 2 m/s
     s = tracker.step(t, start + [25.0, 0, 0], 50.0, [7], pos + vel * t, turned, r, goal=goal)
-    assert s.reason.startswith('maneuver')
+    assert Reason.MANEUVER in (s.reason, s.trigger)
     if s.issued is not None:          # no flip-flop unless the kept side cannot clear
         assert s.issued.side == side or not s.verification.candidates[1].clears
     t = 0.6
     s = tracker.step(t, start + [30.0, 0, 0], 50.0, [7], pos + vel * 0.5 + turned * 0.1,
                      turned, r, goal=goal)
-    assert s.issued is None and s.reason == 'active'
+    assert s.issued is None and s.reason is Reason.ACTIVE
 
 
 def test_hysteresis_ends_when_the_threat_recedes():
@@ -125,7 +125,7 @@ def test_hysteresis_ends_when_the_threat_recedes():
     assert tracker.step(0.0, start, 50.0, [1], pos, vel, r).issued is not None
     behind = np.array([[-300.0, -500.0]])
     s = tracker.step(1.0, start, 50.0, [1], behind, vel, r)
-    assert s.reason == 'ended' and tracker.active is None
+    assert s.reason is Reason.ENDED and tracker.active is None
 
 
 def test_bad_config_is_rejected_with_the_name():

@@ -40,7 +40,9 @@ import numpy as np
 
 
 def wrap_angle(angle):
-    """Wrap an angle [rad] (scalar or array) to [-pi, pi)."""
+    """Wrap an angle [rad] (scalar or array) to [-pi, pi); a Python float gives a float."""
+    if isinstance(angle, float):
+        return (angle + math.pi) % (2.0 * math.pi) - math.pi
     return (np.asarray(angle, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
 
 
@@ -85,6 +87,12 @@ def frenet_errors(xy, psi, path, s):
     Definitions of section 3 in REP-103, see the module docstring.
 
     """
+    if isinstance(psi, float) and np.ndim(s) == 0 and len(xy) == 2 and np.ndim(xy[0]) == 0:
+        # one UAV at one arc length (a tracker's step): the same formulas in floats
+        xo, yo, po, c = path.evaluate(float(s))
+        dx, dy = float(xo) - float(xy[0]), float(yo) - float(xy[1])
+        cp, sp = math.cos(po), math.sin(po)
+        return (dx * cp + dy * sp, dx * sp - dy * cp, wrap_angle(float(po) - psi), float(c))
     q = np.asarray(xy, dtype=float)
     xo, yo, po, c = path.evaluate(s)
     dx, dy = xo - q[..., 0], yo - q[..., 1]

@@ -83,8 +83,11 @@ class LawOutput:
     diagnostics: dict = field(default_factory=dict)
 
 
-def _errors(state, path, s):
-    x_e, y_e, psi_e, c = frenet_errors((state.x, state.y), state.psi, path, s)
+def _errors(state, path, s, known=None):
+    """Serret-Frenet errors of ``state`` at ``s``, or ``known`` (the tracker's, of this step)."""
+    if known is not None:
+        return known
+    x_e, y_e, psi_e, c = frenet_errors((state.x, state.y), float(state.psi), path, s)
     return float(x_e), float(y_e), float(psi_e), float(c)
 
 
@@ -123,7 +126,14 @@ class Law:
     def rebase(self):
         """Keep rate estimates but forget the previous sample (new path, same flight)."""
 
-    def command(self, state, path, s, config, dt=0.0):
+    def command(self, state, path, s, config, dt=0.0, errors=None):
+        """
+        Return the law's LawOutput for ``state`` about the target at ``s``.
+
+        ``errors`` is (x_e, y_e, psi_e, c) at ``s`` when the caller (the Tracker) has them
+        already; a law computes them itself when it is None.
+
+        """
         raise NotImplementedError
 
 
@@ -194,8 +204,8 @@ class PaperBackstepping(Law):
         return {'s_dot': s_dot, 'z1': z1, 'z2': z2, 'psi_d': psi_d, 'A': a, 'B': -d3,
                 'V2': 0.25 * z1 * z1 + 0.5 * z2 * z2}
 
-    def command(self, state, path, s, config, dt=0.0):
-        x1, x2, x3, c = _errors(state, path, s)
+    def command(self, state, path, s, config, dt=0.0, errors=None):
+        x1, x2, x3, c = _errors(state, path, s, errors)
         v = _speed(state, config)
         beta_dot = _beta_dot(state, config)
         t = self.terms(x1, x2, x3, c, v, config, beta_dot)
@@ -264,8 +274,8 @@ class TunedBackstepping(Law):
 
     name = 'backstepping_tuned'
 
-    def command(self, state, path, s, config, dt=0.0):
-        x1, x2, x3, c = _errors(state, path, s)
+    def command(self, state, path, s, config, dt=0.0, errors=None):
+        x1, x2, x3, c = _errors(state, path, s, errors)
         v = _speed(state, config)
         delta = config.tuned_lookahead
         psi_d = math.atan(x2 / delta)
@@ -297,8 +307,8 @@ class LapierreSoetantoPascoal(Law):
 
     name = 'lsp'
 
-    def command(self, state, path, s, config, dt=0.0):
-        x1, x2, x3, c = _errors(state, path, s)
+    def command(self, state, path, s, config, dt=0.0, errors=None):
+        x1, x2, x3, c = _errors(state, path, s, errors)
         v = _speed(state, config)
         th = math.tanh(config.lsp_k_delta * x2)
         psi_d = config.lsp_theta_a * th
@@ -340,8 +350,8 @@ class L1Guidance(Law):
     name = 'l1'
     uses_projection = True
 
-    def command(self, state, path, s, config, dt=0.0):
-        x1, x2, x3, c = _errors(state, path, s)
+    def command(self, state, path, s, config, dt=0.0, errors=None):
+        x1, x2, x3, c = _errors(state, path, s, errors)
         v = _speed(state, config)
         l1 = config.l1_distance
         d0 = math.hypot(x1, x2)
@@ -383,8 +393,8 @@ class PurePursuit(Law):
     name = 'pure_pursuit'
     uses_projection = True
 
-    def command(self, state, path, s, config, dt=0.0):
-        x1, x2, x3, c = _errors(state, path, s)
+    def command(self, state, path, s, config, dt=0.0, errors=None):
+        x1, x2, x3, c = _errors(state, path, s, errors)
         v = _speed(state, config)
         px, py = _extended_xy(path, np.array([s + config.pp_lookahead]))
         alpha, dist = _aim(state, float(px[0]), float(py[0]))
@@ -601,7 +611,7 @@ class Tracker:
             raw = cfg.hold_gain * float(wrap_angle(h_end - state.psi))
             s_dot, diag = 0.0, {}
         else:
-            out = self.law.command(state, path, self.s, cfg, dt)
+            out = self.law.command(state, path, self.s, cfg, dt, errors=(x_e, y_e, psi_e, c))
             raw, s_dot, diag = out.omega, out.s_dot, out.diagnostics
         if not math.isfinite(raw):
             warnings.append(f'{self.law.name} gave a non-finite yaw rate; commanding 0')

@@ -22,27 +22,14 @@ import numpy as np
 from scipy.integrate import cumulative_simpson
 from scipy.interpolate import CubicSpline
 
-#: Spacing [m] of the look-up table used by the coarse projection search.
-_TABLE_STEP = 1.0
-#: Newton iterations of the projection refinement.
-_NEWTON_ITERATIONS = 8
-
-
-def _check_xy(xy):
-    q = np.asarray(xy, dtype=float)
-    if q.shape != (2,) or not np.all(np.isfinite(q)):
-        raise ValueError(f'xy must be 2 finite numbers [m], got {xy!r}')
-    return q
+from uav_common import pathgeom
 
 
 class _PathBase:
     """Shared projection (coarse table + safeguarded Newton) for both path kinds."""
 
     def _build_table(self):
-        n = max(2, int(math.ceil(self.length / _TABLE_STEP)) + 1)
-        self._table_s = np.linspace(0.0, self.length, n)
-        x, y, _, _ = self.evaluate(self._table_s)
-        self._table_xy = np.column_stack([x, y])
+        self._table_s, self._table_xy = pathgeom.build_table(self.evaluate, self.length)
 
     @property
     def start(self):
@@ -87,66 +74,16 @@ class _PathBase:
         """
         Return the arc length [m] of the point of the path closest to ``xy``.
 
-        Parameters
-        ----------
-        xy : array_like, shape (2,)
-            Query point [m].
-        s_hint : float, optional
-            Previous arc length [m]; the search is then restricted to
-            ``[s_hint - window, s_hint + window]``. Global search when None.
-        window : float
-            Half width [m] of the local search, > 0.
-
-        Returns
-        -------
-        float
-            s in [0, length].
-
-        Raises
-        ------
-        ValueError
-            Non-finite ``xy``, ``s_hint`` or non-positive ``window``.
-
-        Notes
-        -----
-        Coarse search over a table spaced 1 m, then Newton on f(s) = (p(s) - q) . t(s) = 0,
-        f'(s) = 1 + c(s) (p(s) - q) . n(s), kept inside the table cell on either side of the
-        coarse minimum (a point near a centre of curvature keeps the coarse answer).
+        The shared projection (:func:`uav_common.pathgeom.project`): global without
+        ``s_hint``, local within ``s_hint +- window`` [m] with it.
 
         """
-        q = _check_xy(xy)
-        if not (math.isfinite(window) and window > 0.0):
-            raise ValueError(f'window must be > 0 [m], got {window!r}')
-        ts, txy = self._table_s, self._table_xy
-        if s_hint is None:
-            lo, hi = 0, len(ts)
-        else:
-            if not math.isfinite(s_hint):
-                raise ValueError(f's_hint must be finite [m], got {s_hint!r}')
-            lo = int(np.searchsorted(ts, s_hint - window, side='left'))
-            hi = int(np.searchsorted(ts, s_hint + window, side='right'))
-            lo, hi = max(0, min(lo, len(ts) - 1)), max(lo + 1, min(hi, len(ts)))
-        d2 = np.sum((txy[lo:hi] - q) ** 2, axis=1)
-        # First of the near-minimal candidates: on a closed path traversed more than once
-        # the earliest pass wins instead of a rounding-error choice.
-        k = lo + int(np.argmax(d2 <= d2.min() + 1e-6 * (1.0 + d2.min())))
-        a = ts[max(k - 1, 0)]
-        b = ts[min(k + 1, len(ts) - 1)]
-        s = float(ts[k])
-        for _ in range(_NEWTON_ITERATIONS):
-            x, y, h, c = (float(v) for v in self.evaluate(s))
-            dx, dy = x - q[0], y - q[1]
-            ch, sh = math.cos(h), math.sin(h)
-            f = dx * ch + dy * sh
-            fp = 1.0 + c * (-dx * sh + dy * ch)
-            if fp < 0.1:
-                break
-            s_new = min(max(s - f / fp, a), b)
-            if abs(s_new - s) < 1e-9:
-                s = s_new
-                break
-            s = s_new
-        return s
+        return pathgeom.project(self._scalar, self._table_s, self._table_xy, xy, s_hint,
+                                window)
+
+    def _scalar(self, s):
+        x, y, h, c = self.evaluate(s)
+        return float(x), float(y), float(h), float(c)
 
 
 class ExactPath(_PathBase):
@@ -180,7 +117,16 @@ class ExactPath(_PathBase):
             raise ValueError('curve.evaluate returned non-finite points')
 
     def evaluate(self, s):
-        """Return (x, y, heading, curvature) at the arc lengths ``s`` [m], clamped."""
+        """
+        Return (x, y, heading, curvature) at the arc lengths ``s`` [m], clamped.
+
+        A scalar ``s`` gives floats through the curve's own scalar evaluation (``PHPath``
+        has a fast one; trackers ask one s at a time).
+
+        """
+        if np.ndim(s) == 0:
+            x, y, h, c = self._curve.evaluate(min(max(float(s), 0.0), self.length))
+            return float(x), float(y), float(h), float(c)
         s_arr = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
         x, y, h, c = self._curve.evaluate(s_arr)
         shape = s_arr.shape

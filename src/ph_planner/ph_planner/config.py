@@ -95,6 +95,14 @@ class PlannerConfig:
         """Known static obstacles as (x, y, radius) tuples [m]."""
         return list(zip(self.obstacles_x, self.obstacles_y, self.obstacles_radius, strict=True))
 
+    def planning(self):
+        """Return the :class:`ph_planner.replan.PlanningConfig` of these parameters."""
+        from ph_planner.replan import PlanningConfig
+        return PlanningConfig(kappa_max=self.kappa_max, objective=self.objective,
+                              eps_min_ratio=self.eps_min_ratio, eps_max_ratio=self.eps_max_ratio,
+                              g2_replan=self.g2_replan, safety_radius=self.safety_radius,
+                              obstacles=tuple(self.obstacles))
+
     def updated(self, changes):
         """Return a validated copy; names this schema does not own are ignored."""
         own = {f.name for f in fields(self)}

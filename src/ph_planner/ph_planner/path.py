@@ -16,7 +16,8 @@ import math
 import numpy as np
 
 from ph_planner.design import DEFAULT_EPS_RATIO, design_segment, design_segment_g2, start_curvature
-from ph_planner.quintic import DegenerateCurveError, PHQuintic, _parameter_at
+from ph_planner.quintic import T_STEP_TOL, DegenerateCurveError, PHQuintic, _parameter_at
+from uav_common import pathgeom
 
 
 class PHPath:
@@ -130,7 +131,7 @@ class PHPath:
             t_new = t - f / df if df > 0 else 0.5 * (lo + hi)
             if not lo < t_new < hi:
                 t_new = 0.5 * (lo + hi)
-            if abs(t_new - t) <= 1e-16:
+            if abs(t_new - t) <= T_STEP_TOL:
                 t = t_new
                 break
             t = t_new
@@ -158,9 +159,36 @@ class PHPath:
         x, y, h, k = self.evaluate(s)
         return np.stack([s, x, y, h, k], axis=1)
 
+    def samples(self, spacing):
+        """Return :meth:`sample` (``spacing``) computed once per spacing (read-only array)."""
+        key = float(spacing)
+        cache = self.__dict__.setdefault('_sample_cache', {})
+        out = cache.get(key)
+        if out is None:
+            out = self.sample(key)
+            out.setflags(write=False)
+            cache[key] = out
+        return out
+
+    def project(self, xy, s_hint=None, window=50.0):
+        """
+        Return the arc length [m] of the point of the path nearest to ``xy``.
+
+        The one projection of the stack (:func:`uav_common.pathgeom.project`): a 1 m table,
+        then Newton; local within ``s_hint +- window`` [m] when ``s_hint`` is given.
+
+        """
+        table = self.__dict__.get('_table')
+        if table is None:
+            table = self._table = pathgeom.build_table(self.evaluate, self.length)
+        return pathgeom.project(self._evaluate_scalar, table[0], table[1], xy, s_hint, window)
+
     def max_abs_curvature(self):
-        """Exact max|kappa| over the whole path [1/m]."""
-        return max(c.max_abs_curvature()[0] for c in self.segments)
+        """Exact max|kappa| over the whole path [1/m] (computed once)."""
+        value = self.__dict__.get('_max_kappa')
+        if value is None:
+            value = self._max_kappa = max(c.max_abs_curvature()[0] for c in self.segments)
+        return value
 
     def curvature_jumps(self):
         """kappa(start of k+1) - kappa(end of k) at each join [1/m], shape (n - 1,)."""

@@ -1,14 +1,15 @@
 """
 ROS 2 node ``ph_planner``: curvature-bounded PH paths on ``planned_path`` and ``planned_path/ph``.
 
-Subscribes ``goal_pose`` (plan from the current pose to a new goal), ``interrupt_point`` (replan
-current pose -> Q -> goal, from the pose at the interrupt's stamp) and ``uav/odom``. Publishes,
+Subscribes ``goal_pose`` (plan from the current pose to a new goal), ``interrupt_point``
+(nav_msgs/Path: replan detection pose -> via poses -> goal, layout in
+:mod:`uav_common.convert_ros`) and ``uav/odom`` (the current pose, for a new goal). Publishes,
 latched: the sampled path (nav_msgs/Path), the exact segments (Float64MultiArray of control
-points, layout in uav_common.convert_ros) and a DiagnosticArray status. A request that cannot be
-planned keeps the last good path and says why on the status.
+points) and a DiagnosticArray status. Every decision is :class:`ph_planner.replan.Planner`'s;
+this file converts messages. A request that cannot be planned keeps the last good path and
+says why on the status.
 """
 
-from collections import deque
 from dataclasses import fields
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -25,16 +26,15 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
 from ph_planner.config import PlannerConfig
-from ph_planner.design import InfeasibleCurvatureError
-from ph_planner.path import plan_path
+from ph_planner.replan import Planner
 from ph_planner.safety import min_distance_to_circle
 from uav_common import topics
 from uav_common.convert_ros import (
-    odometry_to_state,
+    interrupt_from_message,
+    odometry_course,
     path_message,
     pose_stamped_to_array,
     segments_to_msg,
-    stamp_to_seconds,
 )
 from uav_common.node_main_ros import run_node
 from uav_common.params_ros import check_parameters
@@ -42,7 +42,6 @@ from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS
 
 _TYPES = {float: ParameterType.PARAMETER_DOUBLE, bool: ParameterType.PARAMETER_BOOL,
           str: ParameterType.PARAMETER_STRING, list: ParameterType.PARAMETER_DOUBLE_ARRAY}
-ODOM_HISTORY_S = 30.0   # [s] of odometry kept to find the pose at an interrupt's stamp
 
 
 class PlannerNode(Node):
@@ -52,11 +51,8 @@ class PlannerNode(Node):
         self._config = PlannerConfig(**self._declare_from(PlannerConfig()))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
-        self._odom = deque()          # (t [s], state array) newest last
-        self._goal = np.array(self._config.goal)
-        self._plan = None             # last good PathPlan
-        self._pending_interrupt = None  # an interrupt newer than the latest odometry
-        self._plans = 0
+        self._planner = Planner(self._config.planning(), self._config.goal)
+        self._pose = None             # latest odometry pose (x, y, course)
         self._last_error = ''
         self._path_pub = self.create_publisher(Path, topics.PLANNED_PATH, LATCHED_QOS)
         self._ph_pub = self.create_publisher(Float64MultiArray, topics.PLANNED_PATH_PH,
@@ -67,10 +63,11 @@ class PlannerNode(Node):
         # reliable volatile: matches RViz's and uav-topic's volatile publishers as well as a
         # latched one (a transient-local subscription would refuse the volatile ones)
         self.create_subscription(PoseStamped, topics.GOAL_POSE, self._on_goal, COMMAND_QOS)
-        self.create_subscription(PoseStamped, topics.INTERRUPT_POINT, self._on_interrupt,
+        self.create_subscription(Path, topics.INTERRUPT_POINT, self._on_interrupt,
                                  LATCHED_QOS)
         if self._config.plan_on_start and not self._config.start_from_odom:
-            self._plan_and_publish([self._config.start, self._goal], 'initial plan')
+            self._publish(self._planner.plan(self._config.start, self._config.goal),
+                          'initial plan')
         else:
             self._publish_status(DiagnosticStatus.OK, 'waiting for odometry to plan from')
 
@@ -103,6 +100,7 @@ class PlannerNode(Node):
 
     def _apply_parameters(self, params):
         self._config = self._config.updated({p.name: p.value for p in params})
+        self._planner.config = self._config.planning()
         names = {p.name for p in params}
         if names & {'goal_x', 'goal_y', 'goal_yaw'}:
             # a new goal by parameter is a new goal: plan to it from where the UAV is
@@ -112,41 +110,19 @@ class PlannerNode(Node):
 
     def _on_odom(self, msg):
         try:
-            state = odometry_to_state(msg)
-            if not np.all(np.isfinite(state)):
-                self.get_logger().warn(f'odometry with non-finite values dropped: {state}',
+            t, x, y, course, _, _ = odometry_course(msg)
+            if not np.all(np.isfinite([t, x, y, course])):
+                self.get_logger().warn('odometry with non-finite values dropped',
                                        throttle_duration_sec=2.0)
                 return
-            self._odom.append((state[0], state))
-            while self._odom and self._odom[-1][0] - self._odom[0][0] > ODOM_HISTORY_S:
-                self._odom.popleft()
-            pending = self._pending_interrupt
-            if pending is not None and state[0] >= stamp_to_seconds(pending.header.stamp) - 1e-9:
-                self._pending_interrupt = None
-                self._on_interrupt(pending)
-            if self._plan is None and self._config.start_from_odom and \
-                    self._config.plan_on_start and self._plans == 0 and not self._last_error:
-                self._plan_and_publish([state[1:4], self._goal], 'initial plan from odometry')
+            first = self._pose is None
+            self._pose = np.array([x, y, course])
+            if first and self._planner.path is None and self._config.start_from_odom and \
+                    self._config.plan_on_start and not self._last_error:
+                self._publish(self._planner.plan(self._pose, self._config.goal),
+                              'initial plan from odometry')
         except Exception as err:  # noqa: BLE001 - a callback must never raise
             self.get_logger().error(f'odometry callback failed: {err}')
-
-    def _current_pose(self, stamp=None):
-        """Return (pose (x, y, yaw), curvature) from odometry at ``stamp`` or the latest."""
-        if not self._odom:
-            return None, None
-        if stamp is None:
-            t, state = self._odom[-1]
-        else:
-            times = np.array([t for t, _ in self._odom])
-            i = int(np.argmin(np.abs(times - stamp)))
-            t, state = self._odom[i]
-            if abs(t - stamp) > 0.5:
-                self.get_logger().warn(
-                    f'no odometry near the interrupt stamp {stamp:.3f} s (closest {t:.3f} s); '
-                    'replanning from the closest pose', throttle_duration_sec=2.0)
-        speed, yaw_rate = state[4], state[5]
-        curvature = yaw_rate / speed if speed > 1e-6 else 0.0
-        return state[1:4].copy(), float(curvature)
 
     def _checked_pose(self, msg, what):
         """Return (x, y, yaw) of a PoseStamped, or None after reporting why it is refused."""
@@ -154,18 +130,21 @@ class PlannerNode(Node):
         if not np.all(np.isfinite(pose)):
             self._fail(f'{what} {pose.tolist()} is not finite; keeping the last path')
             return None
-        if msg.header.frame_id and msg.header.frame_id != self._config.frame_id:
-            self._fail(f'{what} frame {msg.header.frame_id!r} is not '
-                       f'{self._config.frame_id!r}; keeping the last path')
+        if not self._frame_ok(msg.header.frame_id, what):
             return None
         return pose
 
+    def _frame_ok(self, frame, what):
+        if frame and frame != self._config.frame_id:
+            self._fail(f'{what} frame {frame!r} is not {self._config.frame_id!r}; keeping the '
+                       'last path')
+            return False
+        return True
+
     def _plan_to_goal(self, goal):
         """Plan from the current odometry pose (or the configured start) to a new goal."""
-        pose, _ = self._current_pose()
-        start = pose if pose is not None else np.array(self._config.start)
-        if self._plan_and_publish([start, goal], 'new goal'):
-            self._goal = goal
+        start = self._pose if self._pose is not None else np.array(self._config.start)
+        self._publish(self._planner.plan(start, goal), 'new goal')
 
     def _on_goal(self, msg):
         try:
@@ -177,59 +156,37 @@ class PlannerNode(Node):
 
     def _on_interrupt(self, msg):
         try:
-            q = self._checked_pose(msg, 'interrupt_point')
-            if q is None:
+            if not self._frame_ok(msg.header.frame_id, 'interrupt_point'):
                 return
-            stamp = stamp_to_seconds(msg.header.stamp)
-            if not self._odom or self._odom[-1][0] < stamp - 1e-9:
-                # Replan from the pose AT the interrupt's stamp (determinism): wait for it.
-                self._pending_interrupt = msg
+            try:
+                _, start, curvature, via = interrupt_from_message(msg)
+            except ValueError as err:
+                self._fail(f'interrupt_point refused: {err}; keeping the last path')
                 return
-            pose, curvature = self._current_pose(stamp)
-            kappa_start = curvature if self._config.g2_replan else None
-            if kappa_start is not None and abs(kappa_start) >= self._config.kappa_max:
-                kappa_start = None
-            self._plan_and_publish([pose, q, self._goal], 'replan through interrupt point',
-                                   kappa_start=kappa_start, stamp=msg.header.stamp)
+            # the new path carries the interrupt's stamp: it depends only on stamped inputs
+            self._publish(self._planner.replan(start, curvature, via),
+                          'replan through interrupt point', stamp=msg.header.stamp)
         except Exception as err:  # noqa: BLE001
             self._fail(f'interrupt callback failed: {err}')
 
-    # ---- planning ---------------------------------------------------------------------------
+    # ---- publishing -------------------------------------------------------------------------
 
-    def _plan_and_publish(self, poses, why, kappa_start=None, stamp=None):
+    def _publish(self, result, why, stamp=None):
+        if not result.ok:
+            self._fail(f'{why}: {result.refusal.value}: {result.message}; keeping the last path')
+            return False
         cfg = self._config
-        poses = np.asarray(poses, dtype=float)
-        try:
-            plan = plan_path(poses, cfg.kappa_max, objective=cfg.objective,
-                             kappa_start=kappa_start,
-                             eps_ratio=(cfg.eps_min_ratio, cfg.eps_max_ratio))
-        except InfeasibleCurvatureError as err:
-            self._fail(f'{why}: infeasible: {err}; keeping the last path')
-            return False
-        except ValueError as err:
-            self._fail(f'{why}: {err}; keeping the last path')
-            return False
-        clearances = [min_distance_to_circle(plan.path, (x, y), r, cfg.safety_radius)
-                      for x, y, r in cfg.obstacles]
-        hit = [c for c in clearances if c.violated]
-        if hit:
-            c = min(hit, key=lambda c: c.margin)
-            self._fail(f'{why}: the path passes {c.distance:.2f} m from the obstacle at '
-                       f'{c.other}, inside R_obstacle + R_s = {c.required:.2f} m (at s = '
-                       f'{c.s:.1f} m); keeping the last path')
-            return False
-        samples = plan.path.sample(cfg.sample_spacing)
-        # A replan carries the stamp of the interrupt (the detection time) it answers, so the
-        # path depends only on stamped inputs (lockstep determinism); otherwise "now".
+        path = result.path
+        samples = path.samples(cfg.sample_spacing)
         stamp = stamp if stamp is not None else self.get_clock().now().to_msg()
         self._path_pub.publish(path_message(samples[:, 1:4], stamp, cfg.frame_id))
-        self._ph_pub.publish(segments_to_msg(plan.path.control_points))
-        self._plan = plan
-        self._plans += 1
+        self._ph_pub.publish(segments_to_msg(path.control_points))
         self._last_error = ''
         self.get_logger().info(
-            f'{why}: {len(plan.path.segments)} segment(s), length {plan.path.length:.2f} m, '
-            f'max|kappa| {plan.path.max_abs_curvature():.5f} 1/m')
+            f'{why}: {len(path.segments)} segment(s), length {path.length:.2f} m, '
+            f'max|kappa| {path.max_abs_curvature():.5f} 1/m')
+        clearances = [min_distance_to_circle(path, (x, y), r, cfg.safety_radius)
+                      for x, y, r in cfg.obstacles]
         self._publish_status(DiagnosticStatus.OK, why, clearances)
         return True
 
@@ -241,10 +198,11 @@ class PlannerNode(Node):
     def _publish_status(self, level, message, clearances=None):
         status = DiagnosticStatus(level=level, name='ph_planner', message=message[:1000],
                                   hardware_id='ph_planner')
-        values = {'plans': str(self._plans), 'kappa_max': f'{self._config.kappa_max:.9g}',
+        values = {'plans': str(self._planner.plans), 'kappa_max': f'{self._config.kappa_max:.9g}',
                   'error': self._last_error}
-        if self._plan is not None:
-            p = self._plan
+        last = self._planner.last
+        if last is not None:
+            p = last.plan
             values.update({
                 'length': f'{p.path.length:.9g}',
                 'max_curvature': f'{p.path.max_abs_curvature():.9g}',

@@ -30,6 +30,9 @@ import numpy as np
 
 #: A parametric speed below this fraction of the mean speed counts as a cusp (w(t) = 0).
 CUSP_RTOL = 1e-9
+#: A Newton step of t(s) shorter than this ends the solve: 4 ulps of t in [0.5, 1] (a 1e-16
+#: test could never pass where rounding makes t alternate between two neighbours).
+T_STEP_TOL = 4.5e-16
 
 # Gauss-Legendre rule for the bending energy (the integrand is a smooth rational function on
 # [0, 1] for a curve without cusps; 48 nodes converge to ~1e-13 relative on the tests' curves).
@@ -458,9 +461,12 @@ def _parameter_at(s_coeffs, s_target, w=None, iterations=60):
         df = _polyval_rows(dpower, t)
         step = np.where(df > 0, f / np.where(df > 0, df, 1.0), 0.0)
         t_new = t - step
-        bad = ~((t_new > lo) & (t_new < hi))
-        t_new = np.where(bad, 0.5 * (lo + hi), t_new)
-        done = np.all(np.abs(t_new - t) <= 1e-16)
+        # converged entries keep their t: a bisection there (f = 0 puts t on the bracket's
+        # end) would throw them back across the bracket
+        conv = np.abs(f) <= tol
+        bad = ~conv & ~((t_new > lo) & (t_new < hi))
+        t_new = np.where(conv, t, np.where(bad, 0.5 * (lo + hi), t_new))
+        done = np.all(np.abs(t_new - t) <= T_STEP_TOL)
         t = t_new
         if done:
             break

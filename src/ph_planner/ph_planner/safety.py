@@ -274,3 +274,131 @@ def _radius_sum(a, b):
     if not (math.isfinite(a) and math.isfinite(b) and a >= 0 and b >= 0):
         raise ValueError(f'radii must be finite and >= 0, got {a} and {b} [m]')
     return a + b
+
+
+#: Arc-length spacing [m] of :func:`swept_clearance`: with kappa <= 0.01 1/m its proven error
+#: bound spacing^2 kappa_max / 8 is 5 mm.
+SWEPT_SPACING = 2.0
+
+
+@dataclass(frozen=True, eq=False)
+class SweptClearance:
+    """
+    Lower bound of the space-time clearance of a path flown against moving circles.
+
+    Attributes
+    ----------
+    clearance : float
+        min over the obstacles and the flight of (distance - radius_j), minus ``error`` [m]: a
+        value no larger than the exact minimum (inf without obstacles).
+    error : float
+        The proven bound subtracted [m] (spacing^2 max|kappa| / 8).
+    worst : int
+        Index of the obstacle that sets it (-1 without obstacles).
+    time : float
+        Time of the closest approach [s] (of the sampled, piecewise-linear flight).
+    s : float
+        Arc length there [m].
+    per_obstacle : ndarray, shape (n,)
+        Lower bound of each obstacle's clearance [m].
+
+    """
+
+    clearance: float
+    error: float
+    worst: int
+    time: float
+    s: float
+    per_obstacle: np.ndarray
+
+
+def segment_distances(a, b):
+    """
+    Return the distance from the origin to each segment [a, b] and the parameter u of it.
+
+    ``a``, ``b``: arrays (..., 2). u in [0, 1] is where on the segment the minimum lies.
+
+    """
+    d = b - a
+    dd = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
+    ad = a[..., 0] * d[..., 0] + a[..., 1] * d[..., 1]
+    u = np.clip(np.where(dd > 0.0, -ad / np.where(dd > 0.0, dd, 1.0), 0.0), 0.0, 1.0)
+    return np.hypot(a[..., 0] + u * d[..., 0], a[..., 1] + u * d[..., 1]), u
+
+
+def swept_clearance(path, speed, t0, positions, velocities, radii, s0=0.0, horizon=math.inf,
+                    spacing=SWEPT_SPACING):
+    """
+    Lower bound of the clearance of a UAV flying ``path`` from arc ``s0`` at time ``t0``.
+
+    Parameters
+    ----------
+    path : PHPath
+        The path; the UAV flies it at constant ``speed`` from ``s0`` (the part before ``s0``
+        is ignored) and stops being checked at its end.
+    speed : float
+        Ground speed along the path [m/s], > 0.
+    t0 : float
+        Time at which the UAV is at ``s0`` [s]; the obstacle positions hold at ``t0``.
+    positions, velocities : array_like, shape (n, 2)
+        Obstacle centres at ``t0`` [m] and their constant velocities [m/s].
+    radii : array_like, shape (n,)
+        Required centre distances R_obstacle + R_s (+ any margin) [m].
+    s0 : float
+        Arc length of the UAV at ``t0`` [m].
+    horizon : float
+        Only the next ``horizon`` seconds of the flight are checked [s].
+    spacing : float
+        Arc-length spacing of the samples [m].
+
+    Returns
+    -------
+    SweptClearance
+
+    Notes
+    -----
+    The offset d(t) = r(s0 + v (t - t0)) - o_j(t) has d'' = v^2 r''(s), |r''(s)| = |kappa|, so
+    between samples h = spacing / v apart the piecewise-linear interpolant of d is within
+    h^2 max|d''| / 8 = spacing^2 max|kappa| / 8 of it. The distance from the origin to each
+    interpolating segment is closed form, so the bound returned is at most that much below the
+    exact minimum of :func:`min_distance_to_moving_circle` and never above it (a test checks
+    both against the exact root-based value).
+
+    """
+    speed = float(speed)
+    if not (math.isfinite(speed) and speed > 0):
+        raise ValueError(f'speed={speed!r} must be a finite value > 0 [m/s]')
+    pos = np.asarray(positions, dtype=float).reshape(-1, 2)
+    vel = np.asarray(velocities, dtype=float).reshape(-1, 2)
+    rad = np.asarray(radii, dtype=float).reshape(-1)
+    n = rad.size
+    if n == 0:
+        return SweptClearance(math.inf, 0.0, -1, float(t0), float(s0), np.zeros(0))
+    smp = path.samples(spacing)
+    s_all = smp[:, 0]
+    s0 = min(max(float(s0), 0.0), path.length)
+    s_end = min(path.length, s0 + speed * horizon) if math.isfinite(horizon) else path.length
+    i0 = int(np.searchsorted(s_all, s0, side='right'))
+    i1 = int(np.searchsorted(s_all, s_end, side='left'))
+    hx, hy, _, _ = path.evaluate(s0)
+    tx, ty, _, _ = path.evaluate(s_end)
+    s = np.concatenate(([s0], s_all[i0:i1], [s_end]))
+    x = np.concatenate(([hx], smp[i0:i1, 1], [tx]))
+    y = np.concatenate(([hy], smp[i0:i1, 2], [ty]))
+    tau = ((s - s0) / speed)[:, None]                               # (m, 1)
+    rx = x[:, None] - (pos[:, 0] + vel[:, 0] * tau)                  # (m, n)
+    ry = y[:, None] - (pos[:, 1] + vel[:, 1] * tau)
+    ax, ay = rx[:-1], ry[:-1]
+    ex, ey = rx[1:] - ax, ry[1:] - ay
+    ee = ex * ex + ey * ey
+    u = -(ax * ex + ay * ey) / np.maximum(ee, 1e-300)
+    np.clip(u, 0.0, 1.0, out=u)
+    seg = np.sqrt((ax + u * ex) ** 2 + (ay + u * ey) ** 2) - rad    # (m - 1, n)
+    error = spacing * spacing * path.max_abs_curvature() / 8.0
+    i = seg.argmin(axis=0)
+    per = seg[i, np.arange(n)] - error
+    j = int(per.argmin())
+    k = int(i[j])
+    t_best = float(tau[k, 0] + u[k, j] * (tau[k + 1, 0] - tau[k, 0]))
+    return SweptClearance(float(per[j]), float(error), j, float(t0) + float(t_best),
+                          s0 + speed * float(t_best), per)

@@ -9,8 +9,9 @@ Python dependencies. The topics read, by their names in :mod:`uav_common.topics`
 - ``uav/odom`` (nav_msgs/Odometry): the flown path, timed by ``header.stamp``;
 - ``obstacles`` (sensor_msgs/PointCloud2, decoded by
   :func:`uav_common.obstacles_ros.cloud_to_obstacles`): the obstacle tracks;
-- ``interrupt_point`` (geometry_msgs/PoseStamped): the interrupt point Q; the detection point
-  is the UAV position (odometry interpolated linearly) at the interrupt's ``header.stamp``;
+- ``interrupt_point`` (nav_msgs/Path: detection pose, via poses, Q last): the interrupt point
+  Q; the detection point is the UAV position (odometry interpolated linearly) at the
+  interrupt's ``header.stamp``;
 - ``tracker/errors`` (std_msgs/Float64MultiArray of :func:`uav_common.convert_ros.record_to_msg`,
   names from ``layout.dim[0].label``): t, x_e, y_e, psi_e, omega for figures 4-7.
 
@@ -115,8 +116,9 @@ def load_mission(bag):
                 t = _stamp(msg.header)
                 obstacles.extend((t, float(r['id']), r['x'], r['y'], r['radius']) for r in arr)
             elif topic == _name(topics.INTERRUPT_POINT):
-                interrupts.append((_stamp(msg.header), msg.pose.position.x,
-                                   msg.pose.position.y))
+                if msg.poses:       # Q is the last pose (the detection pose alone: none)
+                    q = msg.poses[-1].pose.position
+                    interrupts.append((_stamp(msg.header), q.x, q.y))
             else:
                 record = msg_to_record(msg)
                 if names is None:

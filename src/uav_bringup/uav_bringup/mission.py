@@ -48,6 +48,9 @@ SCHEMAS = {'uav_sim': ('uav_sim.config', 'SimConfig'),
            'vo_avoider': ('vo_avoider.config', 'AvoiderConfig')}
 #: Parameters every rclpy node has, besides its schema.
 COMMON_PARAMETERS = {'use_sim_time'}
+#: Planning parameters the planner and the avoider must share (ph_planner.replan.PlanningConfig).
+SHARED_PLANNING = ('kappa_max', 'objective', 'eps_min_ratio', 'eps_max_ratio', 'g2_replan',
+                   'safety_radius')
 _NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
 _NAMESPACE = re.compile(r'^(/[A-Za-z][A-Za-z0-9_]*)*$')
 _TOPIC = re.compile(r'^~?/?[A-Za-z_][A-Za-z0-9_/]*$')
@@ -605,6 +608,17 @@ def check_mission_parameters(mission, mode=None):
     if len(set(given.values())) > 1:
         raise MissionError(f'{mission.path}: safety_radius (R_s) differs between nodes: '
                            f'{given}; the simulator, planner and avoider must use one R_s')
+    # the avoider verifies the path the planner will build: they must plan alike
+    shaping = [s for s in mission.nodes if s.package in ('ph_planner', 'vo_avoider')]
+    for name in SHARED_PLANNING:
+        values = {s.name: node_parameters(mission, s, mode).get(
+            name, _schema_default(s.package, name)) for s in shaping}
+        same = {repr(float(v)) if isinstance(v, (int, float)) and not isinstance(v, bool)
+                else repr(v) for v in values.values()}
+        if len(same) > 1:
+            raise MissionError(f'{mission.path}: {name} differs between the planner and the '
+                               f"avoider: {values}; the avoider verifies the planner's path, "
+                               'so they must share it (put it in a /** section)')
 
 
 def load_mission(path, known='installed'):

@@ -108,9 +108,9 @@ def build_parser():
                    help='fly encounter INDEX of the uav-eval seed SEED on the nodes instead of '
                         'a mission file (the mission is written by uav_eval.replay into the '
                         'run folder)')
-    p.add_argument('--encounter-config', default='paper_verified', metavar='NAME',
-                   help='uav-eval configuration of the replayed encounter (default '
-                        'paper_verified)')
+    p.add_argument('--encounter-config', default='bands', metavar='NAME',
+                   help='uav-eval configuration of the replayed encounter (default bands; '
+                        'paper_verified, paper_printed, paper_verified/<law>)')
     return p
 
 
@@ -179,7 +179,6 @@ class Watcher:
 
     def __init__(self, goal, detection, avoider_config):
         from diagnostic_msgs.msg import DiagnosticArray
-        from geometry_msgs.msg import PoseStamped
         from nav_msgs.msg import Odometry
         from nav_msgs.msg import Path as PathMsg
         import rclpy
@@ -227,7 +226,7 @@ class Watcher:
         n.create_subscription(Float64MultiArray, topics.TRACKING_ERROR, self._on_error,
                               QoSProfile(depth=100000, reliability=STATUS_QOS.reliability,
                                          durability=STATUS_QOS.durability))
-        n.create_subscription(PoseStamped, topics.INTERRUPT_POINT, self._on_interrupt,
+        n.create_subscription(PathMsg, topics.INTERRUPT_POINT, self._on_interrupt,
                               QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
                                          durability=LATCHED_QOS.durability))
         n.create_subscription(PathMsg, topics.PLANNED_PATH, self._on_path,
@@ -368,7 +367,10 @@ class Watcher:
 
     def _on_interrupt(self, msg):
         from uav_common.convert_ros import pose_stamped_to_array
-        x, y, yaw = (float(v) for v in pose_stamped_to_array(msg))
+        if not msg.poses:
+            return
+        # Q is the last pose (a back-to-the-route interrupt has only the detection pose)
+        x, y, yaw = (float(v) for v in pose_stamped_to_array(msg.poses[-1]))
         key = (_ns(msg.header.stamp), x, y)
         if not any(i[:3] == key for i in self.interrupts):
             self.interrupts.append((*key, yaw, time.monotonic()))

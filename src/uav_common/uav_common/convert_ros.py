@@ -8,6 +8,11 @@ Layouts
 - ``planned_path/ph`` (std_msgs/Float64MultiArray): the exact PH quintic segments as Bézier
   control points, shape (n_segments, 6, 2), row-major; ``layout.dim`` labels are
   ``segments``, ``control_points``, ``xy``.
+- ``interrupt_point`` (nav_msgs/Path): a replan request. ``header.stamp`` is the odometry
+  stamp it was decided on; ``poses[0]`` is the detection pose (x, y, course as yaw) and its
+  ``position.z`` the curvature flown there [1/m] (this is a planar stack: z is otherwise
+  unused); ``poses[1:]`` are the via poses, the interrupt point Q last (none: straight to the
+  goal). The planner rebuilds exactly the path the avoider verified from it.
 - ``tracker/errors`` and other flat records (std_msgs/Float64MultiArray): one row of named
   values; ``layout.dim[0].label`` holds the comma-separated names.
 """
@@ -72,6 +77,55 @@ def odometry_to_state(msg):
     return np.array([stamp_to_seconds(msg.header.stamp), p.x, p.y,
                      quaternion_to_yaw(msg.pose.pose.orientation), math.hypot(v.x, v.y),
                      msg.twist.twist.angular.z])
+
+
+def odometry_course(msg):
+    """
+    Return (t, x, y, course, ground_speed, yaw_rate) of a nav_msgs/Odometry.
+
+    The course is the direction of the ground velocity: yaw + atan2(v_y, v_x) of the twist in
+    the child frame (it differs from the body yaw by the crab angle under wind or sideslip).
+
+    """
+    p = msg.pose.pose.position
+    v = msg.twist.twist.linear
+    yaw = quaternion_to_yaw(msg.pose.pose.orientation)
+    course = yaw + math.atan2(v.y, v.x) if (v.x or v.y) else yaw
+    return (stamp_to_seconds(msg.header.stamp), p.x, p.y,
+            math.atan2(math.sin(course), math.cos(course)), math.hypot(v.x, v.y),
+            msg.twist.twist.angular.z)
+
+
+def interrupt_message(stamp, start, curvature, via, frame_id='map'):
+    """Build the ``interrupt_point`` nav_msgs/Path (layout in the module docstring)."""
+    msg = Path()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    first = pose_stamped(start[0], start[1], start[2], stamp, frame_id)
+    first.pose.position.z = float(curvature)
+    msg.poses = [first] + [pose_stamped(x, y, h, stamp, frame_id)
+                           for x, y, h in np.asarray(via, dtype=float).reshape(-1, 3)]
+    return msg
+
+
+def interrupt_from_message(msg):
+    """
+    Return (stamp [s], start (3,), curvature [1/m], via (m, 3)) of an ``interrupt_point``.
+
+    Raises
+    ------
+    ValueError
+        No pose, or a non-finite value (named).
+
+    """
+    if not msg.poses:
+        raise ValueError('interrupt_point has no pose; expected the detection pose first')
+    poses = path_to_array(msg)
+    curvature = float(msg.poses[0].pose.position.z)
+    if not (np.all(np.isfinite(poses)) and math.isfinite(curvature)):
+        raise ValueError(f'interrupt_point holds non-finite values: poses '
+                         f'{poses.round(3).tolist()}, curvature {curvature!r}')
+    return stamp_to_seconds(msg.header.stamp), poses[0], curvature, poses[1:]
 
 
 def path_message(samples, stamp, frame_id='map'):

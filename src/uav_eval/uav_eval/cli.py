@@ -67,7 +67,7 @@ def build_parser():
     p.add_argument('--replay', metavar='ID', default=None,
                    help="write the uav-mission file of encounter 'seed:index' into --out "
                         'and exit (configuration: the first of --configs, default '
-                        'paper_verified)')
+                        'bands)')
     p.add_argument('--replay-gusts', action='store_true',
                    help='keep the gusts in the replay mission (their stream differs)')
     return p
@@ -82,7 +82,7 @@ def main(argv=None):
 
             from uav_eval.replay import write_mission
             seed, index = parse_id(args.replay)
-            config = configs[0] if args.configs else 'paper_verified'
+            config = configs[0] if args.configs else 'bands'
             path = write_mission(Path(args.out) / f'mission_{seed}_{index}.yaml',
                                  (seed, index), config, gusts=args.replay_gusts)
             print(path)

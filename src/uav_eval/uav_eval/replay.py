@@ -19,7 +19,7 @@ import math
 from pathlib import Path
 
 from uav_eval.encounters import generate, parse_id
-from uav_eval.simulate import CONFIGURATIONS
+from uav_eval.simulate import CONFIGURATIONS, avoider_config
 
 #: Where config/paper/*.yaml live (the repository's config/, editable install).
 CONFIG_DIR = Path(__file__).resolve().parents[3] / 'config'
@@ -31,7 +31,7 @@ def batch_twin(encounter, gusts=False):
     return encounter if gusts else replace(encounter, gust_std=0.0)
 
 
-def mission_for(encounter, config='paper_verified', gusts=False, config_dir=None):
+def mission_for(encounter, config='bands', gusts=False, config_dir=None):
     """
     Return the mission dict (docs/orchestrator.md) that flies ``encounter`` on the nodes.
 
@@ -40,8 +40,8 @@ def mission_for(encounter, config='paper_verified', gusts=False, config_dir=None
     encounter : Encounter or str or tuple
         The encounter, or its ID 'seed:index' / (seed, index).
     config : str
-        'paper_verified', 'paper_printed' or 'paper_verified/<law>' (the node stack has no
-        direct_vo and always avoids; no_avoidance maps to a detection range of 1 m).
+        'bands', 'paper_verified', 'paper_printed' or 'paper_verified/<law>' (the node stack
+        has no direct_vo and always avoids; no_avoidance maps to a detection range of 1 m).
     gusts : bool
         Keep the encounter's gust sigma (its stream then differs from the batch's).
     config_dir : path, optional
@@ -76,9 +76,12 @@ def mission_for(encounter, config='paper_verified', gusts=False, config_dir=None
     planner = {'start_x': sx, 'start_y': sy, 'start_yaw': syaw, 'goal_x': gx, 'goal_y': gy,
                'goal_yaw': gyaw, 'kappa_max': enc.kappa_max, 'cruise_speed': enc.speed,
                'safety_radius': enc.safety_radius}
-    avoider = {'detection_range': enc.detection_range if mode != 'none' else 1.0,
-               'safety_radius': enc.safety_radius, 'kappa_max': enc.kappa_max,
-               'speed': enc.speed, 'verify': mode == 'verified'}
+    acfg = avoider_config(enc, mode if mode != 'none' else 'bands')   # the batch's own
+    avoider = {'decision': acfg.decision,
+               'detection_range': acfg.detection_range if mode != 'none' else 1.0,
+               'safety_radius': acfg.safety_radius, 'kappa_max': acfg.kappa_max,
+               'yaw_rate_limit': acfg.yaw_rate_limit, 'speed': acfg.speed,
+               'verify': acfg.verify}
     tracker = {'law': law, 'speed': enc.speed, 'omega_max': enc.yaw_rate_limit}
     obstacles = {'x': [o.position[0] for o in enc.obstacles],
                  'y': [o.position[1] for o in enc.obstacles],
@@ -117,14 +120,14 @@ def _plain(v):
     return float(v)
 
 
-def mission_yaml(encounter, config='paper_verified', gusts=False, config_dir=None):
+def mission_yaml(encounter, config='bands', gusts=False, config_dir=None):
     """Return :func:`mission_for` as YAML text."""
     import yaml
 
     return yaml.safe_dump(mission_for(encounter, config, gusts, config_dir), sort_keys=False)
 
 
-def write_mission(path, encounter, config='paper_verified', gusts=False, config_dir=None):
+def write_mission(path, encounter, config='bands', gusts=False, config_dir=None):
     """Write the replay mission of ``encounter`` to ``path``; return the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

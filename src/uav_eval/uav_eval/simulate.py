@@ -1,33 +1,36 @@
 """
 Batch simulator of one encounter under one configuration: the nodes' cores in one process.
 
-One run is the lockstep loop of the four nodes (docs/orchestrator.md), without DDS:
+One run is the lockstep loop of the four nodes (README "uav-mission", lockstep handshake),
+without DDS, as four calls per step k (dt = 0.02 s, the simulator's default):
 
-1. the planner's first plan: ``plan_path([start, goal], kappa_max)``;
-2. every step k (dt = 0.02 s, the simulator's default): the true obstacle states at t_k and
-   the odometry the simulator would publish (position, body heading psi - beta, ground speed,
-   yaw rate omega; the tracker's course = ground course);
-3. the tracker's command (``backstep_tracker.laws.Tracker.step``) on the path it holds;
-4. the avoider (``vo_avoider.threats.ThreatTracker.step``, called as ``avoider_node._decide``
-   calls it: R_i = R_obstacle + R_s, goal = end of the path held, kappa_start = omega / v, the
-   path and "fresh" flag, the UAV's arc length on it by ``locate_on_path``). On an issued
-   interrupt point the planner replans (pose at t_k, Q, goal) with ``plan_path`` (G2 start
-   unless |kappa| >= kappa_max, as ``planner_node._on_interrupt``); an infeasible plan is
-   refused and the last path kept, as the node does. The tracker takes the new path after the
-   command of step k (``Tracker.set_path(path, state_k)``), so the command of step k + 1 flies it;
-5. ``uav_sim.dynamics.rk4_step`` with the held command, the wind + gust of the step, the
-   sideslip; the obstacles move; ``uav_sim.obstacles.MissionMonitor`` decides collision
-   (centre distance < R_obstacle + R_s), goal (within the tolerance) and timeout.
+1. ``uav_sim.stepper.Vehicle.odometry()``: the odometry the simulator publishes (position,
+   body yaw, ground velocity, yaw rate), and the true obstacle states at t_k;
+2. ``backstep_tracker.laws.Tracker.step``: the tracker's command on the path it holds (course
+   and ground speed from the odometry twist);
+3. ``vo_avoider.avoider.Avoider.step``: the avoider's decision (the node's ``_decide`` builds
+   the same ``UavState`` and ``ObstacleSet``); on an interrupt, ``ph_planner.replan.Planner
+   .replan`` (the planner node's call) builds the path, refused requests keeping the last one;
+   the tracker takes a new path after the command of step k (``Tracker.set_path``), so the
+   command of step k + 1 flies it;
+4. ``Vehicle.step`` with the command (RK4 with wind, gust and sideslip); the obstacles move;
+   ``uav_sim.obstacles.MissionMonitor`` decides collision (centre distance < R_obstacle + R_s),
+   goal (within the tolerance) and timeout.
+
+The planner's first plan is ``Planner.plan(start, goal)``. Every configuration object is
+built once per run from the encounter and shared by the callers that need it: the avoider and
+the planner get the same :class:`ph_planner.replan.PlanningConfig`, so the path the avoider
+verifies is the path the planner builds.
 
 Configurations (:data:`CONFIGURATIONS`): ``no_avoidance``; ``paper_printed`` (printed method of
-section 2.3, ``verify=False``); ``paper_verified`` (the avoider's defaults, with the space-time
-verification); ``direct_vo`` (velocity-obstacle baseline, :func:`direct_vo_heading`, no PH
-replan); ``paper_verified/<law>`` for each law of ``backstep_tracker.config.LAWS`` other than
-the default ``backstepping_tuned`` (``paper_verified`` *is* ``paper_verified/backstepping_tuned``).
+section 2.3, ``decision: paper, verify: false``); ``paper_verified`` (``decision: paper``, with
+the space-time verification); ``bands`` (the node's default, conflict-free heading bands);
+``direct_vo`` (velocity-obstacle baseline, :func:`direct_vo_heading`, no PH replan);
+``paper_verified/<law>`` for each law of ``backstep_tracker.config.LAWS`` other than the default
+``backstepping_tuned``.
 
-The only difference from the nodes' arithmetic: the paths are :class:`FastPHPath` (the same
-PH path, scalar evaluation in floats; equal to rounding). Wall times (decision, replanning) are
-measured with ``time.perf_counter`` and are the only fields that differ between two runs.
+Wall times (decision, replanning) are measured with ``time.perf_counter`` and are the only
+fields that differ between two runs.
 """
 
 import math
@@ -38,12 +41,9 @@ import numpy as np
 from backstep_tracker.config import LAWS, TrackerConfig
 from backstep_tracker.laws import Tracker, VehicleState
 from backstep_tracker.paths import ExactPath
-from ph_planner.design import InfeasibleCurvatureError
-from ph_planner.path import plan_path
+from ph_planner.replan import Planner, PlanningConfig
 from uav_eval.encounters import gust_rng
-from uav_eval.fastpath import FastPHPath
-from uav_sim.disturbances import gust_initial, gust_step, sideslip
-from uav_sim.dynamics import VehicleModel, initial_state, rk4_step
+from uav_sim.dynamics import VehicleModel
 from uav_sim.obstacles import (
     COLLISION,
     GOAL_REACHED,
@@ -53,22 +53,22 @@ from uav_sim.obstacles import (
     constant_velocity,
     obstacle_states,
 )
+from uav_sim.stepper import Vehicle
+from vo_avoider.avoider import Avoider, Kind, ObstacleSet, UavState
 from vo_avoider.config import AvoiderConfig
-from vo_avoider.threats import ThreatTracker, in_range, locate_on_path
 
 DT = 0.02
 #: min_clearance_m reported for an encounter without obstacles (never generated) [m].
 NO_OBSTACLE_CLEARANCE = 1e9
 DEFAULT_LAW = 'backstepping_tuned'
-#: Planner eps box relative to the chord (ph_planner config defaults eps_min/max_ratio).
-EPS_RATIO = (0.1, 3.0)
 
-AVOIDANCE_MODES = ('none', 'printed', 'verified', 'direct_vo')
+AVOIDANCE_MODES = ('none', 'printed', 'verified', 'bands', 'direct_vo')
 
 
 def _configurations():
     out = {'no_avoidance': ('none', DEFAULT_LAW), 'paper_printed': ('printed', DEFAULT_LAW),
-           'paper_verified': ('verified', DEFAULT_LAW), 'direct_vo': ('direct_vo', DEFAULT_LAW)}
+           'paper_verified': ('verified', DEFAULT_LAW), 'bands': ('bands', DEFAULT_LAW),
+           'direct_vo': ('direct_vo', DEFAULT_LAW)}
     for law in LAWS:
         if law != DEFAULT_LAW:
             out[f'paper_verified/{law}'] = ('verified', law)
@@ -77,9 +77,9 @@ def _configurations():
 
 #: name -> (avoidance mode, tracking law).
 CONFIGURATIONS = _configurations()
-#: Run when --configs is not given: the four avoidance configurations (the law variants cost
+#: Run when --configs is not given: the five avoidance configurations (the law variants cost
 #: as much as paper_verified each; run them with --configs all, see docs/evaluation.md).
-DEFAULT_CONFIGS = ('no_avoidance', 'paper_printed', 'paper_verified', 'direct_vo')
+DEFAULT_CONFIGS = ('no_avoidance', 'paper_printed', 'paper_verified', 'bands', 'direct_vo')
 
 # direct_vo settings (documented in docs/evaluation.md).
 VO_HEADINGS = 180          # candidate headings, every 2 deg
@@ -101,11 +101,18 @@ def parse_configs(text):
     return names
 
 
-def avoider_config(encounter, verify):
-    """Return the avoider's configuration for an encounter (node defaults otherwise)."""
-    return AvoiderConfig(detection_range=encounter.detection_range,
+def avoider_config(encounter, mode='bands'):
+    """Return the avoider's configuration for an encounter and mode (node defaults otherwise)."""
+    decision = 'bands' if mode == 'bands' else 'paper'
+    return AvoiderConfig(decision=decision, detection_range=encounter.detection_range,
                          safety_radius=encounter.safety_radius, kappa_max=encounter.kappa_max,
-                         speed=encounter.speed, verify=verify)
+                         yaw_rate_limit=encounter.yaw_rate_limit, speed=encounter.speed,
+                         verify=(mode != 'printed'))
+
+
+def planning_config(encounter):
+    """Return the planner's configuration for an encounter (shared by planner and avoider)."""
+    return PlanningConfig(kappa_max=encounter.kappa_max, safety_radius=encounter.safety_radius)
 
 
 def vehicle_model(encounter):
@@ -181,37 +188,6 @@ def direct_vo_heading(position, speed, course, preferred, positions, velocities,
     return float(cand[int(np.argmax(score))]), False, False
 
 
-def locate(path, point, spacing=1.0):
-    """
-    Return the arc length [m] of the point of ``path`` nearest to ``point``, fast.
-
-    Same coarse step as ``vo_avoider.threats.locate_on_path`` (samples every ``spacing``,
-    the nearest one, its two neighbours as the bracket), refined by Newton on
-    f(s) = (p(s) - q) . t(s) inside the bracket instead of golden section: the two agree to
-    1e-5 m (tests/uav_eval/test_eval_sim.py); where f' < 0.1 (near a centre of curvature)
-    the original is called.
-    """
-    samples = path.sample(spacing)
-    d = np.hypot(samples[:, 1] - point[0], samples[:, 2] - point[1])
-    i = int(np.argmin(d))
-    lo = float(samples[max(i - 1, 0), 0])
-    hi = float(samples[min(i + 1, len(samples) - 1), 0])
-    s = float(samples[i, 0])
-    for _ in range(20):
-        x, y, h, c = path.evaluate(s)
-        dx, dy = x - point[0], y - point[1]
-        ch, sh = math.cos(h), math.sin(h)
-        f = dx * ch + dy * sh
-        fp = 1.0 + c * (-dx * sh + dy * ch)
-        if fp < 0.1:
-            return locate_on_path(path, point, spacing)
-        s_new = min(max(s - f / fp, lo), hi)
-        if abs(s_new - s) < 1e-10:
-            return s_new
-        s = s_new
-    return s
-
-
 class _Recorder:
     """Per-run accumulators."""
 
@@ -231,28 +207,33 @@ class _Recorder:
         self.unverified = 0
         self.vo_active_steps = 0
         self.vo_blocked_steps = 0
+        self.recoveries = 0
+        self.resumes = 0
+        self.max_start_jump = 0.0
+        self.interrupt_points = []
         self.trajectory = []
 
 
-def _plan(rec, poses, kappa_max, kappa_start=None):
-    t0 = time.perf_counter()
-    try:
-        plan = plan_path(np.asarray(poses, dtype=float), kappa_max, kappa_start=kappa_start,
-                         eps_ratio=EPS_RATIO)
-    except InfeasibleCurvatureError as err:
-        rec.replan_times.append(time.perf_counter() - t0)
+def _note_plan(rec, result, kappa_max, elapsed, replan=True):
+    """Account for one planner call (the planner node's publish or refusal)."""
+    if replan:
+        rec.replan_times.append(elapsed)
+    if not result.ok:
         rec.refused += 1
-        rec.refused_kappa_ratio = max(rec.refused_kappa_ratio, err.best_curvature / kappa_max)
-        return None
-    except ValueError:
-        rec.replan_times.append(time.perf_counter() - t0)
-        rec.refused += 1
-        return None
-    rec.replan_times.append(time.perf_counter() - t0)
+        rec.refused_kappa_ratio = max(rec.refused_kappa_ratio, result.best_curvature / kappa_max)
+        return
     rec.plans += 1
-    kmax = float(np.max(plan.max_curvature))
+    kmax = float(np.max(result.plan.max_curvature))
     rec.max_kappa_ratio = max(rec.max_kappa_ratio, kmax / kappa_max)
-    return FastPHPath(plan.path)
+    jump = result.plan.start_curvature_jump
+    if replan and jump is not None:
+        rec.max_start_jump = max(rec.max_start_jump, abs(jump))
+
+
+def obstacle_set(truth):
+    """Return the avoider's ObstacleSet of true OBSTACLE_DTYPE states (finite by construction)."""
+    return ObstacleSet.trusted(truth['id'], np.column_stack([truth['x'], truth['y']]),
+                               np.column_stack([truth['vx'], truth['vy']]), truth['radius'])
 
 
 def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
@@ -283,14 +264,17 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
         nominal - 1, None unless the goal was reached), ``max_curvature_ratio``
         (max|kappa| / kappa_max over every path the planner published), ``plans``,
         ``refused_plans``, ``refused_curvature_ratio`` (largest kappa / kappa_max a refused
-        plan needed, 0 if none), ``interrupts``, ``unverified_interrupts``,
+        plan needed, 0 if none), ``interrupts``, ``interrupt_points`` ([x, y] of each Q, or of
+        the detection point for a RESUME), ``unverified_interrupts`` (paper: no
+        candidate cleared; bands: RECOVERY or BEST_EFFORT), ``recoveries``, ``resumes``,
         ``cross_track_rms_m``, ``cross_track_max_m``, ``cross_track_sum_sq``,
         ``cross_track_steps``, ``decision_time_ms`` (mean wall time of the avoider calls that
         issued an interrupt, the per-step decision for direct_vo), ``decision_time_max_ms``,
-        ``step_decision_time_ms`` (mean over every avoider call), ``replan_time_ms`` (mean of
-        the replanning plan_path calls), ``replan_time_max_ms``, ``sim_time_s``, ``steps``.
-        With ``record_trajectory`` also ``trajectory`` (list of [t, x, y]) and ``paths``
-        (list of sampled planned paths, each a list of [x, y]).
+        ``step_decision_time_ms`` (mean over every avoider call with an obstacle in range),
+        ``replan_time_ms`` (mean of the planner's replans), ``replan_time_max_ms``,
+        ``max_start_curvature_jump`` (largest |kappa(0) - kappa flown| of a replan [1/m]),
+        ``sim_time_s``, ``steps``. With ``record_trajectory`` also ``trajectory`` (list of
+        [t, x, y]) and ``paths`` (list of sampled planned paths, each a list of [x, y]).
 
     """
     if config_name not in CONFIGURATIONS:
@@ -298,30 +282,25 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
     mode, law = CONFIGURATIONS[config_name]
     enc = encounter
     rec = _Recorder()
-    model = vehicle_model(enc)
-    g_rng = gust_rng(enc)
+    kmax = enc.kappa_max
+    planning = planning_config(enc)
+    planner = Planner(planning, enc.goal)
+    first = planner.plan(enc.start, enc.goal)
+    if not first.ok:
+        raise ValueError(f'encounter {enc.id}: the nominal path is refused: {first.message}')
+    _note_plan(rec, first, kmax, 0.0, replan=False)
+    paths = [first.path]
+    tcfg = TrackerConfig(law=law, speed=enc.speed, omega_max=enc.yaw_rate_limit)
+    tracker = Tracker(tcfg, ExactPath(first.path))
+    nominal_exact = tracker.path
+    avoider = None
+    if mode in ('printed', 'verified', 'bands'):
+        avoider = Avoider(avoider_config(enc, mode), planning)
+    path_fresh = True       # the avoider holds the path the tracker flies
+    vehicle = Vehicle(vehicle_model(enc), enc.start, enc.speed, dt, enc.wind, enc.gust_std,
+                      enc.gust_tau, gust_rng(enc))
     tracks = [constant_velocity(i, o.position, o.velocity, o.radius)
               for i, o in enumerate(enc.obstacles)]
-    ids = np.arange(len(tracks))
-    kmax = enc.kappa_max
-    nominal = _plan(rec, [enc.start, enc.goal], kmax)
-    if nominal is None:
-        raise ValueError(f'encounter {enc.id}: the nominal path is infeasible')
-    rec.replan_times.clear()
-    paths = [nominal]
-    goal = np.array(enc.goal, dtype=float)
-    tcfg = TrackerConfig(law=law, speed=enc.speed, omega_max=enc.yaw_rate_limit)
-    tracker = Tracker(tcfg, ExactPath(nominal))
-    nominal_exact = tracker.path
-    cur_path = nominal
-    path_fresh = True       # the avoider has received the nominal path
-    threats = None
-    if mode in ('printed', 'verified'):
-        threats = ThreatTracker(avoider_config(enc, verify=(mode == 'verified')))
-    acfg = avoider_config(enc, verify=True)
-    state = initial_state(enc.start[0], enc.start[1], enc.start[2])
-    gust = gust_initial((2,), enc.gust_std, g_rng)
-    wind0 = np.array(enc.wind, dtype=float)
     spec = MissionSpec(goal=(enc.goal[0], enc.goal[1]), goal_tolerance=enc.goal_tolerance,
                        safety_radius=enc.safety_radius, timeout=enc.timeout)
     truth = obstacle_states(tracks, 0.0)
@@ -329,104 +308,89 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
     # The batch run then flies on through a collision (the obstacles are ghosts) so that the
     # clearance and the path length are those of the whole flight; a second monitor without
     # obstacles ends the flight at the goal or the timeout.
-    monitor = MissionMonitor(spec, 0.0, state[:2], truth)
-    flight = MissionMonitor(spec, 0.0, state[:2], truth[:0])
+    xy0 = vehicle.state[:2]
+    monitor = MissionMonitor(spec, 0.0, xy0, truth)
+    flight = MissionMonitor(spec, 0.0, xy0, truth[:0])
     radii_all = truth['radius'] + enc.safety_radius
-    min_clear = float(np.min(np.hypot(truth['x'] - state[0], truth['y'] - state[1])
+    min_clear = float(np.min(np.hypot(truth['x'] - xy0[0], truth['y'] - xy0[1])
                              - radii_all)) if len(tracks) else math.inf
-    v_air = enc.speed
-    k = 0
+    detection2 = enc.detection_range ** 2
     while not flight.status.finished:
-        t = k * dt
-        wind = wind0 + gust
-        psi = float(state[2])
-        gvx, gvy = v_air * math.cos(psi) + wind[0], v_air * math.sin(psi) + wind[1]
-        course, ground_speed = math.atan2(gvy, gvx), math.hypot(gvx, gvy)
-        beta, _ = sideslip(t, model.sideslip_amplitude, model.sideslip_frequency,
-                           model.sideslip_phase)
-        yaw = psi - float(beta)
-        omega_now = float(state[3])
-        vstate = VehicleState(float(state[0]), float(state[1]), course, ground_speed, 0.0)
+        odom = vehicle.odometry()
+        t = odom.t
+        course, ground_speed = odom.course, odom.ground_speed
+        vstate = VehicleState(odom.x, odom.y, course, ground_speed, 0.0)
         cmd = tracker.step(vstate, t)
         omega_cmd = cmd.omega
         if not cmd.goal_reached:
             rec.ye2_sum += cmd.y_e * cmd.y_e
             rec.ye_n += 1
             rec.ye_max = max(rec.ye_max, abs(cmd.y_e))
-        pos = np.column_stack([truth['x'], truth['y']])
-        vel = np.column_stack([truth['vx'], truth['vy']])
-        if threats is not None:
-            speed = ground_speed if ground_speed >= acfg.min_speed else acfg.speed
-            near = in_range(state[:2], pos, enc.detection_range)
-            if np.any(near) or threats.active is not None:
-                rad = truth['radius'] + enc.safety_radius
-                path_s = 0.0
-                if threats.active is not None and path_fresh:
-                    path_s = locate(cur_path, (float(state[0]), float(state[1])))
-                t0 = time.perf_counter()
-                step = threats.step(t, (float(state[0]), float(state[1]), yaw), speed, ids,
-                                    pos, vel, rad, goal=cur_path.end_pose(),
-                                    kappa_start=omega_now / speed, path=cur_path,
-                                    path_time=math.inf if path_fresh else -math.inf,
-                                    path_s=path_s)
-                elapsed = time.perf_counter() - t0
+        near = bool(len(tracks)) and bool(np.any(
+            (truth['x'] - odom.x) ** 2 + (truth['y'] - odom.y) ** 2 <= detection2))
+        if avoider is not None:
+            state = UavState(t, odom.x, odom.y, course, ground_speed, odom.curvature)
+            t0 = time.perf_counter()
+            step = avoider.step(state, obstacle_set(truth), planner.path, path_fresh)
+            elapsed = time.perf_counter() - t0
+            if near:
                 rec.step_times.append(elapsed)
-                if step.issued is not None:
-                    rec.interrupts += 1
-                    rec.decision_times.append(elapsed)
-                    if mode == 'verified' and not step.issued.cleared:
-                        rec.unverified += 1
-                    path_fresh = False
-                    q = step.issued
-                    ks = omega_now / ground_speed if ground_speed > 1e-6 else 0.0
-                    if abs(ks) >= kmax:
-                        ks = None
-                    new = _plan(rec, [(float(state[0]), float(state[1]), yaw),
-                                      (q.q[0], q.q[1], q.q_heading), goal], kmax, ks)
-                    if new is not None:
-                        cur_path = new
-                        paths.append(new)
-                        tracker.set_path(ExactPath(new), vstate)
-                        path_fresh = True
-        elif mode == 'direct_vo':
-            near = in_range(state[:2], pos, enc.detection_range)
-            if np.any(near):
-                t0 = time.perf_counter()
-                look = min(tracker.s + VO_LOOKAHEAD_TIME * enc.speed, nominal_exact.length)
-                px, py, _, _ = nominal_exact.evaluate_extended(look)
-                preferred = math.atan2(py - state[1], px - state[0])
-                rad = truth['radius'][near] + enc.safety_radius + VO_MARGIN
-                heading, free, pref_free = direct_vo_heading(
-                    state[:2], ground_speed, course, preferred, pos[near], vel[near], rad)
-                cur_free = pref_free or _course_free(state[:2], ground_speed, course,
-                                                     pos[near], vel[near], rad)
-                if not (pref_free and cur_free):
-                    d = math.atan2(math.sin(heading - course), math.cos(heading - course))
-                    omega_cmd = min(max(VO_GAIN * d, -enc.yaw_rate_limit),
-                                    enc.yaw_rate_limit)
-                    rec.vo_active_steps += 1
-                    rec.vo_blocked_steps += int(not free)
-                elapsed = time.perf_counter() - t0
-                rec.step_times.append(elapsed)
+            out = step.interrupt
+            if out is not None:
+                rec.interrupts += 1
+                rec.interrupt_points.append([float(out.q[0]), float(out.q[1])])
                 rec.decision_times.append(elapsed)
+                if out.kind in (Kind.RECOVERY, Kind.BEST_EFFORT) or \
+                        (out.kind is Kind.PAPER and mode == 'verified'
+                         and not step.paper.issued.cleared):
+                    rec.unverified += 1
+                rec.recoveries += out.kind is Kind.RECOVERY
+                rec.resumes += out.kind is Kind.RESUME
+                t1 = time.perf_counter()
+                result = planner.replan(out.start, out.curvature, out.via)
+                _note_plan(rec, result, kmax, time.perf_counter() - t1)
+                path_fresh = result.ok
+                if result.ok:
+                    paths.append(result.path)
+                    tracker.set_path(ExactPath(result.path), vstate)
+        elif mode == 'direct_vo' and near:
+            pos = np.column_stack([truth['x'], truth['y']])
+            vel = np.column_stack([truth['vx'], truth['vy']])
+            inr = (pos[:, 0] - odom.x) ** 2 + (pos[:, 1] - odom.y) ** 2 <= detection2
+            t0 = time.perf_counter()
+            look = min(tracker.s + VO_LOOKAHEAD_TIME * enc.speed, nominal_exact.length)
+            px, py, _, _ = nominal_exact.evaluate_extended(look)
+            preferred = math.atan2(py - odom.y, px - odom.x)
+            rad = truth['radius'][inr] + enc.safety_radius + VO_MARGIN
+            xy = np.array([odom.x, odom.y])
+            heading, free, pref_free = direct_vo_heading(
+                xy, ground_speed, course, preferred, pos[inr], vel[inr], rad)
+            cur_free = pref_free or _course_free(xy, ground_speed, course, pos[inr], vel[inr],
+                                                 rad)
+            if not (pref_free and cur_free):
+                d = math.atan2(math.sin(heading - course), math.cos(heading - course))
+                omega_cmd = min(max(VO_GAIN * d, -enc.yaw_rate_limit), enc.yaw_rate_limit)
+                rec.vo_active_steps += 1
+                rec.vo_blocked_steps += int(not free)
+            elapsed = time.perf_counter() - t0
+            rec.step_times.append(elapsed)
+            rec.decision_times.append(elapsed)
         if record_trajectory:
-            rec.trajectory.append([t, float(state[0]), float(state[1])])
-        new_state = rk4_step(t, state, dt, omega_cmd, v_air, wind, model)
-        gust = gust_step(gust, dt, enc.gust_std, enc.gust_tau, g_rng)
-        rec.flown += math.hypot(new_state[0] - state[0], new_state[1] - state[1])
-        state = new_state
-        k += 1
-        truth = obstacle_states(tracks, k * dt)
-        monitor.update(k * dt, state[:2], truth)
-        flight.update(k * dt, state[:2], truth[:0])
+            rec.trajectory.append([t, odom.x, odom.y])
+        new = vehicle.step(omega_cmd)
+        rec.flown += math.hypot(new.x - odom.x, new.y - odom.y)
+        truth = obstacle_states(tracks, new.t)
+        xy = vehicle.state[:2]
+        monitor.update(new.t, xy, truth)
+        flight.update(new.t, xy, truth[:0])
         if len(tracks):
             min_clear = min(min_clear, float(np.min(
-                np.hypot(truth['x'] - state[0], truth['y'] - state[1]) - radii_all)))
+                np.hypot(truth['x'] - new.x, truth['y'] - new.y) - radii_all)))
     st = monitor.status
     end = flight.status
     min_clear = min(min_clear, float(st.min_clearance))
     if record_trajectory:
-        rec.trajectory.append([end.t, float(state[0]), float(state[1])])
+        rec.trajectory.append([end.t, float(vehicle.state[0]), float(vehicle.state[1])])
     rms = math.sqrt(rec.ye2_sum / rec.ye_n) if rec.ye_n else 0.0
     reached = end.outcome == GOAL_REACHED
 
@@ -445,6 +409,8 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
         'max_curvature_ratio': rec.max_kappa_ratio, 'plans': rec.plans,
         'refused_plans': rec.refused, 'refused_curvature_ratio': rec.refused_kappa_ratio,
         'interrupts': rec.interrupts, 'unverified_interrupts': rec.unverified,
+        'interrupt_points': rec.interrupt_points,
+        'recoveries': rec.recoveries, 'resumes': rec.resumes,
         'vo_active_steps': rec.vo_active_steps, 'vo_blocked_steps': rec.vo_blocked_steps,
         'cross_track_rms_m': rms, 'cross_track_max_m': rec.ye_max,
         'cross_track_sum_sq': rec.ye2_sum, 'cross_track_steps': rec.ye_n,
@@ -453,11 +419,12 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
         'step_decision_time_ms': ms(rec.step_times, np.mean),
         'replan_time_ms': ms(rec.replan_times, np.mean),
         'replan_time_max_ms': ms(rec.replan_times, np.max),
-        'sim_time_s': float(end.t), 'steps': k,
+        'max_start_curvature_jump': rec.max_start_jump,
+        'sim_time_s': float(end.t), 'steps': vehicle.k,
     }
     if record_trajectory:
         out['trajectory'] = rec.trajectory
-        out['paths'] = [p.sample(5.0)[:, 1:3].tolist() for p in paths]
+        out['paths'] = [p.samples(5.0)[:, 1:3].tolist() for p in paths]
     return out
 
 

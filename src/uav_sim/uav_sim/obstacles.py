@@ -321,24 +321,26 @@ def _first_entry(r0, r1, radius):
     """
     First s in [0, 1] with |r0 + s (r1 - r0)| <= radius, or None; r0, r1 shape (2,).
 
-    Also returns the minimum of |r0 + s (r1 - r0)| over [0, 1] and where it is.
+    Also returns the minimum of |r0 + s (r1 - r0)| over [0, 1] (plain floats: the monitor
+    calls it per obstacle and for the goal on every step).
 
     """
-    d = r1 - r0
-    a = float(d @ d)
-    b = float(r0 @ d)
-    c = float(r0 @ r0)
+    x0, y0 = float(r0[0]), float(r0[1])
+    dx, dy = float(r1[0]) - x0, float(r1[1]) - y0
+    a = dx * dx + dy * dy
+    b = x0 * dx + y0 * dy
+    c = x0 * x0 + y0 * y0
     s_min = min(1.0, max(0.0, -b / a)) if a > 0.0 else 0.0
-    dist_min = float(np.hypot(*(r0 + s_min * d)))
-    if c <= radius * radius:
-        return 0.0, dist_min, s_min
+    dist_min = math.hypot(x0 + s_min * dx, y0 + s_min * dy)
+    r2 = radius * radius
+    if c <= r2:
+        return 0.0, dist_min
     if dist_min > radius:
-        return None, dist_min, s_min
-    # c > R² and the minimum is inside: the smaller root of a s² + 2 b s + (c - R²) = 0.
-    disc = max(b * b - a * (c - radius * radius), 0.0)
-    q = -(b - math.sqrt(disc))  # b < 0 here (distance decreasing), so no cancellation
-    s = (c - radius * radius) / q if q != 0.0 else s_min
-    return min(max(s, 0.0), 1.0), dist_min, s_min
+        return None, dist_min
+    disc = max(b * b - a * (c - r2), 0.0)
+    q = -(b - math.sqrt(disc))
+    s = (c - r2) / q if q != 0.0 else s_min
+    return min(max(s, 0.0), 1.0), dist_min
 
 
 class MissionMonitor:
@@ -392,13 +394,14 @@ class MissionMonitor:
     def _account(self, obst, uav):
         for row in obst:
             d = float(math.hypot(row['x'] - uav[0], row['y'] - uav[1]))
-            self._note(d, row)
+            self._note(d, float(row['radius']), int(row['id']))
 
-    def _note(self, d, row):
-        clear = d - (float(row['radius']) + self.spec.safety_radius)
-        self._min_center = min(self._min_center, d)
+    def _note(self, d, radius, oid):
+        clear = d - (radius + self.spec.safety_radius)
+        if d < self._min_center:
+            self._min_center = d
         if clear < self._min_clear:
-            self._min_clear, self._closest = clear, int(row['id'])
+            self._min_clear, self._closest = clear, int(oid)
 
     def _check_start(self):
         for row in self._obst:
@@ -444,21 +447,22 @@ class MissionMonitor:
         uav1 = np.asarray(uav_xy, dtype=float).reshape(2)
         obst1 = np.array(obstacles, dtype=OBSTACLE_DTYPE, copy=True).reshape(-1)
         uav0, t0 = self._uav, self._t
-        prev = {int(r['id']): r for r in self._obst}
         first = None  # (s, kind, row, obstacle position at s)
-        for row in obst1:
-            p1 = np.array([row['x'], row['y']])
-            r0row = prev.get(int(row['id']))
-            p0 = p1 if r0row is None else np.array([r0row['x'], r0row['y']])
-            rel0, rel1 = p0 - uav0, p1 - uav1
-            big_r = float(row['radius']) + self.spec.safety_radius
-            s, d_min, _ = _first_entry(rel0, rel1, big_r)
-            self._note(d_min, row)
-            if s is not None and big_r > 0.0 and (d_min < big_r):
-                if first is None or s < first[0]:
-                    first = (s, COLLISION, row, p0 + s * (p1 - p0))
+        if obst1.size:
+            # Plain floats: a handful of obstacles per step costs less than numpy's overhead.
+            ux0, uy0, ux1, uy1 = float(uav0[0]), float(uav0[1]), float(uav1[0]), float(uav1[1])
+            prev = {r[0]: (r[1], r[2]) for r in self._obst.tolist()}
+            r_s = self.spec.safety_radius
+            for i, (oid, x1, y1, _, _, radius) in enumerate(obst1.tolist()):
+                x0, y0 = prev.get(oid, (x1, y1))
+                big_r = radius + r_s
+                s, d_min = _first_entry((x0 - ux0, y0 - uy0), (x1 - ux1, y1 - uy1), big_r)
+                self._note(d_min, radius, oid)
+                if s is not None and big_r > 0.0 and d_min < big_r and \
+                        (first is None or s < first[0]):
+                    first = (s, COLLISION, obst1[i], (x0 + s * (x1 - x0), y0 + s * (y1 - y0)))
         g = np.asarray(self.spec.goal)
-        s_goal, _, _ = _first_entry(uav0 - g, uav1 - g, self.spec.goal_tolerance)
+        s_goal, _ = _first_entry(uav0 - g, uav1 - g, self.spec.goal_tolerance)
         if s_goal is not None and (first is None or s_goal < first[0]):
             first = (s_goal, GOAL_REACHED, None, None)
         self._t, self._uav, self._obst = t, uav1.copy(), obst1

@@ -65,9 +65,8 @@ from uav_common.obstacles_ros import obstacles_to_cloud
 from uav_common.params_ros import check_parameters
 from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, STATE_QOS
 from uav_sim.config import SimConfig, ros_name
-from uav_sim.disturbances import gust_initial, gust_step
-from uav_sim.dynamics import body_heading, initial_state, rk4_step
 from uav_sim.obstacles import COLLISION, RUNNING, TIMEOUT, MissionMonitor, measure, obstacle_states
+from uav_sim.stepper import Vehicle
 
 #: /clock is reliable (a best-effort subscriber, as rclpy's TimeSource, still matches).
 CLOCK_QOS = STATE_QOS
@@ -109,13 +108,11 @@ class SimNode(Node):
         gust_seq, feed_seq = np.random.SeedSequence(c.seed).spawn(2)
         self._gust_rng = np.random.default_rng(gust_seq)
         self._feed_rng = np.random.default_rng(feed_seq)
-        self._k = 0
-        self._state = initial_state(c.x0, c.y0, c.yaw0)
-        self._gust = gust_initial((2,), c.gust_std, self._gust_rng)
-        self._omega_cmd = 0.0
-        self._speed_cmd = c.speed
+        self._vehicle = Vehicle(self._model, (c.x0, c.y0, c.yaw0), c.speed, c.dt,
+                                (c.wind_x, c.wind_y), c.gust_std, c.gust_tau, self._gust_rng)
         self._truth = obstacle_states(self._tracks, 0.0)
-        self._monitor = MissionMonitor(c.mission_spec(), 0.0, self._state[:2], self._truth)
+        self._monitor = MissionMonitor(c.mission_spec(), 0.0, self._vehicle.state[:2],
+                                       self._truth)
         self._counts = {'lockstep_matched': 0, 'lockstep_fallbacks': 0, 'stale_commands': 0,
                         'commands': 0, 'acks': 0, 'stale_acks': 0, 'interrupt_steps': 0}
         # lockstep handshake of the current step k (reset in _advance)
@@ -193,6 +190,9 @@ class SimNode(Node):
     def _apply_parameters(self, params):
         self._config = self._config.updated({p.name: p.value for p in params})
         self._model = self._config.vehicle_model()
+        c, v = self._config, self._vehicle
+        v.model, v.wind[:] = self._model, (c.wind_x, c.wind_y)
+        v.gust_std, v.gust_tau = c.gust_std, c.gust_tau
         self._tracks = self._config.obstacle_tracks()
         self._monitor.spec = self._config.mission_spec()
 
@@ -245,7 +245,8 @@ class SimNode(Node):
             if time.monotonic() - self._waiting_since >= self._config.lockstep_timeout:
                 self._counts['lockstep_fallbacks'] += 1
                 self.get_logger().warn(
-                    f'no command for step {self._k} within {self._config.lockstep_timeout} s: '
+                    f'no command for step {self._vehicle.k} within '
+                    f'{self._config.lockstep_timeout} s: '
                     f'holding the last one ({self._counts["lockstep_fallbacks"]} fallbacks)',
                     throttle_duration_sec=2.0)
                 self._advance()
@@ -317,12 +318,10 @@ class SimNode(Node):
             self._advance()
 
     def _hold(self, omega, speed):
-        self._omega_cmd = omega
-        if self._config.speed_from_cmd:
-            self._speed_cmd = speed
+        self._vehicle.hold(omega, speed if self._config.speed_from_cmd else None)
 
-    def _time(self, k=None):
-        return (self._k if k is None else k) * self._config.dt
+    def _time(self):
+        return self._vehicle.t
 
     def _stamp_ns(self):
         return _ns(seconds_to_stamp(self._time()))
@@ -331,16 +330,11 @@ class SimNode(Node):
         """Integrate step k -> k+1 with the held command, then publish step k+1."""
         if self._monitor.status.finished:
             return
-        c = self._config
-        wind = np.array([c.wind_x, c.wind_y]) + self._gust
-        self._state = rk4_step(self._time(), self._state, c.dt, self._omega_cmd,
-                               self._speed_cmd, wind, self._model)
-        self._gust = gust_step(self._gust, c.dt, c.gust_std, c.gust_tau, self._gust_rng)
-        self._k += 1
+        self._vehicle.advance()
         self._cmd_ok = self._interrupted = self._path_ok = False
         self._acked.clear()
         self._truth = obstacle_states(self._tracks, self._time())
-        self._monitor.update(self._time(), self._state[:2], self._truth)
+        self._monitor.update(self._time(), self._vehicle.state[:2], self._truth)
         self._publish_step()
         if self._monitor.status.finished:
             self._finish()
@@ -378,7 +372,7 @@ class SimNode(Node):
 
     def _every(self, period):
         n = max(1, int(round(period / self._config.dt)))
-        return self._k % n == 0
+        return self._vehicle.k % n == 0
 
     def _publish_step(self):
         stamp = seconds_to_stamp(self._time())
@@ -399,26 +393,19 @@ class SimNode(Node):
         self._clock_pub.publish(msg)
 
     def _odometry(self, stamp):
-        t = self._time()
-        heading = float(body_heading(t, self._state, self._model))
-        c, m = self._config, self._model
-        psi = float(self._state[2])
-        v_air = (1.0 + m.speed_error) * min(max(self._speed_cmd, m.speed_min), m.speed_max)
-        # ground_velocity() of uav_sim.dynamics, in floats (this runs every step).
-        vel = (v_air * math.cos(psi) + c.wind_x + float(self._gust[0]),
-               v_air * math.sin(psi) + c.wind_y + float(self._gust[1]))
-        ch, sh = math.cos(heading), math.sin(heading)
+        o = self._vehicle.odometry()
+        ch, sh = math.cos(o.yaw), math.sin(o.yaw)
         msg = Odometry()
         msg.header.stamp = stamp
         msg.header.frame_id = MAP_FRAME
         msg.child_frame_id = BASE_FRAME
-        msg.pose.pose.position.x = float(self._state[0])
-        msg.pose.pose.position.y = float(self._state[1])
-        msg.pose.pose.orientation = yaw_to_quaternion(heading)
+        msg.pose.pose.position.x = o.x
+        msg.pose.pose.position.y = o.y
+        msg.pose.pose.orientation = yaw_to_quaternion(o.yaw)
         # Twist in the child (body) frame: the ground velocity rotated by -heading.
-        msg.twist.twist.linear.x = float(ch * vel[0] + sh * vel[1])
-        msg.twist.twist.linear.y = float(-sh * vel[0] + ch * vel[1])
-        msg.twist.twist.angular.z = float(self._state[3])
+        msg.twist.twist.linear.x = float(ch * o.vx + sh * o.vy)
+        msg.twist.twist.linear.y = float(-sh * o.vx + ch * o.vy)
+        msg.twist.twist.angular.z = o.yaw_rate
         return msg
 
     def _circle(self, marker_id, ns, x, y, radius, rgba, stamp):
@@ -452,7 +439,7 @@ class SimNode(Node):
             out.markers.append(self._circle(i, 'obstacle_safety', row['x'], row['y'],
                                             float(row['radius']) + rs, (1.0, 0.5, 0.0, 0.9),
                                             stamp))
-        x, y = float(self._state[0]), float(self._state[1])
+        x, y = float(self._vehicle.state[0]), float(self._vehicle.state[1])
         out.markers.append(self._circle(0, 'uav_safety', x, y, rs, (0.0, 0.4, 1.0, 0.9), stamp))
         return out
 
@@ -463,7 +450,7 @@ class SimNode(Node):
                  TIMEOUT: DiagnosticStatus.WARN}.get(s.outcome, DiagnosticStatus.OK)
         values = {
             'outcome': s.outcome, 'sim_time': repr(self._time()), 'event_time': repr(s.t),
-            'step': str(self._k), 'goal_distance': repr(s.goal_distance),
+            'step': str(self._vehicle.k), 'goal_distance': repr(s.goal_distance),
             'min_center_distance': repr(s.min_center_distance),
             'min_clearance': repr(s.min_clearance),
             'closest_obstacle_id': str(s.closest_obstacle_id),
@@ -475,7 +462,7 @@ class SimNode(Node):
                                      if s.collision_obstacle_xy else ''),
             'collision_obstacle_y': (repr(s.collision_obstacle_xy[1])
                                      if s.collision_obstacle_xy else ''),
-            'x': repr(float(self._state[0])), 'y': repr(float(self._state[1])),
+            'x': repr(float(self._vehicle.state[0])), 'y': repr(float(self._vehicle.state[1])),
             'mode': self._config.mode, 'real_time_factor': f'{self._real_time_factor():.3f}',
         }
         values.update({k: str(v) for k, v in self._counts.items()})

@@ -1,11 +1,13 @@
 """
 ROS 2 node ``vo_avoider``: obstacle states and odometry in, interrupt points and status out.
 
-Subscribes ``uav/odom`` (nav_msgs/Odometry), ``obstacles`` (sensor_msgs/PointCloud2, layout in
-:mod:`uav_common.obstacles_ros`), ``planned_path`` (nav_msgs/Path, for the goal) and
-``planned_path/ph`` (exact PH segments). Publishes ``interrupt_point`` (PoseStamped in ``map``,
-latched, stamped with the odometry the decision was made on) and ``vo_avoider/status``
-(DiagnosticArray). Every decision is made on an odometry message, with the obstacle states of
+Subscribes ``uav/odom`` (nav_msgs/Odometry; the course and ground speed come from its twist),
+``obstacles`` (sensor_msgs/PointCloud2, layout in :mod:`uav_common.obstacles_ros`) and
+``planned_path/ph`` (the exact PH segments being flown; the goal is their end). Publishes
+``interrupt_point`` (nav_msgs/Path in ``map``, latched, stamped with the odometry the decision
+was made on; layout in :mod:`uav_common.convert_ros`) and ``vo_avoider/status``
+(DiagnosticArray). Every decision is :class:`vo_avoider.avoider.Avoider`'s; this file converts
+messages. Every decision is made on an odometry message, with the obstacle states of
 the same stamp (or, if they do not come within ``pair_wait`` wall seconds, the latest ones
 propagated to its stamp at their constant velocities; counted as ``unpaired``).
 
@@ -14,14 +16,11 @@ with the odometry it answered, frame_id ``interrupt`` when it issued an interrup
 step, so that the simulator can wait for it (README.md (uav-mission)).
 """
 
-from dataclasses import fields
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
@@ -30,29 +29,28 @@ from std_msgs.msg import Float64MultiArray, Header
 from ph_planner.path import PHPath
 from uav_common import topics
 from uav_common.convert_ros import (
+    interrupt_message,
     msg_to_segments,
-    odometry_to_state,
-    path_to_array,
-    pose_stamped,
+    odometry_course,
     stamp_to_seconds,
 )
 from uav_common.node_main_ros import run_node
 from uav_common.obstacles import OBSTACLE_FRAME, count_bad, split_valid
 from uav_common.obstacles_ros import cloud_to_obstacles
-from uav_common.params_ros import check_parameters
+from uav_common.params_ros import check_parameters, declare_from_schema
 from uav_common.qos_ros import LATCHED_QOS, SENSOR_QOS, STATE_QOS, STATUS_QOS
+from vo_avoider.avoider import Avoider, ObstacleSet, Status, UavState
 from vo_avoider.cones import ConeStatus
 from vo_avoider.config import AvoiderConfig
-from vo_avoider.threats import ThreatTracker
 
 _SIDE_NAME = {1: 'anticlockwise', -1: 'clockwise', 0: 'none'}
 #: [s] of wall time an odometry message waits for the obstacle cloud of its own stamp.
 PAIR_WAIT_S = 0.05
+#: [s] of wall time an odometry message waits for the planner's first path.
+PATH_WAIT_S = 5.0
 #: Obstacle clouds kept to pair with odometry.
 CLOUD_HISTORY = 50
 INTERRUPT_FRAME = 'interrupt'
-#: [m] sample spacing of the cached path used to locate the UAV on the path.
-LOCATE_SPACING = 1.0
 
 
 def _kv(key, value):
@@ -65,26 +63,23 @@ class AvoiderNode(Node):
 
     def __init__(self):
         super().__init__('vo_avoider')
-        self._config = AvoiderConfig(**self._declare_from(AvoiderConfig()))
+        self._config = AvoiderConfig(**declare_from_schema(self, AvoiderConfig))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
-        self._tracker = ThreatTracker(self._config)
+        self._avoider = Avoider(self._config)
         self._obstacles = None          # (good rows, stamp [s]) of the latest cloud
         self._clouds = {}               # stamp [ns] -> good rows
         self._pending = []              # (wall time [s], odometry) waiting for their cloud
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._unpaired = 0
         self._path = None
-        self._path_samples = None
-        self._path_fresh = False     # a path arrived after the last interrupt point
-        self._goal = None
+        self._path_fresh = True      # False from an interrupt until its path arrives
         self._dropped = {'non_finite': 0, 'bad_radius': 0, 'unknown_frame': 0,
                          'malformed': 0}
         self._last_status = -math.inf
         self._issued = 0
         self._last_step = None
-        self._q_pub = self.create_publisher(PoseStamped, topics.INTERRUPT_POINT,
-                                            LATCHED_QOS)
+        self._q_pub = self.create_publisher(Path, topics.INTERRUPT_POINT, LATCHED_QOS)
         self._status_pub = self.create_publisher(DiagnosticArray, topics.AVOIDER_STATUS,
                                                  STATUS_QOS)
         self._step_pub = self.create_publisher(Header, topics.AVOIDER_STEP, STATE_QOS)
@@ -92,32 +87,16 @@ class AvoiderNode(Node):
         self.create_timer(0.01, self._on_pair_timeout, clock=self._wall)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, STATE_QOS)
         self.create_subscription(PointCloud2, topics.OBSTACLES, self._on_obstacles, SENSOR_QOS)
-        self.create_subscription(Path, topics.PLANNED_PATH, self._on_path, LATCHED_QOS)
         self.create_subscription(Float64MultiArray, topics.PLANNED_PATH_PH, self._on_ph,
                                  LATCHED_QOS)
 
     # -- parameters ---------------------------------------------------------------------
-    def _declare_from(self, defaults):
-        values = {}
-        for f in fields(defaults):
-            doc = f.metadata['doc']
-            kwargs = {'description': doc, 'read_only': f.metadata['read_only']}
-            if 'range' in f.metadata:
-                lo, hi = f.metadata['range']
-                kwargs['floating_point_range'] = [FloatingPointRange(from_value=float(lo),
-                                                                     to_value=float(hi))]
-            elif 'choices' in f.metadata:
-                kwargs['description'] = f'{doc}; one of {", ".join(f.metadata["choices"])}'
-            values[f.name] = self.declare_parameter(
-                f.name, getattr(defaults, f.name), ParameterDescriptor(**kwargs)).value
-        return values
-
     def _check_parameters(self, params):
         return check_parameters(self._config, params)
 
     def _apply_parameters(self, params):
         self._config = self._config.updated({p.name: p.value for p in params})
-        self._tracker.config = self._config
+        self._avoider.configure(self._config)
 
     # -- inputs -------------------------------------------------------------------------
     def _on_obstacles(self, msg):
@@ -149,10 +128,6 @@ class AvoiderNode(Node):
             self._clouds.pop(min(self._clouds))
         self._run_pending(timeout=False)
 
-    def _on_path(self, msg):
-        if msg.poses:
-            self._goal = path_to_array(msg)[-1]
-
     def _on_ph(self, msg):
         try:
             path = PHPath.from_control_points(msg_to_segments(msg))
@@ -161,9 +136,7 @@ class AvoiderNode(Node):
                                    throttle_duration_sec=self._config.warn_period)
             return
         self._path = path
-        self._path_samples = path.sample(LOCATE_SPACING)
         self._path_fresh = True
-        self._goal = path.end_pose()
 
     def _on_odom(self, msg):
         self._pending.append((self._wall.now().nanoseconds * 1e-9, msg))
@@ -179,8 +152,13 @@ class AvoiderNode(Node):
         while self._pending:
             t_wall, msg = self._pending[0]
             rows = self._clouds.get(_ns(msg.header.stamp))
-            if rows is None and self._obstacles is not None and \
-                    not (timeout and now - t_wall >= PAIR_WAIT_S):
+            waited = now - t_wall
+            # every step is decided on its own cloud, and on a path once the planner has one
+            # (the simulator waits for our ack in lockstep, so waiting keeps runs
+            # deterministic); a feed or a planner that stays silent is waited for only so long
+            if rows is None and not (timeout and waited >= PAIR_WAIT_S):
+                return
+            if self._path is None and not (timeout and waited >= PATH_WAIT_S):
                 return
             self._pending.pop(0)
             if rows is not None:
@@ -198,103 +176,93 @@ class AvoiderNode(Node):
             self._step_pub.publish(Header(stamp=msg.header.stamp,
                                           frame_id=INTERRUPT_FRAME if issued else ''))
 
-    def _locate(self, x, y):
-        """Arc length [m] of the cached path's point nearest (x, y) (1 m samples, refined)."""
-        smp = self._path_samples
-        i = int(np.argmin((smp[:, 1] - x) ** 2 + (smp[:, 2] - y) ** 2))
-        best = smp[i, 0]
-        for j in (i - 1, i):   # project onto the two neighbouring chords
-            if 0 <= j < len(smp) - 1:
-                a, b = smp[j, 1:3], smp[j + 1, 1:3]
-                d = b - a
-                u = float(np.clip(np.dot((x, y) - a, d) / max(np.dot(d, d), 1e-300), 0, 1))
-                q = a + u * d
-                s = smp[j, 0] + u * (smp[j + 1, 0] - smp[j, 0])
-                if math.hypot(q[0] - x, q[1] - y) < math.hypot(
-                        *(self._path.evaluate(best)[:2] - np.array([x, y]))):
-                    best = s
-        return float(best)
-
     # -- decision -----------------------------------------------------------------------
     def _decide(self, msg, cloud):
         """Decide on one odometry message; return True when an interrupt point was issued."""
         cfg = self._config
-        t, x, y, yaw, speed, yaw_rate = odometry_to_state(msg)
-        if not np.all(np.isfinite([t, x, y, yaw, speed, yaw_rate])):
+        t, x, y, course, speed, yaw_rate = odometry_course(msg)
+        if not np.all(np.isfinite([t, x, y, course, speed, yaw_rate])):
             raise ValueError('odometry holds a non-finite value')
-        if speed < cfg.min_speed:
-            speed = cfg.speed
+        state = UavState(t, x, y, course, speed, yaw_rate / speed if speed > 1e-6 else 0.0)
         if cloud is None:
-            return False
-        obs, stamp = cloud
-        dt = t - stamp
-        pos = np.stack([obs['x'] + obs['vx'] * dt, obs['y'] + obs['vy'] * dt], axis=1)
-        vel = np.stack([obs['vx'], obs['vy']], axis=1)
-        rad = obs['radius'] + cfg.safety_radius
-        path, path_s = None, 0.0
-        if self._path is not None:
-            path = self._path
-            path_s = self._locate(x, y)
-        step = self._tracker.step(t, (x, y, yaw), speed, obs['id'], pos, vel, rad,
-                                  goal=self._goal, kappa_start=yaw_rate / speed, path=path,
-                                  path_time=math.inf if self._path_fresh else -math.inf,
-                                  path_s=path_s)
+            obstacles = ObstacleSet.empty()
+        else:
+            obs, stamp = cloud
+            dt = t - stamp         # propagate to the odometry stamp at constant velocity
+            obstacles = ObstacleSet(obs['id'], np.stack([obs['x'] + obs['vx'] * dt,
+                                                         obs['y'] + obs['vy'] * dt], axis=1),
+                                    np.stack([obs['vx'], obs['vy']], axis=1), obs['radius'])
+        mismatches = self._avoider.mismatches
+        step = self._avoider.step(state, obstacles, self._path, self._path_fresh)
         self._last_step = step
-        if step.issued is not None:
-            q, hq = step.issued.q, step.issued.q_heading
-            self._q_pub.publish(pose_stamped(q[0], q[1], hq, msg.header.stamp, 'map'))
+        if self._avoider.mismatches > mismatches:
+            self.get_logger().warn(
+                'the planner published another path than the one verified: check that '
+                'ph_planner and vo_avoider share kappa_max, objective, eps_*_ratio, '
+                'g2_replan and safety_radius', throttle_duration_sec=self._config.warn_period)
+        out = step.interrupt
+        if out is not None:
+            self._q_pub.publish(interrupt_message(msg.header.stamp, out.start, out.curvature,
+                                                  out.via, OBSTACLE_FRAME))
             self._issued += 1
             self._path_fresh = False
+            q = out.q
             self.get_logger().info(
-                f'interrupt point ({q[0]:.1f}, {q[1]:.1f}) heading {math.degrees(hq):.1f} deg, '
-                f'{_SIDE_NAME[step.issued.side]}, reason {step.reason}, clearance '
-                f'{step.issued.clearance:.2f} m')
-        if step.issued is not None or t - self._last_status >= cfg.status_period:
+                f'interrupt ({out.kind.value}) Q ({q[0]:.1f}, {q[1]:.1f}) heading '
+                f'{math.degrees(out.q_heading):.1f} deg, {_SIDE_NAME[int(out.sense)]}, '
+                f'{step.message}')
+        if out is not None or t - self._last_status >= cfg.status_period:
             self._last_status = t
-            self._status_pub.publish(self._status(msg, step, obs['id'], pos))
-        return step.issued is not None
+            self._status_pub.publish(self._status(msg, step))
+        return out is not None
 
-    def _status(self, msg, step, ids, pos):
-        cfg = self._config
-        d = step.decision
+    def _status(self, msg, step):
         out = DiagnosticArray()
         out.header.stamp = msg.header.stamp
-        mask = np.hypot(pos[:, 0] - msg.pose.pose.position.x,
-                        pos[:, 1] - msg.pose.pose.position.y) <= cfg.detection_range
-        in_ids = np.asarray(ids)[mask]
-        rep = d.report
-        for j, oid in enumerate(in_ids):
-            st = DiagnosticStatus(name=f'vo_avoider: obstacle {int(oid)}', hardware_id='')
-            status = ConeStatus(int(rep.status[j]))
-            st.level = DiagnosticStatus.WARN if status in (ConeStatus.COLLIDING,) else \
-                DiagnosticStatus.ERROR if status == ConeStatus.INSIDE else DiagnosticStatus.OK
-            st.message = status.name.lower()
-            st.values = [_kv('time_to_collision', float(rep.time_to_collision[j])),
-                         _kv('miss_distance', float(rep.miss_distance[j])),
-                         _kv('psi_i', float(d.psi_i[j])), _kv('phi_i', float(d.phi_i[j]))]
-            out.status.append(st)
         top = DiagnosticStatus(name='vo_avoider: decision', hardware_id='')
-        v = step.verification
-        active = step.active
-        top.level = DiagnosticStatus.OK
-        if d.needed and (v is None or not v.cleared):
-            top.level = DiagnosticStatus.WARN
-        top.message = step.reason
-        values = [_kv('obstacles_in_range', int(in_ids.size)),
-                  _kv('colliding', int(np.count_nonzero(rep.status == ConeStatus.COLLIDING))),
-                  _kv('guidance_time', float(d.guidance_time)), _kv('alpha', float(d.alpha)),
-                  _kv('side', _SIDE_NAME[d.side]), _kv('rule', d.rule),
-                  _kv('interrupt_points_issued', self._issued)]
-        if v is not None:
-            values += [_kv('printed_clearance', float(v.printed.clearance)),
-                       _kv('printed_flyable', v.printed.flyable),
-                       _kv('verified', v.cleared),
-                       _kv('verified_clearance', float(v.best.clearance)),
-                       _kv('verified_candidate', v.best.label)]
-        elif active is not None:
-            values += [_kv('verified', active.cleared),
-                       _kv('verified_clearance', active.clearance),
-                       _kv('active_side', _SIDE_NAME[active.side])]
+        warn = (Status.CONFLICT, Status.AVOIDING)
+        top.level = DiagnosticStatus.ERROR if step.status in (Status.RECOVERY,
+                                                              Status.NO_SOLUTION) else \
+            DiagnosticStatus.WARN if step.status in warn else DiagnosticStatus.OK
+        status = step.status.value
+        if step.paper is not None:
+            status = f'paper: {step.message}'
+        top.message = f'{status.upper()}: {step.message}' if step.paper is None else status
+        values = [_kv('status', step.status.value), _kv('decision', self._config.decision),
+                  _kv('obstacles_in_range', int(step.in_range)),
+                  _kv('predicted_clearance', float(step.clearance)),
+                  _kv('alerts', int(step.alerts)),
+                  _kv('interrupt_points_issued', self._issued),
+                  _kv('path_mismatches', self._avoider.mismatches)]
+        if step.interrupt is not None:
+            i = step.interrupt
+            values += [_kv('kind', i.kind.value), _kv('side', _SIDE_NAME[int(i.sense)]),
+                       _kv('heading_change', float(i.heading_change)),
+                       _kv('verified_clearance', float(i.clearance)),
+                       _kv('q_x', float(i.q[0])), _kv('q_y', float(i.q[1]))]
+        if step.bands is not None:
+            free = step.bands.conflict_intervals()
+            values.append(_kv('free_bands', ';'.join(
+                f'{"L" if s > 0 else "R"}{math.degrees(a):+.0f}..{math.degrees(b):+.0f}'
+                for s, a, b in free)[:900]))
+        paper = step.paper
+        if paper is not None:
+            d = paper.decision
+            values += [_kv('guidance_time', float(d.guidance_time)), _kv('alpha', float(d.alpha)),
+                       _kv('side', _SIDE_NAME[d.side]), _kv('rule', d.rule),
+                       _kv('colliding', int(np.count_nonzero(
+                           d.report.status == ConeStatus.COLLIDING)))]
+            v = paper.verification
+            if v is not None:
+                values += [_kv('printed_clearance', float(v.printed.clearance)),
+                           _kv('printed_flyable', v.printed.flyable),
+                           _kv('verified', v.cleared),
+                           _kv('verified_clearance', float(v.best.clearance)),
+                           _kv('verified_candidate', v.best.label)]
+            elif paper.active is not None:
+                values += [_kv('verified', paper.active.cleared),
+                           _kv('verified_clearance', paper.active.clearance),
+                           _kv('active_side', _SIDE_NAME[paper.active.side])]
         values += [_kv(f'dropped_{k}', n) for k, n in self._dropped.items()]
         values.append(_kv('unpaired', self._unpaired))
         top.values = values

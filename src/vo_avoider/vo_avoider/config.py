@@ -13,6 +13,10 @@ import math
 TURN_SIDE_RULES = ('less_angle', 'opposite_obstacle_velocity')
 #: Heading given to the UAV at the interrupt point Q.
 Q_HEADINGS = ('turned', 'chord')
+#: Decision rules: conflict-free heading bands (ours, the default) or the paper's section 2.3.
+DECISIONS = ('bands', 'paper')
+#: Tangent-length objectives of the planner (ph_planner.replan.OBJECTIVES).
+OBJECTIVES = ('length', 'bending_energy')
 
 
 def _param(default, lo, hi, doc, read_only=False):
@@ -33,37 +37,74 @@ def _flag(default, doc, read_only=False):
 class AvoiderConfig:
     """Detection, decision, verification and hysteresis settings of the avoider (SI units)."""
 
+    decision: str = _choice('bands', DECISIONS,
+                            'decision rule: conflict-free heading bands, or the paper (2.3)')
     detection_range: float = _param(100.0, 1.0, 1.0e5, 'sensor detection range r [m]')
     safety_radius: float = _param(5.0, 0.0, 1.0e4,
                                   'UAV safety radius R_s; R_i = R_obstacle + R_s [m]')
-    q_margin: float = _param(0.0, -1.0e4, 1.0e4,
-                             'R of the interrupt point Q is max(R_i + q_margin, 0) [m]')
     kappa_max: float = _param(0.01, 1e-5, 10.0, 'curvature bound of replanned paths [1/m]')
+    yaw_rate_limit: float = _param(0.5, 1e-3, 10.0,
+                                   'yaw-rate limit omega_max of the vehicle [rad/s]')
     speed: float = _param(50.0, 0.1, 500.0,
                           'UAV speed used when odometry reports less than min_speed [m/s]')
     min_speed: float = _param(1.0, 0.0, 500.0,
                               'odometry speed below this is replaced by speed [m/s]')
-    turn_side_rule: str = _choice('opposite_obstacle_velocity', TURN_SIDE_RULES,
-                                  'turn side: smaller angle, or away from the obstacle velocity')
-    q_heading: str = _choice('turned', Q_HEADINGS,
-                             'heading at Q: UAV heading rotated by alpha, or the chord P_d->Q')
-    max_turn: float = _param(math.pi, 0.01, math.pi,
-                             'largest usable turn per side; beyond it the side is inf [rad]')
-    verify: bool = _flag(True, 'space-time verification of the replanned path')
-    use_start_curvature: bool = _flag(True, 'replan G2 from the curvature being flown')
+    # the planner's path shaping, which the avoider needs to verify exactly the planner's path
+    objective: str = _choice('length', OBJECTIVES,
+                             "planner's tangent-length objective (must equal ph_planner's)")
+    eps_min_ratio: float = _param(0.1, 0.01, 10.0,
+                                  "planner's smallest tangent length / chord (= ph_planner's)")
+    eps_max_ratio: float = _param(3.0, 0.02, 50.0,
+                                  "planner's largest tangent length / chord (= ph_planner's)")
+    g2_replan: bool = _flag(True, "replans match the flown curvature (= ph_planner's)")
     clearance_margin: float = _param(
-        5.0, 0.0, 1.0e4, 'verification: a candidate clears when its predicted separation '
-        'exceeds R_i by this, to leave room for tracking error [m]')
+        5.0, 0.0, 1.0e4, 'a chosen heading and its verified path must clear R_i by this, to '
+        'leave room for tracking error [m]')
+    # bands decision
+    alert_margin: float = _param(
+        2.5, -1.0e4, 1.0e4, 'bands: the flown path is in conflict when its predicted '
+        'clearance beyond R_i falls below this [m] (hysteresis under clearance_margin)')
+    alert_m: int = _param(2, 1, 100, 'bands: alert on M conflicting steps ...')
+    alert_n: int = _param(3, 1, 100, '... out of the last N steps')
+    band_step: float = _param(math.radians(1.0), math.radians(0.05), math.radians(1.0),
+                              'bands: heading step [rad]')
+    band_lookahead: float = _param(30.0, 1.0, 600.0, 'bands: shortest lookahead T [s]')
+    band_lookahead_max: float = _param(
+        90.0, 1.0, 600.0, 'bands: longest lookahead [s] (T covers (d + R) / ||v_o| - V|)')
+    band_buffer: float = _param(math.radians(5.0), 0.0, math.radians(90.0),
+                                'bands: turn this far into a free band past its edge [rad]')
+    pending_timeout: float = _param(
+        1.0, 0.0, 60.0, 'bands: an interrupt whose path has not arrived after this is '
+        'decided again [s]')
+    resume: bool = _flag(True, 'bands: go straight back to the goal once every obstacle '
+                         'recedes and the direct path is verified clear')
+    max_obstacles: int = _param(20, 1, 10000,
+                                'nearest obstacles in range considered per step (cap)')
+    # paper decision (section 2.3) and its verification ladder
+    q_margin: float = _param(0.0, -1.0e4, 1.0e4,
+                             'paper: R of the interrupt point Q is max(R_i + q_margin, 0) [m]')
+    turn_side_rule: str = _choice('opposite_obstacle_velocity', TURN_SIDE_RULES,
+                                  'paper: turn side, smaller angle or away from the obstacle '
+                                  'velocity')
+    q_heading: str = _choice('turned', Q_HEADINGS,
+                             'paper: heading at Q, UAV heading rotated by alpha, or the chord '
+                             'P_d->Q')
+    max_turn: float = _param(math.pi, 0.01, math.pi,
+                             'paper: largest usable turn per side; beyond it the side is inf '
+                             '[rad]')
+    verify: bool = _flag(True, 'paper: space-time verification of the replanned path')
     margin_step: float = _param(20.0, 0.0, 1.0e4,
-                                'verification: step of the extra margin added to R [m]')
+                                'paper verification: step of the extra margin added to R [m]')
     later_step: float = _param(0.25, 0.0, 10.0,
-                               'verification: step of the later guidance time, fraction of t')
+                               'paper verification: step of the later guidance time, fraction '
+                               'of t')
     publish_unverified: bool = _flag(
-        True, 'when no candidate clears, publish the least-violating one (flagged)')
+        True, 'paper: when no candidate clears, publish the least-violating one (flagged)')
     maneuver_speed: float = _param(2.0, 0.0, 1.0e3,
-                                   'hysteresis: obstacle velocity change that reissues [m/s]')
+                                   'paper hysteresis: obstacle velocity change that reissues '
+                                   '[m/s]')
     maneuver_distance: float = _param(10.0, 0.0, 1.0e5,
-                                      'hysteresis: drift from predicted position that '
+                                      'paper hysteresis: drift from predicted position that '
                                       'reissues [m]')
     status_period: float = _param(0.5, 0.0, 60.0,
                                   'minimum period of the status message [s] (0: every odom)')
@@ -78,11 +119,37 @@ class AvoiderConfig:
                     raise ValueError(f'{f.name}={value!r} must be a number in [{lo}, {hi}]')
                 if not (math.isfinite(value) and lo <= value <= hi):
                     raise ValueError(f'{f.name}={value!r} is outside [{lo}, {hi}]')
+                if isinstance(f.default, int) and value != int(value):
+                    raise ValueError(f'{f.name}={value!r} must be an integer in [{lo}, {hi}]')
             elif 'choices' in f.metadata:
                 if value not in f.metadata['choices']:
                     raise ValueError(f'{f.name}={value!r} is not one of {f.metadata["choices"]}')
             elif not isinstance(value, bool):
                 raise ValueError(f'{f.name}={value!r} must be a bool')
+        if self.alert_m > self.alert_n:
+            raise ValueError(f'alert_m={self.alert_m} must be <= alert_n={self.alert_n}')
+        if self.band_lookahead > self.band_lookahead_max:
+            raise ValueError(f'band_lookahead={self.band_lookahead} must be <= '
+                             f'band_lookahead_max={self.band_lookahead_max}')
+        if self.eps_min_ratio >= self.eps_max_ratio:
+            raise ValueError(f'eps_min_ratio={self.eps_min_ratio} must be < eps_max_ratio='
+                             f'{self.eps_max_ratio}')
+        for f in fields(self):     # integer fields hold ints (a float from YAML is converted)
+            if 'range' in f.metadata and isinstance(f.default, int) and \
+                    not isinstance(getattr(self, f.name), bool):
+                object.__setattr__(self, f.name, int(getattr(self, f.name)))
+
+    def planning(self, obstacles=()):
+        """Return the planner's :class:`ph_planner.replan.PlanningConfig` these values give."""
+        from ph_planner.replan import PlanningConfig
+        return PlanningConfig(kappa_max=self.kappa_max, objective=self.objective,
+                              eps_min_ratio=self.eps_min_ratio, eps_max_ratio=self.eps_max_ratio,
+                              g2_replan=self.g2_replan, safety_radius=self.safety_radius,
+                              obstacles=tuple(obstacles))
+
+    def flyable_rate(self, speed):
+        """Return the flyable turn rate min(omega_max, kappa_max v) [rad/s] at ``speed`` [m/s]."""
+        return min(self.yaw_rate_limit, self.kappa_max * float(speed))
 
     def updated(self, changes):
         """Return a validated copy; names this schema does not own are ignored."""
@@ -93,7 +160,9 @@ class AvoiderConfig:
                 continue
             numeric = 'range' in own[k].metadata and isinstance(v, (int, float)) \
                 and not isinstance(v, bool)
-            out[k] = float(v) if numeric else v
+            if numeric:
+                v = int(v) if isinstance(own[k].default, int) and v == int(v) else float(v)
+            out[k] = v
         return replace(self, **out)
 
 

@@ -22,6 +22,7 @@ when every threat is out of range or no longer approaching (the encounter is ove
 """
 
 from dataclasses import dataclass, replace
+import enum
 import math
 
 import numpy as np
@@ -29,6 +30,25 @@ import numpy as np
 from vo_avoider.cones import ConeStatus
 from vo_avoider.interrupt import NO_SIDE, decide
 from vo_avoider.verify import path_clearance, verify_decision
+
+
+class Reason(enum.Enum):
+    """Why :meth:`ThreatTracker.step` issued an avoidance, or why it did not."""
+
+    NEW_THREAT = 'new_threat'
+    NEW_OBSTACLE = 'new_obstacle'
+    MANEUVER = 'maneuver'
+    PATH_COLLIDES = 'path_collides'
+    IDLE = 'idle'
+    ACTIVE = 'active'
+    ENDED = 'ended'
+    UNVERIFIED_WITHHELD = 'unverified_withheld'
+    INESCAPABLE = 'inescapable'
+    NO_COLLISION = 'no_collision'   # a trigger fired but nothing collides now: kept, refreshed
+
+
+#: Reasons that issue an avoidance.
+TRIGGERS = (Reason.NEW_THREAT, Reason.NEW_OBSTACLE, Reason.MANEUVER, Reason.PATH_COLLIDES)
 
 
 def in_range(uav_position, positions, detection_range):
@@ -61,6 +81,8 @@ class Avoidance:
         True when the issued candidate was verified clear (False also when not verified).
     clearance : float
         Its predicted clearance [m] (-inf when not verified).
+    path : PHPath or None
+        The verified candidate's path (what the planner publishes); None when not verified.
 
     """
 
@@ -73,6 +95,7 @@ class Avoidance:
     q_heading: float
     cleared: bool
     clearance: float
+    path: object = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,11 +111,12 @@ class Step:
         Present when an avoidance was (re)issued and verification ran.
     issued : Avoidance or None
         The avoidance issued at this step (None: nothing to publish).
-    reason : str
-        'new_threat', 'new_obstacle', 'maneuver', 'path_collides' when issued; otherwise
-        'idle', 'active', 'ended', 'unverified_withheld', 'inescapable' or
-        '<trigger>_no_collision' (a trigger fired but nothing collides now: the avoidance is
-        kept, refreshed to the new states).
+    reason : Reason
+        One of :data:`TRIGGERS` when issued; otherwise IDLE, ACTIVE, ENDED,
+        UNVERIFIED_WITHHELD, INESCAPABLE or NO_COLLISION (a trigger fired but nothing collides
+        now: the avoidance is kept, refreshed to the new states).
+    trigger : Reason or None
+        For NO_COLLISION, the trigger that fired.
     active : Avoidance or None
         The avoidance in force after this step.
 
@@ -101,8 +125,9 @@ class Step:
     decision: object
     verification: object
     issued: object
-    reason: str
+    reason: Reason
     active: object
+    trigger: object = None
 
 
 class ThreatTracker:
@@ -112,18 +137,22 @@ class ThreatTracker:
     Parameters
     ----------
     config : AvoiderConfig
+    planning : PlanningConfig, optional
+        The planner's configuration the verification plans with (default
+        ``config.planning()``).
 
     """
 
-    def __init__(self, config):
+    def __init__(self, config, planning=None):
         self.config = config
+        self.planning = config.planning() if planning is None else planning
         self.active = None
 
     def reset(self):
         self.active = None
 
     def step(self, t, uav_pose, speed, ids, positions, velocities, radii, goal=None,
-             kappa_start=None, path=None, path_time=-math.inf, path_s=0.0):
+             kappa_start=None, path=None, path_fresh=False, path_s=0.0):
         """
         Process one detection instant.
 
@@ -147,9 +176,10 @@ class ThreatTracker:
             Curvature flown now [1/m].
         path : PHPath, optional
             The path being flown.
-        path_time : float
-            When ``path`` was received [s]; a path older than the active avoidance is not
-            used for the ``path_collides`` test (it is the path the avoidance replaces).
+        path_fresh : bool
+            True when ``path`` arrived after the active avoidance was issued (it is that
+            avoidance's path); a stale path is not used for the ``path_collides`` test (it is
+            the path the avoidance replaces).
         path_s : float
             Arc length of the UAV on ``path`` [m].
 
@@ -169,9 +199,9 @@ class ThreatTracker:
         preferred = self.active.side if self.active is not None else NO_SIDE
         decision = decide(pose[:2], pose[2], speed, pos, vel, rad, cfg, preferred)
         status = decision.report.status
-        reason = self._trigger(t, ids, pos, vel, rad, status, speed, path, path_time, path_s)
-        if reason in ('idle', 'active', 'ended'):
-            if reason == 'ended':
+        reason = self._trigger(t, ids, pos, vel, rad, status, speed, path, path_fresh, path_s)
+        if reason in (Reason.IDLE, Reason.ACTIVE, Reason.ENDED):
+            if reason is Reason.ENDED:
                 self.active = None
             return Step(decision, None, None, reason, self.active)
         colliding = status == ConeStatus.COLLIDING
@@ -181,88 +211,61 @@ class ThreatTracker:
             keep = np.isin(ids, self.active.ids)
             self.active = replace(self.active, time=float(t), ids=ids[keep].copy(),
                                   positions=pos[keep].copy(), velocities=vel[keep].copy())
-            return Step(decision, None, None, f'{reason}_no_collision', self.active)
+            return Step(decision, None, None, Reason.NO_COLLISION, self.active, reason)
         verification = None
         if cfg.verify and goal is not None:
             verification = verify_decision(decision, pose, speed, t, goal, pos, vel, rad, cfg,
-                                           kappa_start)
+                                           kappa_start, self.planning)
             pick = verification.best
             if not verification.cleared and not cfg.publish_unverified:
-                return Step(decision, verification, None, 'unverified_withheld', self.active)
+                return Step(decision, verification, None, Reason.UNVERIFIED_WITHHELD,
+                            self.active)
             side, q, hq = pick.side, pick.q, pick.q_heading
             cleared, clearance = verification.cleared, pick.clearance
+            path_out = pick.path if pick.flyable else None
         else:
             if not decision.escapable:
-                return Step(decision, None, None, 'inescapable', self.active)
+                return Step(decision, None, None, Reason.INESCAPABLE, self.active)
             side, q, hq = decision.side, decision.q, decision.q_heading
-            cleared, clearance = False, -math.inf
+            cleared, clearance, path_out = False, -math.inf, None
         issued = Avoidance(float(t), ids[colliding].copy(), pos[colliding].copy(),
                            vel[colliding].copy(), int(side), np.array(q, dtype=float),
-                           float(hq), bool(cleared), float(clearance))
+                           float(hq), bool(cleared), float(clearance), path_out)
         self.active = issued
         return Step(decision, verification, issued, reason, issued)
 
-    def _trigger(self, t, ids, pos, vel, rad, status, speed, path, path_time, path_s):
+    def _trigger(self, t, ids, pos, vel, rad, status, speed, path, path_fresh, path_s):
         cfg = self.config
         colliding = status == ConeStatus.COLLIDING
         act = self.active
         if act is None:
-            return 'new_threat' if np.any(colliding) else 'idle'
+            return Reason.NEW_THREAT if np.any(colliding) else Reason.IDLE
         approaching = (status == ConeStatus.COLLIDING) | (status == ConeStatus.CLEAR) | \
             (status == ConeStatus.INSIDE)
         live = np.isin(ids, act.ids) & approaching
         if not np.any(live) and not np.any(colliding):
-            return 'ended'
+            return Reason.ENDED
         # maneuver of a threat
         for j in np.flatnonzero(np.isin(ids, act.ids)):
             k = int(np.flatnonzero(act.ids == ids[j])[0])
             predicted = act.positions[k] + act.velocities[k] * (t - act.time)
             if (np.linalg.norm(vel[j] - act.velocities[k]) > cfg.maneuver_speed
                     or np.linalg.norm(pos[j] - predicted) > cfg.maneuver_distance):
-                return 'maneuver'
-        fresh = path is not None and path_time > act.time
+                return Reason.MANEUVER
+        fresh = path is not None and path_fresh
         new = colliding & ~np.isin(ids, act.ids)
         if np.any(new):
             if not fresh:
-                return 'new_obstacle'
+                return Reason.NEW_OBSTACLE
             clearance, _ = path_clearance(path, speed, t, pos[new], vel[new], rad[new], path_s)
             if clearance < 0.0:
-                return 'new_obstacle'
+                return Reason.NEW_OBSTACLE
         if fresh and ids.size:
             clearance, _ = path_clearance(path, speed, t, pos, vel, rad, path_s)
             if clearance < 0.0 and (act.cleared
                                     or clearance < act.clearance - cfg.maneuver_distance):
-                return 'path_collides'
-        return 'active'
-
-
-def locate_on_path(path, point, spacing=1.0):
-    """
-    Return the arc length [m] of the point of ``path`` nearest to ``point``.
-
-    Sampled every ``spacing`` metres, then refined on the neighbouring interval by golden
-    section to 1e-6 m.
-
-    """
-    samples = path.sample(spacing)
-    d = np.hypot(samples[:, 1] - point[0], samples[:, 2] - point[1])
-    i = int(np.argmin(d))
-    lo = samples[max(i - 1, 0), 0]
-    hi = samples[min(i + 1, len(samples) - 1), 0]
-    g = (math.sqrt(5.0) - 1.0) / 2.0
-
-    def dist(s):
-        x, y, _, _ = path.evaluate(s)
-        return math.hypot(float(x) - point[0], float(y) - point[1])
-
-    a, b = lo, hi
-    while b - a > 1e-6:
-        c, e = b - g * (b - a), a + g * (b - a)
-        if dist(c) < dist(e):
-            b = e
-        else:
-            a = c
-    return 0.5 * (a + b)
+                return Reason.PATH_COLLIDES
+        return Reason.ACTIVE
 
 
 def first_detection(path, speed, obstacle_start, obstacle_velocity, radius, detection_range,

@@ -2,10 +2,12 @@
 Space-time verification of a decision (beyond the paper, ERRATA "Section 2.3", last item).
 
 The paper never checks that the replanned path, detection point -> Q -> goal, misses the moving
-obstacle. Here each candidate Q is planned with the PH planner's core (``plan_path``, the
-same curvature bound the planner uses) and flown at the UAV's speed from the detection time t0;
-its exact minimum separation from every obstacle's predicted constant-velocity motion
-(``min_distance_to_moving_circle``) is compared with R_i.
+obstacle. Here each candidate Q is planned with the planner's own replan function
+(:func:`ph_planner.replan.replan`, with the planner's configuration: so the verified path is
+the published one) and flown at the UAV's speed from the detection time t0; its separation from
+every obstacle's predicted constant-velocity motion is bounded from below by
+:func:`ph_planner.safety.swept_clearance` (within 5 mm of the exact root-based value, never
+above it) and compared with R_i.
 
 Candidate order (the first one that is flyable and clears wins):
 
@@ -19,14 +21,13 @@ clearing candidate (hysteresis, no flip-flopping). When no candidate clears, the
 candidate with the largest clearance is reported (``best``) and ``cleared`` is False.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 
 import numpy as np
 
-from ph_planner.design import InfeasibleCurvatureError
-from ph_planner.path import plan_path
-from ph_planner.safety import min_distance_to_moving_circle
+from ph_planner.replan import Refusal, replan
+from ph_planner.safety import swept_clearance
 from vo_avoider.interrupt import interrupt_point, q_heading_for
 
 #: Margins k * margin_step and later guidance times t (1 + j * later_step) that are tried.
@@ -68,6 +69,8 @@ class Candidate:
         The planned path (the relaxed one for a non-flyable printed candidate).
     reason : str
         Why the candidate fails, '' when it clears.
+    plan : PlanResult or None
+        The planner's result (what the planner will publish) when flyable.
 
     """
 
@@ -83,6 +86,7 @@ class Candidate:
     worst: int
     path: object
     reason: str
+    plan: object = None
 
     @property
     def clears(self):
@@ -127,48 +131,41 @@ def path_clearance(path, speed, t0, positions, velocities, radii, s0=0.0):
     """
     Return (clearance [m], index) of a path flown at ``speed`` from time ``t0`` at arc ``s0``.
 
-    Obstacle positions hold at t0. clearance = min_j (d_j - R_j), exact per obstacle
-    (:func:`ph_planner.safety.min_distance_to_moving_circle`); (inf, -1) without obstacles.
+    Obstacle positions hold at t0. clearance = min_j (d_j - R_j), a proven lower bound
+    (:func:`ph_planner.safety.swept_clearance`); (inf, -1) without obstacles.
 
     """
-    best, worst = math.inf, -1
-    for j in range(len(radii)):
-        c = min_distance_to_moving_circle(path, speed, t0, positions[j], velocities[j], t0,
-                                          float(radii[j]), 0.0, s0=s0)
-        if c.margin < best:
-            best, worst = float(c.margin), j
-    return best, worst
+    c = swept_clearance(path, speed, t0, positions, velocities, radii, s0=s0)
+    return c.clearance, c.worst
 
 
 def _candidate(label, side, margin, later, q, q_heading, start_pose, goal, speed, t0, pos, vel,
-               rad, config, kappa_start, relax):
-    poses = np.array([start_pose, (q[0], q[1], q_heading), goal], dtype=float)
-    flyable, path, reason = True, None, ''
-    try:
-        plan = plan_path(poses, config.kappa_max, kappa_start=kappa_start)
-        path, kmax = plan.path, float(np.max(plan.max_curvature))
-    except InfeasibleCurvatureError as err:
-        flyable, kmax, reason = False, err.best_curvature, f'kappa {err.best_curvature:.4g} 1/m'
-        if relax:
-            try:
-                plan = plan_path(poses, RELAXED_KAPPA, kappa_start=kappa_start)
-                path, kmax = plan.path, float(np.max(plan.max_curvature))
-            except ValueError:
-                path = None
-    except ValueError as err:                 # degenerate poses (Q on the start point, ...)
-        flyable, kmax, reason = False, math.inf, f'no path: {err}'
+               rad, planning, kappa_start, relax):
+    via = np.array([(q[0], q[1], q_heading)], dtype=float)
+    result = replan(start_pose, kappa_start, via, goal, planning)
+    flyable, path, reason, kmax = result.ok, result.path, result.message, math.inf
+    if result.ok:
+        kmax = float(np.max(result.plan.max_curvature))
+    elif result.refusal is Refusal.INFEASIBLE_CURVATURE:
+        kmax = result.best_curvature
+        reason = f'kappa {kmax:.4g} 1/m'
+        if relax:   # draw the printed path anyway, at a relaxed bound
+            drawn = replan(start_pose, kappa_start, via, goal,
+                           replace(planning, kappa_max=RELAXED_KAPPA))
+            if drawn.ok:
+                path, kmax = drawn.path, float(np.max(drawn.plan.max_curvature))
     if path is None:
         return Candidate(label, side, margin, later, q, q_heading, False, kmax, -math.inf, -1,
-                         None, reason or 'no path')
+                         None, reason or 'no path', result)
     clearance, worst = path_clearance(path, speed, t0, pos, vel, rad)
     if flyable and clearance < 0.0:
         reason = f'clearance {clearance:.3g} m'
     return Candidate(label, side, margin, later, q, q_heading, flyable, kmax, clearance, worst,
-                     path, reason)
+                     path, reason, result if flyable else None)
 
 
 def verify_decision(decision, start_pose, speed, t0, goal, positions, velocities, radii, config,
-                    kappa_start=None):
+                    kappa_start=None, planning=None):
     """
     Verify a printed decision in space and time, trying the documented candidates in order.
 
@@ -187,9 +184,11 @@ def verify_decision(decision, start_pose, speed, t0, goal, positions, velocities
     positions, velocities, radii : ndarray
         Obstacles in range, shapes (n, 2), (n, 2), (n,); R_i combined [m].
     config : AvoiderConfig
-        kappa_max, q_heading, q_margin, margin_step, later_step, use_start_curvature.
+        q_heading, q_margin, margin_step, later_step, clearance_margin.
     kappa_start : float, optional
-        Curvature flown at the detection point [1/m] (G2 start when use_start_curvature).
+        Curvature flown at the detection point [1/m] (the planner's G2 gate decides).
+    planning : PlanningConfig, optional
+        The planner's configuration; default ``config.planning()``.
 
     Returns
     -------
@@ -203,9 +202,10 @@ def verify_decision(decision, start_pose, speed, t0, goal, positions, velocities
     rad = np.asarray(radii, dtype=float).reshape(-1)
     start_pose = np.asarray(start_pose, dtype=float)
     goal = np.asarray(goal, dtype=float)
-    ks = kappa_start if config.use_start_curvature else None
+    planning = config.planning() if planning is None else planning
+    ks = kappa_start
     pu, heading = start_pose[:2], float(start_pose[2])
-    common = (start_pose, goal, speed, t0, pos, vel, rad, config, ks)
+    common = (start_pose, goal, speed, t0, pos, vel, rad, planning, ks)
     printed = _candidate('printed', decision.side, 0.0, 1.0, decision.q, decision.q_heading,
                          *common, relax=True)
     candidates = [printed]

@@ -1,0 +1,266 @@
+"""
+The planner's one planning rule: poses in, a curvature-bounded PH path (or a named refusal) out.
+
+Every caller that needs "the path the planner would publish" calls :func:`plan_route` or
+:func:`replan` with the same :class:`PlanningConfig`: the planner node (first plan, new goal,
+interrupt), the avoider's verification of a candidate interrupt, and the batch evaluation.
+So the path the avoider verifies is, control point for control point, the path that is flown.
+
+The rules that live here and nowhere else:
+
+- the tangent-length search (objective, search box relative to each chord);
+- the **G2 gate** of a replan: the first segment matches the curvature the UAV flies at the
+  detection point when ``g2_replan`` is on and that curvature is finite and strictly inside the
+  bound (|kappa| < kappa_max); otherwise the join is G1 and the jump is reported;
+- constraint (3) of section 2.1: a path that passes a known static obstacle closer than
+  R_obstacle + R_s is refused (planning around it is the fleet issue's work).
+"""
+
+from dataclasses import dataclass, field
+import enum
+import math
+
+import numpy as np
+
+from ph_planner.design import InfeasibleCurvatureError
+from ph_planner.path import plan_path
+from ph_planner.safety import min_distance_to_circle
+
+OBJECTIVES = ('length', 'bending_energy')
+
+
+class Refusal(enum.Enum):
+    """Why a request was not planned (``NONE`` when it was)."""
+
+    NONE = 'none'
+    NOT_FINITE = 'not_finite'
+    DEGENERATE = 'degenerate'
+    INFEASIBLE_CURVATURE = 'infeasible_curvature'
+    KNOWN_OBSTACLE = 'known_obstacle'
+
+
+@dataclass(frozen=True)
+class PlanningConfig:
+    """
+    What shapes a planned path (SI units); one object shared by planner, avoider and evaluation.
+
+    Attributes
+    ----------
+    kappa_max : float
+        Curvature bound [1/m], in [1e-5, 10].
+    objective : str
+        What the tangent-length search minimizes: 'length' or 'bending_energy'.
+    eps_min_ratio, eps_max_ratio : float
+        Tangent-length search box as multiples of each chord [-], 0 < min < max.
+    g2_replan : bool
+        Replans match the flown curvature at their start (when |kappa| < kappa_max).
+    safety_radius : float
+        R_s [m], >= 0.
+    obstacles : tuple of (x, y, radius)
+        Known static obstacles [m] (constraint 3).
+
+    """
+
+    kappa_max: float = 0.01
+    objective: str = 'length'
+    eps_min_ratio: float = 0.1
+    eps_max_ratio: float = 3.0
+    g2_replan: bool = True
+    safety_radius: float = 5.0
+    obstacles: tuple = field(default=())
+
+    def __post_init__(self):
+        for name, lo, hi in (('kappa_max', 1e-5, 10.0), ('eps_min_ratio', 0.01, 10.0),
+                             ('eps_max_ratio', 0.02, 50.0), ('safety_radius', 0.0, 1e4)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or \
+                    not (math.isfinite(v) and lo <= v <= hi):
+                raise ValueError(f'{name}={v!r} must be a number in [{lo}, {hi}]')
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f'objective={self.objective!r} is not one of {OBJECTIVES}')
+        if self.eps_min_ratio >= self.eps_max_ratio:
+            raise ValueError(f'eps_min_ratio={self.eps_min_ratio} must be < eps_max_ratio='
+                             f'{self.eps_max_ratio}')
+        if not isinstance(self.g2_replan, bool):
+            raise ValueError(f'g2_replan={self.g2_replan!r} must be true or false')
+        obstacles = tuple(tuple(float(v) for v in o) for o in self.obstacles)
+        for o in obstacles:
+            if len(o) != 3 or not all(math.isfinite(v) for v in o) or o[2] < 0:
+                raise ValueError(f'obstacles entry {o} must be (x, y, radius >= 0) [m]')
+        object.__setattr__(self, 'obstacles', obstacles)
+
+    @property
+    def eps_ratio(self):
+        return (self.eps_min_ratio, self.eps_max_ratio)
+
+    def start_curvature(self, kappa_flown):
+        """
+        Return the curvature a replan's first segment must start with, or None (G1 start).
+
+        The G2 gate: ``g2_replan`` on, ``kappa_flown`` finite and |kappa_flown| < kappa_max.
+
+        """
+        if not self.g2_replan or kappa_flown is None:
+            return None
+        k = float(kappa_flown)
+        if not math.isfinite(k) or abs(k) >= self.kappa_max:
+            return None
+        return k
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """
+    A planned path, or why there is none.
+
+    Attributes
+    ----------
+    poses : ndarray, shape (n + 1, 3)
+        The poses asked for (x, y, heading) [m, m, rad].
+    plan : PathPlan or None
+        The design report (``plan.path`` the path) when planned.
+    refusal : Refusal
+        ``Refusal.NONE`` when planned.
+    message : str
+        Human-readable reason of a refusal ('' when planned).
+    kappa_start : float or None
+        Start curvature the first segment was asked to match (after the G2 gate).
+    best_curvature : float
+        For INFEASIBLE_CURVATURE: the smallest max|kappa| the search reached [1/m] (else 0).
+
+    """
+
+    poses: np.ndarray
+    plan: object
+    refusal: Refusal
+    message: str = ''
+    kappa_start: float | None = None
+    best_curvature: float = 0.0
+
+    @property
+    def ok(self):
+        return self.refusal is Refusal.NONE
+
+    @property
+    def path(self):
+        return None if self.plan is None else self.plan.path
+
+
+def plan_route(poses, config, kappa_start=None):
+    """
+    Plan a curvature-bounded PH path through ``poses`` and check the known obstacles.
+
+    Parameters
+    ----------
+    poses : array_like, shape (n + 1, 3)
+        (x [m], y [m], heading [rad]) of the start, the via poses and the goal.
+    config : PlanningConfig
+        Curvature bound, objective, search box, R_s and the known obstacles.
+    kappa_start : float, optional
+        Curvature the first segment must start with [1/m] (already gated).
+
+    Returns
+    -------
+    PlanResult
+        Never raises for a request that is merely unplannable: the refusal is a value.
+
+    """
+    poses = np.array(poses, dtype=float)
+    if poses.ndim != 2 or poses.shape[1] != 3 or poses.shape[0] < 2:
+        raise ValueError(f'poses must have shape (n + 1, 3) with n >= 1, got {poses.shape}')
+    if not np.all(np.isfinite(poses)):
+        return PlanResult(poses, None, Refusal.NOT_FINITE,
+                          f'poses {poses.round(3).tolist()} are not finite', kappa_start)
+    try:
+        plan = plan_path(poses, config.kappa_max, objective=config.objective,
+                         kappa_start=kappa_start, eps_ratio=config.eps_ratio)
+    except InfeasibleCurvatureError as err:
+        return PlanResult(poses, None, Refusal.INFEASIBLE_CURVATURE, str(err), kappa_start,
+                          err.best_curvature)
+    except ValueError as err:          # coincident poses and other degenerate geometry
+        return PlanResult(poses, None, Refusal.DEGENERATE, str(err), kappa_start)
+    for x, y, r in config.obstacles:
+        c = min_distance_to_circle(plan.path, (x, y), r, config.safety_radius)
+        if c.violated:
+            return PlanResult(
+                poses, None, Refusal.KNOWN_OBSTACLE,
+                f'the path passes {c.distance:.2f} m from the obstacle at {c.other}, inside '
+                f'R_obstacle + R_s = {c.required:.2f} m (at s = {c.s:.1f} m)', kappa_start)
+    return PlanResult(poses, plan, Refusal.NONE, '', kappa_start)
+
+
+def replan(start_pose, kappa_flown, via, goal, config):
+    """
+    Replan from the detection pose through the via poses (Q, ...) to the goal.
+
+    Parameters
+    ----------
+    start_pose : array_like, shape (3,)
+        Pose of the UAV at the detection instant (x, y, course) [m, m, rad].
+    kappa_flown : float or None
+        Curvature the UAV flies there [1/m] (course rate / ground speed).
+    via : array_like, shape (m, 3)
+        Via poses, m >= 0: the interrupt point Q with its heading, and any others.
+    goal : array_like, shape (3,)
+        Mission goal pose.
+    config : PlanningConfig
+        The planner's configuration (the G2 gate is applied here).
+
+    Returns
+    -------
+    PlanResult
+
+    Notes
+    -----
+    Section 2.3: "the new trajectory can be generated between the obstacle detected point and
+    the interrupt point. Then take the interrupt point as the initial point and the object ...
+    as the final point"; the tangent direction is kept at both. The G2 start is ours
+    (:meth:`PlanningConfig.start_curvature`).
+
+    """
+    via = np.asarray(via, dtype=float).reshape(-1, 3)
+    poses = np.vstack([np.asarray(start_pose, dtype=float).reshape(1, 3), via,
+                       np.asarray(goal, dtype=float).reshape(1, 3)])
+    return plan_route(poses, config, config.start_curvature(kappa_flown))
+
+
+class Planner:
+    """
+    The planner node's state as a pure object: the goal and the last good plan.
+
+    The node calls it on every request and publishes what it returns; the evaluation calls the
+    same methods. A request that cannot be planned leaves the last good plan in force.
+
+    Parameters
+    ----------
+    config : PlanningConfig
+    goal : array_like, shape (3,)
+        Mission goal (x, y, heading) [m, m, rad].
+
+    """
+
+    def __init__(self, config, goal):
+        self.config = config
+        self.goal = np.array(goal, dtype=float).reshape(3)
+        self.last = None        # last good PlanResult
+        self.plans = 0
+
+    @property
+    def path(self):
+        return None if self.last is None else self.last.path
+
+    def _keep(self, result, goal=None):
+        if result.ok:
+            self.last = result
+            self.plans += 1
+            if goal is not None:
+                self.goal = np.array(goal, dtype=float).reshape(3)
+        return result
+
+    def plan(self, start, goal):
+        """Plan start -> goal (first plan, or a new goal); the goal becomes the mission's."""
+        return self._keep(plan_route([start, goal], self.config), goal)
+
+    def replan(self, start, kappa_flown, via):
+        """Replan start -> via ... -> the mission goal (:func:`replan`)."""
+        return self._keep(replan(start, kappa_flown, via, self.goal, self.config))

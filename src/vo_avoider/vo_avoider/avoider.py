@@ -1,0 +1,616 @@
+"""
+The avoider's one step: an odometry sample and the obstacles in, a decision out (pure).
+
+:class:`Avoider` is what the node calls on every odometry message and what the evaluation calls
+on every simulated step, so both run the same rules. It holds the history the decision needs
+(the interrupt waiting for its path, the alert counter, the turn sense in force) and nothing
+else; the caller converts messages to :class:`UavState` and :class:`ObstacleSet` and back.
+
+Two decision rules (``AvoiderConfig.decision``):
+
+``bands`` (default, ours; README "vo_avoider")
+    Receding horizon. On every step the path being flown is re-checked against every obstacle
+    in range (constant-velocity prediction, :func:`ph_planner.safety.swept_clearance`, a proven
+    lower bound of the exact clearance). When it falls below ``alert_margin`` on M of the last N
+    steps, the conflict bands of :mod:`vo_avoider.bands` are computed and the free heading
+    nearest the current course (keeping the turn sense in force, the first free run of each
+    sense only: no turn sweeps through a conflict band) is realized as a PH replan: detection
+    pose -> Q on that heading, past the point where every obstacle is behind -> goal, built by
+    the planner's own :func:`ph_planner.replan.replan` and verified in space-time against every
+    obstacle with ``clearance_margin``. No free heading: RECOVERY, the heading that maximizes
+    the minimum predicted distance, as the tightest flyable turn. Once every obstacle recedes,
+    a direct path to the goal is tried and taken when it verifies (back to the route).
+
+``paper`` (section 2.3, with our space-time verification unless ``verify`` is false)
+    :class:`vo_avoider.threats.ThreatTracker`: one interrupt point per threat, the printed
+    decision, the documented verification ladder and hysteresis.
+
+Thresholds and why (all parameters of :class:`vo_avoider.config.AvoiderConfig`):
+
+- ``clearance_margin`` 5 m: room for tracking error (cross-track RMS 0.4 m, max a few m).
+- ``alert_margin`` 2.5 m: below the margin the path was verified with, so prediction noise on
+  a verified path does not re-decide it every step (hysteresis).
+- ``alert_m`` / ``alert_n`` = 2 / 3: one noisy step never alerts; two of three do (40 ms at
+  50 Hz, against closing times of several seconds at the sensor ranges used).
+- ``band_buffer`` 5 deg: the realized PH turn starts at the flown curvature and is slower than
+  the model's constant-rate turn, so the heading is taken that far inside the free band.
+"""
+
+from collections import deque
+from dataclasses import dataclass, replace
+import enum
+import math
+
+import numpy as np
+
+from ph_planner.dubins import route_poses
+from ph_planner.dubins import shortest as dubins_shortest
+from ph_planner.replan import replan
+from ph_planner.safety import swept_clearance
+from vo_avoider.bands import SENSES, heading_bands, lookahead_for
+from vo_avoider.screening import screen
+from vo_avoider.threats import ThreatTracker
+
+
+class Status(enum.Enum):
+    """What the avoider is doing after a step (the node's status message)."""
+
+    IDLE = 'idle'                    # no obstacle in range
+    CLEAR = 'clear'                  # obstacles in range, the flown path clears them
+    CONFLICT = 'conflict'            # the flown path conflicts; not yet M of N steps
+    AVOIDING = 'avoiding'            # an interrupt was issued on this step
+    RECOVERY = 'recovery'            # no free heading: the recovery heading was issued
+    NO_SOLUTION = 'no_solution'      # conflict, and nothing flyable to publish
+    PAPER = 'paper'                  # decision 'paper': see ``Step.paper``
+
+
+class Kind(enum.Enum):
+    """Why an interrupt was issued."""
+
+    AVOID = 'avoid'          # a verified conflict-free heading
+    RECOVERY = 'recovery'    # no free heading: maximize the minimum distance
+    BEST_EFFORT = 'best_effort'  # free headings, but no realization verified: the best one
+    RESUME = 'resume'        # back to the goal once every obstacle recedes
+    PAPER = 'paper'          # the paper's interrupt point Q
+
+
+@dataclass(frozen=True)
+class UavState:
+    """
+    What every core needs from one odometry sample (SI units, frame ``map``).
+
+    Attributes
+    ----------
+    t : float
+        Stamp [s].
+    x, y : float
+        Position [m].
+    course : float
+        Direction of the ground velocity [rad] (the odometry twist, not the body yaw: they
+        differ by the crab angle under wind or sideslip).
+    ground_speed : float
+        [m/s].
+    curvature : float
+        Curvature flown [1/m]: yaw rate / ground speed.
+
+    """
+
+    t: float
+    x: float
+    y: float
+    course: float
+    ground_speed: float
+    curvature: float = 0.0
+
+    def __post_init__(self):
+        for name in ('t', 'x', 'y', 'course', 'ground_speed', 'curvature'):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f'{name}={getattr(self, name)!r} must be finite')
+        if self.ground_speed < 0.0:
+            raise ValueError(f'ground_speed={self.ground_speed!r} must be >= 0 [m/s]')
+
+    @property
+    def position(self):
+        return np.array([self.x, self.y])
+
+    @property
+    def pose(self):
+        return np.array([self.x, self.y, self.course])
+
+
+@dataclass(frozen=True, eq=False)
+class ObstacleSet:
+    """
+    Obstacle states at one instant.
+
+    Attributes
+    ----------
+    ids : ndarray of int, shape (n,)
+    positions, velocities : ndarray, shape (n, 2)
+        Centres [m] and velocities [m/s].
+    radii : ndarray, shape (n,)
+        R_obstacle [m] (the avoider adds R_s).
+
+    """
+
+    ids: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    radii: np.ndarray
+
+    def __post_init__(self):
+        ids = np.asarray(self.ids).reshape(-1)
+        pos = np.asarray(self.positions, dtype=float).reshape(-1, 2)
+        vel = np.asarray(self.velocities, dtype=float).reshape(-1, 2)
+        rad = np.asarray(self.radii, dtype=float).reshape(-1)
+        n = ids.size
+        if pos.shape != (n, 2) or vel.shape != (n, 2) or rad.shape != (n,):
+            raise ValueError(f'ids, positions, velocities, radii must have shapes (n,), (n, 2), '
+                             f'(n, 2), (n,); got {ids.shape}, {pos.shape}, {vel.shape}, '
+                             f'{rad.shape}')
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))
+                and np.all(np.isfinite(rad)) and np.all(rad > 0)):
+            raise ValueError('obstacle states must be finite and radii > 0')
+        for name, arr in (('ids', ids), ('positions', pos), ('velocities', vel),
+                          ('radii', rad)):
+            object.__setattr__(self, name, arr)
+
+    @classmethod
+    def empty(cls):
+        return cls(np.zeros(0, dtype=int), np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0))
+
+    @classmethod
+    def trusted(cls, ids, positions, velocities, radii):
+        """Build from float arrays already checked (no copy, no validation: hot paths)."""
+        out = object.__new__(cls)
+        for name, arr in (('ids', ids), ('positions', positions), ('velocities', velocities),
+                          ('radii', radii)):
+            object.__setattr__(out, name, arr)
+        return out
+
+    def __len__(self):
+        return int(self.ids.size)
+
+    def take(self, index):
+        """Return the obstacles selected by a mask or an index array."""
+        return ObstacleSet.trusted(self.ids[index], self.positions[index],
+                                    self.velocities[index], self.radii[index])
+
+    def at(self, dt):
+        """Return the same obstacles ``dt`` seconds later (constant velocity)."""
+        return ObstacleSet.trusted(self.ids, self.positions + self.velocities * dt,
+                                    self.velocities, self.radii)
+
+
+@dataclass(frozen=True, eq=False)
+class Interrupt:
+    """
+    A replan request, with everything the planner needs to rebuild exactly the verified path.
+
+    Attributes
+    ----------
+    stamp : float
+        The odometry stamp it was decided on [s] (the planner's path carries it back).
+    start : ndarray, shape (3,)
+        Detection pose (x, y, course) [m, m, rad].
+    curvature : float
+        Curvature flown there [1/m] (the planner's G2 gate decides whether to match it).
+    via : ndarray, shape (m, 3)
+        Via poses, Q last; m = 0 for a RESUME (straight to the goal).
+    kind : Kind
+    path : PHPath
+        The path the avoider verified (what the planner will publish).
+    clearance : float
+        Its predicted clearance beyond R_i [m] (lower bound).
+    sense : int
+        Turn sense (+1 anticlockwise, -1 clockwise, 0 none).
+    heading_change : float
+        Course change of the chosen heading [rad].
+
+    """
+
+    stamp: float
+    start: np.ndarray
+    curvature: float
+    via: np.ndarray
+    kind: Kind
+    path: object
+    clearance: float
+    sense: int = 0
+    heading_change: float = 0.0
+
+    @property
+    def q(self):
+        """The interrupt point Q (the last via pose), or the start for a RESUME."""
+        return (self.via[-1] if len(self.via) else self.start)[:2]
+
+    @property
+    def q_heading(self):
+        return float((self.via[-1] if len(self.via) else self.start)[2])
+
+
+@dataclass(frozen=True, eq=False)
+class Step:
+    """
+    Result of one :meth:`Avoider.step`.
+
+    Attributes
+    ----------
+    status : Status
+    interrupt : Interrupt or None
+        The replan to publish on this step.
+    clearance : float
+        Predicted clearance of the flown path beyond R_i over the lookahead [m] (inf when not
+        checked).
+    in_range : int
+        Obstacles considered.
+    bands : Bands or None
+        The bands of a decision made on this step.
+    message : str
+        Why, in words.
+    paper : vo_avoider.threats.Step or None
+        The paper decision's own step (decision 'paper').
+    alerts : int
+        Conflicting steps among the last N.
+
+    """
+
+    status: Status
+    interrupt: object = None
+    clearance: float = math.inf
+    in_range: int = 0
+    bands: object = None
+    message: str = ''
+    paper: object = None
+    alerts: int = 0
+
+
+def in_range(position, obstacles, detection_range, cap):
+    """
+    Return the obstacles within ``detection_range`` [m] of ``position``, nearest first, capped.
+
+    At most ``cap`` are kept (the nearest): bounded work whatever the feed holds.
+
+    """
+    if not len(obstacles):
+        return obstacles
+    p = obstacles.positions
+    d2 = (p[:, 0] - position[0]) ** 2 + (p[:, 1] - position[1]) ** 2
+    idx = np.flatnonzero(d2 <= detection_range * detection_range)
+    if idx.size == len(obstacles) and idx.size <= cap:
+        return obstacles
+    if idx.size > cap:
+        idx = np.sort(idx[np.argsort(d2[idx], kind='stable')[:cap]])
+    return obstacles.take(idx)
+
+
+class Avoider:
+    """
+    The avoidance decision, one call per odometry sample.
+
+    Parameters
+    ----------
+    config : AvoiderConfig
+    planning : PlanningConfig, optional
+        The planner's configuration (default ``config.planning()``): the avoider verifies the
+        path the planner will build from its interrupt with exactly this.
+
+    """
+
+    def __init__(self, config, planning=None):
+        self.config = config
+        self.planning = config.planning() if planning is None else planning
+        self.threats = ThreatTracker(config, self.planning)
+        self.reset()
+
+    def reset(self):
+        self.threats.reset()
+        self.pending = None            # Interrupt issued, its path not yet received
+        self.active = None             # the last Interrupt whose path is flown
+        self.path = None               # the path the decision takes as flown
+        self.mismatches = 0            # received paths that differ from the verified one
+        self._replaced = None          # the path in force when the last interrupt was issued
+        self.sense = 0                 # turn sense in force
+        self._alerts = deque(maxlen=self.config.alert_n)
+        self._last_resume_try = -math.inf
+        self._next_try = -math.inf
+        self._s_hint, self._hint_path = 0.0, None
+
+    def configure(self, config, planning=None):
+        """Apply new parameters (the history is kept)."""
+        self.config = config
+        self.planning = config.planning() if planning is None else planning
+        self.threats.config, self.threats.planning = config, self.planning
+        if self._alerts.maxlen != config.alert_n:
+            self._alerts = deque(self._alerts, maxlen=config.alert_n)
+
+    # -- the step ---------------------------------------------------------------------------
+    def step(self, state, obstacles, path, path_fresh=True):
+        """
+        Decide on one odometry sample.
+
+        Parameters
+        ----------
+        state : UavState
+            The odometry sample (course and ground speed from the twist).
+        obstacles : ObstacleSet
+            Every obstacle known at ``state.t`` (the range filter is applied here).
+        path : PHPath or None
+            The latest path the planner published.
+        path_fresh : bool
+            False between an issued interrupt and the arrival of its answer.
+
+        Returns
+        -------
+        Step
+
+        """
+        cfg = self.config
+        speed = state.ground_speed if state.ground_speed >= cfg.min_speed else cfg.speed
+        near = in_range(state.position, obstacles, cfg.detection_range, cfg.max_obstacles)
+        path = self._current(state.t, path, path_fresh)
+        if cfg.decision == 'paper':
+            return self._paper(state, speed, near, path)
+        if not len(near):
+            self._alerts.clear()
+            self.sense = 0
+            return Step(Status.IDLE, message='no obstacle in range')
+        if path is None:
+            return Step(Status.NO_SOLUTION, in_range=len(near), message='no path yet')
+        rad = near.radii + cfg.safety_radius
+        lookahead = lookahead_for(speed, near.positions - state.position, near.velocities, rad,
+                                  cfg.band_lookahead, cfg.band_lookahead_max)
+        hint = self._s_hint if self._hint_path is path else None
+        s_now = path.project((state.x, state.y), s_hint=hint, window=PROJECT_WINDOW)
+        self._s_hint, self._hint_path = s_now, path
+        px, py, _, _ = path.evaluate(s_now)
+        offset = math.hypot(px - state.x, py - state.y)
+        check = swept_clearance(path, speed, state.t, near.positions, near.velocities, rad,
+                                s0=s_now, horizon=lookahead, spacing=RECHECK_SPACING)
+        clearance = check.clearance - offset
+        conflict = clearance < cfg.alert_margin
+        self._alerts.append(conflict)
+        alerts = int(sum(self._alerts))
+        if not conflict:
+            resume = self._resume(state, speed, near, rad, path, s_now, lookahead)
+            if resume is not None:
+                return self._issue(resume, Status.AVOIDING, clearance, len(near), None,
+                                   alerts, 'every obstacle recedes: straight back to the goal')
+            return Step(Status.CLEAR, clearance=clearance, in_range=len(near), alerts=alerts,
+                        message=f'flown path clears by {clearance:.2f} m')
+        if alerts < cfg.alert_m:
+            return Step(Status.CONFLICT, clearance=clearance, in_range=len(near), alerts=alerts,
+                        message=f'flown path clearance {clearance:.2f} m < alert_margin, '
+                                f'{alerts} of {cfg.alert_m} steps')
+        goal = path.end_pose()
+        return self._decide(state, speed, near, rad, goal, clearance, lookahead, alerts)
+
+    def _current(self, t, path, path_fresh):
+        """
+        Return the path the decision takes as flown, and confirm an issued interrupt's one.
+
+        From the step after an interrupt the UAV flies the path that interrupt asks for (the
+        tracker takes it after the command of the issuing step, and the planner builds it with
+        the same replan function and configuration), so the decision uses the verified path
+        from then on, whenever the planner's message arrives: the decision does not depend
+        on delivery order, which keeps lockstep runs deterministic. The planner's path, when it
+        comes, confirms it; one that differs is taken instead and counted (``mismatches``).
+        No answer within ``pending_timeout``: the planner refused it, back to its last path.
+
+        """
+        pending = self.pending
+        if pending is None:
+            self.path = path
+            return path
+        expected = pending.path
+        if path is not None and path_fresh and path is not self._replaced:
+            if expected is not None and not _same_path(expected, path):
+                self.mismatches += 1
+                self.path = path
+            else:
+                self.path = expected if expected is not None else path
+            self.active, self.pending = pending, None
+        elif expected is None or t - pending.stamp >= self.config.pending_timeout:
+            self.pending = None        # refused, or the planner did not answer
+            self.path = path
+        else:
+            self.path = expected
+        return self.path
+
+    # -- bands decision ---------------------------------------------------------------------
+    def _decide(self, state, speed, near, rad, goal, clearance, lookahead, alerts):
+        cfg = self.config
+        if state.t < self._next_try:
+            return Step(Status.NO_SOLUTION, clearance=clearance, in_range=len(near),
+                        alerts=alerts, message='no solution at the last decision; retrying '
+                                               f'at {self._next_try:.2f} s')
+        rel = near.positions - state.position
+        bands = heading_bands((0.0, 0.0), state.course, speed, rel, near.velocities, rad,
+                              cfg.flyable_rate(speed), cfg.clearance_margin, lookahead,
+                              cfg.band_step)
+        free_any = bands.any_free
+        r_turn = speed / bands.rate
+        cands = screen(bands, speed, rel, near.velocities, rad, goal[:2] - state.position,
+                       self._pairs(bands, free_any), min_leg=0.5 * r_turn)
+        tried = []
+        for j in self._order(cands, free_any):
+            i, k = int(cands.sense_index[j]), int(cands.k[j])
+            found = self._realize(state, speed, near, rad, goal, bands, i, k,
+                                  state.position + cands.q[j])
+            tried.append(found)
+            if found is not None and found.clearance >= cfg.clearance_margin:
+                self.sense = SENSES[i]
+                status = Status.AVOIDING if free_any else Status.RECOVERY
+                why = '' if free_any else 'no conflict-free heading (recovery); '
+                return self._issue(found, status, clearance, len(near), bands, alerts,
+                                   f'{why}turn {math.degrees(found.heading_change):+.0f} deg, '
+                                   f'verified clearance {found.clearance:.2f} m')
+            if len(tried) >= MAX_REALIZATIONS:
+                break
+        kind = Kind.BEST_EFFORT if free_any else Kind.RECOVERY
+        status = Status.AVOIDING if free_any else Status.RECOVERY
+        why = 'no realization verified' if free_any else 'no conflict-free heading'
+        flyable = [c for c in tried if c is not None]
+        if flyable:
+            best = max(flyable, key=lambda c: c.clearance)
+            if best.clearance > clearance:
+                self.sense = best.sense
+                return self._issue(replace(best, kind=kind), status, clearance, len(near),
+                                   bands, alerts, f'{why}: best predicted clearance '
+                                   f'{best.clearance:.2f} m (flown path {clearance:.2f} m)')
+        self._next_try = state.t + RETRY_PERIOD_S
+        return Step(Status.NO_SOLUTION, clearance=clearance, in_range=len(near), bands=bands,
+                    alerts=alerts, message=f'{why}, and no flyable path improves the flown '
+                                           f'one ({clearance:.2f} m)')
+
+    def _pairs(self, bands, free_any):
+        """(sense index, turn index) pairs to screen: the first free run of each sense."""
+        cfg = self.config
+        n = bands.amounts.size
+        stride = max(1, int(round(SCREEN_STRIDE / bands.step)))
+        buffer = int(round(cfg.band_buffer / bands.step))
+        pairs = []
+        for i in range(len(SENSES)):
+            if not free_any:
+                ks = list(range(0, n, stride))
+            else:
+                run = bands.first_free_interval(i)
+                if run is None:
+                    continue
+                lo, hi = run
+                start = lo + buffer if 0 < lo and lo + buffer <= hi else lo
+                ks = list(range(start, hi + 1, stride))
+            pairs += [(i, k) for k in ks]
+        return pairs
+
+    def _order(self, cands, free_any):
+        """Candidate rows in order of preference (persistence, then length or clearance)."""
+        target = self.config.clearance_margin + SCREEN_BUFFER
+        keep = np.array([SENSES[i] for i in cands.sense_index]) == self.sense
+        ok = cands.clearance >= target if free_any else np.zeros(len(cands), dtype=bool)
+        first = np.lexsort((cands.length, ~keep))           # kept sense first, then shortest
+        first = first[ok[first]]
+        rest = np.flatnonzero(~ok)
+        rest = rest[np.argsort(-cands.clearance[rest], kind='stable')]
+        seen = set()
+        for j in np.concatenate([first, rest]):
+            key = (int(cands.sense_index[j]), int(cands.k[j]) // 3, round(float(cands.t_q[j])))
+            if key in seen:
+                continue
+            seen.add(key)
+            yield int(j)
+
+    def _realize(self, state, speed, near, rad, goal, bands, i, k, q):
+        """
+        Plan detection pose -> Q (heading of manoeuvre (i, k)) -> goal and verify it.
+
+        Where a leg needs more than a quarter turn in total, Dubins via poses at
+        DUBINS_INFLATION x the turn radius are inserted (:func:`ph_planner.dubins.route_poses`)
+        so that every PH segment can meet kappa_max.
+
+        """
+        heading = float(bands.headings[i, k])
+        radius = DUBINS_INFLATION * max(1.0 / self.config.kappa_max,
+                                        speed / self.config.yaw_rate_limit)
+        poses = route_poses([state.pose, (q[0], q[1], heading), goal], radius)
+        via = poses[1:-1]
+        result = replan(state.pose, state.curvature, via, goal, self.planning)
+        if not result.ok:
+            return None
+        c = swept_clearance(result.path, speed, state.t, near.positions, near.velocities, rad)
+        return Interrupt(state.t, state.pose, state.curvature, via, Kind.AVOID, result.path,
+                         c.clearance, SENSES[i], bands.heading_change(i, k))
+
+    def _resume(self, state, speed, near, rad, path, s_now, lookahead):
+        """Back to the route: a direct, verified path to the goal once every obstacle recedes."""
+        cfg = self.config
+        act = self.active
+        if not cfg.resume or act is None or act.kind is Kind.RESUME or not len(act.via):
+            return None
+        if state.t - self._last_resume_try < RESUME_PERIOD_S:
+            return None
+        rel = near.positions - state.position
+        g = state.ground_speed * np.array([math.cos(state.course), math.sin(state.course)])
+        closing = np.einsum('ij,ij->i', rel, g[None, :] - near.velocities)
+        if np.any(closing > 0.0):
+            return None
+        self._last_resume_try = state.t
+        goal = path.end_pose()
+        radius = DUBINS_INFLATION * max(1.0 / cfg.kappa_max, speed / cfg.yaw_rate_limit)
+        _, pieces = dubins_shortest(state.pose, goal, radius)
+        if path.length - s_now <= RESUME_GAIN * sum(pieces):
+            return None          # the path flown is already about as short as it gets
+        result = replan(state.pose, state.curvature, np.zeros((0, 3)), goal, self.planning)
+        if not result.ok or result.path.length >= path.length - s_now:
+            return None
+        c = swept_clearance(result.path, speed, state.t, near.positions, near.velocities, rad)
+        if c.clearance < cfg.clearance_margin:
+            return None
+        return Interrupt(state.t, state.pose, state.curvature, np.zeros((0, 3)), Kind.RESUME,
+                         result.path, c.clearance)
+
+    def _issue(self, interrupt, status, clearance, n, bands, alerts, message):
+        self.pending = interrupt
+        self._replaced = self.path
+        self._alerts.clear()
+        self._next_try = -math.inf
+        return Step(status, interrupt, clearance, n, bands, message, alerts=alerts)
+
+    # -- paper decision ---------------------------------------------------------------------
+    def _paper(self, state, speed, near, path):
+        cfg = self.config
+        rad = near.radii + cfg.safety_radius
+        # the threat tracker tests the path flown for a new collision only once it is the
+        # answer to its own avoidance (not the path that avoidance replaced)
+        fresh = path is not None and self.threats.active is not None and \
+            path is not self._replaced
+        path_s = path.project((state.x, state.y)) if fresh else 0.0
+        step = self.threats.step(state.t, state.pose, speed, near.ids, near.positions,
+                                 near.velocities, rad,
+                                 goal=path.end_pose() if path is not None else None,
+                                 kappa_start=state.curvature, path=path, path_fresh=fresh,
+                                 path_s=path_s)
+        interrupt = None
+        if step.issued is not None:
+            a = step.issued
+            via = np.array([[a.q[0], a.q[1], a.q_heading]])
+            expected = a.path
+            if expected is None and path is not None:     # not verified: what the planner builds
+                result = replan(state.pose, state.curvature, via, path.end_pose(),
+                                self.planning)
+                expected = result.path if result.ok else None
+            interrupt = Interrupt(state.t, state.pose, state.curvature, via, Kind.PAPER,
+                                  expected, a.clearance, a.side)
+            self.pending, self._replaced = interrupt, path
+        return Step(Status.PAPER, interrupt, in_range=len(near), paper=step,
+                    message=step.reason.value)
+
+
+def _same_path(a, b, tol=1e-6):
+    """Return whether two PH paths have the same control points (to ``tol`` metres)."""
+    if a is b:
+        return True
+    pa, pb = a.control_points, b.control_points
+    return pa.shape == pb.shape and float(np.max(np.abs(pa - pb))) <= tol
+
+
+#: [m] half width of the local projection around the previous step's arc length.
+PROJECT_WINDOW = 20.0
+#: [m] sample spacing of the per-step re-check (proven error spacing^2 kappa_max / 8: 3 cm
+#: at kappa_max 0.01 1/m); verification of a new path uses the finer SWEPT_SPACING (5 mm).
+RECHECK_SPACING = 5.0
+#: Dubins via poses are placed on turns this much wider than the vehicle's tightest one.
+DUBINS_INFLATION = 1.2
+#: [s] between two attempts to go back to the route.
+RESUME_PERIOD_S = 1.0
+#: Going back to the route is tried only when the path left is longer than this times the
+#: shortest (Dubins) path to the goal.
+RESUME_GAIN = 1.05
+#: [s] after a decision that found nothing before the next one (bounded work per step).
+RETRY_PERIOD_S = 0.1
+#: PH paths planned and verified per decision, at most.
+MAX_REALIZATIONS = 4
+#: [rad] heading stride of the screened candidates.
+SCREEN_STRIDE = math.radians(3.0)
+#: [m] proxy clearance beyond clearance_margin that ranks a candidate as likely to verify.
+SCREEN_BUFFER = 5.0

@@ -79,7 +79,7 @@ def test_flown_path_kept_clear_of_the_obstacle(paper_run):
 
 @pytest.fixture(scope='session')
 def paper_method_run(tmp_path_factory):
-    """The paper mission flown with the paper's own decision (config/mission_paper_method)."""
+    """Fly the paper mission with the paper's own decision (config/mission_paper_method)."""
     mission = Path(__file__).resolve().parents[2] / 'config' / 'mission_paper_method.yaml'
     return _run(tmp_path_factory, 'paper_method', mission=(str(mission),))
 

@@ -7,13 +7,14 @@ into ``--out``. ``--replay ID`` writes the mission file of one encounter instead
 """
 
 import argparse
+import math
 import shlex
 import sys
 import time
 
 from uav_eval.encounters import parse_id
 from uav_eval.runner import DEFAULT_CHUNK, DEFAULT_WORKERS, run_batch
-from uav_eval.simulate import CONFIGURATIONS, DEFAULT_CONFIGS, parse_configs
+from uav_eval.simulate import CONFIGURATIONS, DEFAULT_CONFIGS, Stress, parse_configs
 
 
 class ProgressBar:
@@ -56,7 +57,7 @@ def build_parser():
                    help=f'local worker processes (default {DEFAULT_WORKERS}; 1 = in-process)')
     p.add_argument('--configs', default=None,
                    help='comma-separated configurations, or "all" (default: '
-                        f'{",".join(DEFAULT_CONFIGS)}); known: {", ".join(CONFIGURATIONS)}')
+                        f'{",".join(DEFAULT_CONFIGS)}); known: {", ".join(CONFIGURATIONS)}, bound')
     p.add_argument('--scheduler', default=None, metavar='ADDRESS',
                    help='dask.distributed scheduler address (e.g. tcp://127.0.0.1:8786); '
                         'the chunks run there instead of the local pool')
@@ -70,6 +71,16 @@ def build_parser():
                         'bands)')
     p.add_argument('--replay-gusts', action='store_true',
                    help='keep the gusts in the replay mission (their stream differs)')
+    g = p.add_argument_group('stresses (none by default: the documented encounter set)')
+    g.add_argument('--detection-range', type=float, default=None, metavar='R',
+                   help="override every encounter's sensor range [m] (the paper's is 100)")
+    g.add_argument('--feed-noise', type=float, nargs=2, default=(0.0, 0.0),
+                   metavar=('POS_STD', 'VEL_STD'),
+                   help='Gaussian noise of the obstacle feed the avoider sees [m] [m/s]')
+    g.add_argument('--dropout', type=float, default=0.0, metavar='P',
+                   help='probability that an obstacle is missing from a feed message')
+    g.add_argument('--turning-obstacles', type=float, default=0.0, metavar='DEG_S',
+                   help='every obstacle turns at this rate [deg/s], sense drawn per obstacle')
     return p
 
 
@@ -89,6 +100,15 @@ def main(argv=None):
             return 0
         if args.n < 1:
             raise ValueError(f'--n must be >= 1, got {args.n}')
+        if args.workers < 1:
+            raise ValueError(f'--workers must be >= 1, got {args.workers}')
+        if args.scheduler is not None and not args.scheduler.strip():
+            raise ValueError("--scheduler '' is empty; give an address like "
+                             'tcp://127.0.0.1:8786 or leave the option out')
+        stress = Stress(detection_range=args.detection_range,
+                        position_std=args.feed_noise[0], velocity_std=args.feed_noise[1],
+                        dropout=args.dropout,
+                        turn_rate=math.radians(args.turning_obstacles))
     except ValueError as err:
         print(f'uav-eval: error: {err}', file=sys.stderr)
         return 2
@@ -97,11 +117,13 @@ def main(argv=None):
     progress = None if args.no_progress else ProgressBar()
     t0 = time.perf_counter()
     records = run_batch(args.n, args.seed, configs, workers=args.workers,
-                        scheduler=args.scheduler, chunk=args.chunk, progress=progress)
+                        scheduler=args.scheduler, chunk=args.chunk, progress=progress,
+                        stress=stress)
     wall = time.perf_counter() - t0
     meta = {'seed': args.seed, 'n': args.n, 'configs': list(configs),
             'workers': None if args.scheduler else args.workers,
             'scheduler': args.scheduler, 'chunk': args.chunk, 'wall_time_s': wall,
+            'stress': stress.describe(),
             'command': 'uav-eval ' + ' '.join(shlex.quote(a) for a in (
                 argv if argv is not None else sys.argv[1:]))}
     write_all(args.out, records, meta, plots=not args.no_plots)

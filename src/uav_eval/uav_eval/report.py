@@ -10,12 +10,12 @@ import math
 from pathlib import Path
 
 from uav_eval.encounters import generate
-from uav_eval.simulate import CONFIGURATIONS, TIMING_FIELDS, run_encounter
-from uav_eval.stats import QUANTILES, summarize
+from uav_eval.simulate import BOUND, CONFIGURATIONS, TIMING_FIELDS, run_encounter
+from uav_eval.stats import QUANTILES, summarize, summarize_bound
 
 INTERFACE_VERSION = 1
 #: Configuration whose worst encounters are drawn (the first of these that was run).
-WORST_OF = ('paper_verified', 'paper_printed', 'direct_vo', 'no_avoidance')
+WORST_OF = ('bands', 'paper_verified', 'paper_printed', 'direct_vo', 'no_avoidance')
 
 
 def group(records):
@@ -45,12 +45,18 @@ def build_results(records, meta):
 
     """
     groups = group(records)
-    worst_cfg = next((c for c in WORST_OF if c in groups), next(iter(groups)))
+    avoidable = None
+    if BOUND in groups:
+        avoidable = {r['id'] for r in groups[BOUND] if r['avoidable']}
+    cfgs = {name: summarize_bound(rows) if name == BOUND else summarize(rows, avoidable)
+            for name, rows in groups.items()}
+    runs = [c for c in groups if c != BOUND] or list(groups)
+    worst_cfg = next((c for c in WORST_OF if c in groups), runs[0])
     return {
         'interface_version': INTERFACE_VERSION,
         **meta,
         'quantile_levels': [f'p{q}' for q in QUANTILES],
-        'configurations': {name: summarize(rows) for name, rows in groups.items()},
+        'configurations': cfgs,
         'worst_encounters': {'configuration': worst_cfg,
                              'ids': [r['id'] for r in worst(records, worst_cfg)]},
     }
@@ -76,6 +82,8 @@ def markdown_table(results):
         '| decision median / max [ms] | replan median / max [ms] |',
         '|---|---|---|---|---|---|---|---|---|---|']
     for name, c in cfgs.items():
+        if name == BOUND:
+            continue
         lo, hi = c['collision_free_ci95']
         oh = c['path_overhead']
         lines.append(
@@ -88,6 +96,21 @@ def markdown_table(results):
             f"{_fmt(c['cross_track_rms_m'])} / {_fmt(c['cross_track_max_m'], 1)} | "
             f"{_fmt(c['decision_time_ms']['p50'], 1)} / {_fmt(c['decision_time_max_ms'], 0)} | "
             f"{_fmt(c['replan_time_ms']['p50'], 1)} / {_fmt(c['replan_time_max_ms'], 0)} |")
+    if BOUND in cfgs:
+        b = cfgs[BOUND]
+        lo, hi = b['collision_free_ci95']
+        lines += ['', f"**Bound** (an independent avoidability search, uav_eval.bound): "
+                  f"{b['avoidable']} of {b['n']} encounters are avoidable "
+                  f"({100 * b['collision_free_rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]); "
+                  'a lower bound on what any method can reach. Collision-free rate over the '
+                  'avoidable encounters:', '',
+                  '| configuration | collision-free (avoidable) | 95 % CI |', '|---|---|---|']
+        for name, c in cfgs.items():
+            if name == BOUND or c.get('collision_free_rate_avoidable') is None:
+                continue
+            lo, hi = c['collision_free_ci95_avoidable']
+            lines.append(f"| {name} | {100 * c['collision_free_rate_avoidable']:.2f} % "
+                         f"(of {c['n_avoidable']}) | [{100 * lo:.1f}, {100 * hi:.1f}] % |")
     kinds = sorted({k for c in cfgs.values() for k in c['by_kind']})
     lines += ['', 'Collision-free rate by encounter kind (kind of the first obstacle):', '',
               '| configuration | ' + ' | '.join(kinds) + ' |',
@@ -143,7 +166,7 @@ def write_plots(out, records, results):
     fig, ax = plt.subplots(figsize=(8, 4.5))
     bins = np.linspace(-40.0, 120.0, 81)
     for name, rows in groups.items():
-        if name.startswith('paper_verified/'):
+        if name.startswith('paper_verified/') or name == BOUND:
             continue
         v = np.clip([r['min_clearance_m'] for r in rows], bins[0], bins[-1])
         ax.hist(v, bins=bins, histtype='step', lw=1.5, label=name)
@@ -163,7 +186,9 @@ def write_plots(out, records, results):
     for j, name in enumerate(names):
         rates = [100 * cfgs[name]['by_kind'].get(k, {}).get('collision_free_rate', 0.0)
                  for k in kinds]
-        ax.bar(np.arange(len(kinds)) + j * width, rates, width, label=name)
+        style = {'color': 'none', 'edgecolor': 'k', 'hatch': '//'} if name == BOUND else {}
+        ax.bar(np.arange(len(kinds)) + j * width, rates, width,
+               label='bound (avoidable)' if name == BOUND else name, **style)
     ax.set_xticks(np.arange(len(kinds)) + 0.4 - width / 2)
     ax.set_xticklabels(kinds)
     ax.set_ylabel('collision-free [%]')
@@ -225,6 +250,16 @@ def draw_encounter(ax, encounter, config):
         ax.add_patch(plt.Circle((ox[k], oy[k]), o.radius + encounter.safety_radius,
                                 fill=False, color='k', lw=0.6))
         ax.plot(traj[k, 1], traj[k, 2], 'o', ms=3, color='tab:red')
+    for d in r.get('decisions', [])[:1]:          # the first decision's heading bands
+        from matplotlib.patches import Wedge
+        radius = 0.25 * encounter.detection_range
+        ax.add_patch(Wedge((d['x'], d['y']), radius, 0.0, 360.0, color='tab:red', alpha=0.15,
+                           lw=0))
+        for sense, lo, hi in d['free']:   # free final headings; clockwise runs reversed
+            a, b = (lo, hi) if sense > 0 else (hi, lo)
+            a, b = d['course'] + a, d['course'] + b
+            ax.add_patch(Wedge((d['x'], d['y']), radius, np.degrees(a), np.degrees(b),
+                               color='tab:green', alpha=0.35, lw=0))
     ax.set_aspect('equal')
     ax.set_title(f"{encounter.id} {encounter.kind} n={len(encounter.obstacles)}\n"
                  f"{config}: clearance {r['min_clearance_m']:.1f} m", fontsize=8)

@@ -12,19 +12,22 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 import os
 
 from uav_eval.encounters import generate
-from uav_eval.simulate import CONFIGURATIONS, run_encounter
+from uav_eval.simulate import BOUND, CONFIGURATIONS, NO_STRESS, run_encounter
 
 DEFAULT_WORKERS = 2
 DEFAULT_CHUNK = 5
 
 
-def run_chunk(seed, indices, configs):
+def run_chunk(seed, indices, configs, stress=NO_STRESS):
     """Fly encounters (seed, i) for i in ``indices`` under each of ``configs``; list of dict."""
+    from uav_eval.bound import bound_record
+
     out = []
     for i in indices:
         enc = generate(seed, i)
         for name in configs:
-            out.append(run_encounter(enc, name))
+            out.append(bound_record(enc, stress) if name == BOUND else
+                       run_encounter(enc, name, stress=stress))
     return out
 
 
@@ -36,7 +39,7 @@ def chunks(n, size):
 def _check(n, configs, workers, chunk):
     if int(n) != n or n < 1:
         raise ValueError(f'n must be an integer >= 1, got {n!r}')
-    bad = [c for c in configs if c not in CONFIGURATIONS]
+    bad = [c for c in configs if c not in CONFIGURATIONS and c != BOUND]
     if bad or not configs:
         raise ValueError(f'configs={list(configs)!r}: unknown {bad}; expected names from '
                          f'{list(CONFIGURATIONS)}')
@@ -52,7 +55,7 @@ def _sorted(records, configs):
 
 
 def run_batch(n, seed=0, configs=tuple(CONFIGURATIONS), workers=DEFAULT_WORKERS,
-              scheduler=None, chunk=DEFAULT_CHUNK, progress=None):
+              scheduler=None, chunk=DEFAULT_CHUNK, progress=None, stress=NO_STRESS):
     """
     Fly encounters 0 .. n-1 of ``seed`` under every configuration.
 
@@ -72,6 +75,8 @@ def run_batch(n, seed=0, configs=tuple(CONFIGURATIONS), workers=DEFAULT_WORKERS,
         Encounters per task.
     progress : callable, optional
         ``progress(done, total)`` after each finished chunk (encounters).
+    stress : Stress
+        Encounter stresses (sensor range, feed noise, dropouts, turning obstacles).
 
     Returns
     -------
@@ -92,21 +97,22 @@ def run_batch(n, seed=0, configs=tuple(CONFIGURATIONS), workers=DEFAULT_WORKERS,
             progress(done, int(n))
 
     if scheduler is not None:
-        records = _run_dask(scheduler, seed, parts, configs, tick)
+        records = _run_dask(scheduler, seed, parts, configs, tick, stress)
     elif workers == 1:
         for part in parts:
-            records.extend(run_chunk(seed, part, configs))
+            records.extend(run_chunk(seed, part, configs, stress))
             tick(part)
     else:
         with ProcessPoolExecutor(max_workers=int(workers)) as pool:
-            futures = {pool.submit(run_chunk, seed, part, configs): part for part in parts}
+            futures = {pool.submit(run_chunk, seed, part, configs, stress): part
+                       for part in parts}
             for fut in as_completed(futures):
                 records.extend(fut.result())
                 tick(futures[fut])
     return _sorted(records, configs)
 
 
-def _run_dask(scheduler, seed, parts, configs, tick):
+def _run_dask(scheduler, seed, parts, configs, tick, stress):
     from distributed import Client
     from distributed import as_completed as dask_completed
 
@@ -114,7 +120,7 @@ def _run_dask(scheduler, seed, parts, configs, tick):
     client = Client(scheduler) if own else scheduler
     try:
         futures = client.map(run_chunk, [seed] * len(parts), parts, [configs] * len(parts),
-                             pure=False)
+                             [stress] * len(parts), pure=False)
         index = {f.key: p for f, p in zip(futures, parts, strict=True)}
         records = []
         for fut in dask_completed(futures):

@@ -33,6 +33,8 @@ Wall times (decision, replanning) are measured with ``time.perf_counter`` and ar
 fields that differ between two runs.
 """
 
+import dataclasses
+from dataclasses import dataclass
 import math
 import time
 
@@ -50,7 +52,9 @@ from uav_sim.obstacles import (
     TIMEOUT,
     MissionMonitor,
     MissionSpec,
+    constant_turn,
     constant_velocity,
+    measure,
     obstacle_states,
 )
 from uav_sim.stepper import Vehicle
@@ -77,9 +81,12 @@ def _configurations():
 
 #: name -> (avoidance mode, tracking law).
 CONFIGURATIONS = _configurations()
-#: Run when --configs is not given: the five avoidance configurations (the law variants cost
-#: as much as paper_verified each; run them with --configs all, see docs/evaluation.md).
-DEFAULT_CONFIGS = ('no_avoidance', 'paper_printed', 'paper_verified', 'bands', 'direct_vo')
+#: The avoidability bound (uav_eval.bound): a configuration of the report, not a flight.
+BOUND = 'bound'
+#: Run when --configs is not given: the five avoidance configurations and the bound (the law
+#: variants cost as much as paper_verified each; run them with --configs all).
+DEFAULT_CONFIGS = ('no_avoidance', 'paper_printed', 'paper_verified', 'bands', 'direct_vo',
+                   BOUND)
 
 # direct_vo settings (documented in docs/evaluation.md).
 VO_HEADINGS = 180          # candidate headings, every 2 deg
@@ -89,12 +96,86 @@ VO_GAIN = 2.0              # heading gain, omega = k wrap(h* - course) [1/s]
 VO_LOOKAHEAD_TIME = 2.0    # preferred heading: towards the nominal path point v * 2 s ahead
 
 
+@dataclass(frozen=True)
+class Stress:
+    """
+    Encounter stresses behind ``uav-eval`` options (none by default: the documented set).
+
+    Attributes
+    ----------
+    detection_range : float or None
+        Overrides every encounter's sensor range [m] (``--detection-range``).
+    position_std, velocity_std : float
+        Gaussian noise of the obstacle feed the avoider receives [m], [m/s] (``--feed-noise``).
+    dropout : float
+        Probability that an obstacle is missing from a feed message (``--dropout``).
+    turn_rate : float
+        Every obstacle turns at this rate [rad/s], its sense drawn per obstacle
+        (``--turning-obstacles``, given in deg/s); 0 = constant velocity.
+
+    """
+
+    detection_range: float | None = None
+    position_std: float = 0.0
+    velocity_std: float = 0.0
+    dropout: float = 0.0
+    turn_rate: float = 0.0
+
+    def __post_init__(self):
+        if self.detection_range is not None and not (
+                math.isfinite(self.detection_range) and self.detection_range > 0.0):
+            raise ValueError(f'detection_range={self.detection_range!r} must be > 0 [m]')
+        for name in ('position_std', 'velocity_std', 'turn_rate'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f'{name}={v!r} must be a finite value >= 0')
+        if not 0.0 <= self.dropout < 1.0:
+            raise ValueError(f'dropout={self.dropout!r} must be in [0, 1)')
+
+    @property
+    def noisy(self):
+        return self.position_std > 0.0 or self.velocity_std > 0.0 or self.dropout > 0.0
+
+    def describe(self):
+        """Return the non-default stresses as a dict (for results.json)."""
+        return {k: v for k, v in dataclasses.asdict(self).items()
+                if v not in (None, 0.0)}
+
+    def apply(self, encounter):
+        """Return the encounter with its sensor range overridden (if asked)."""
+        if self.detection_range is None:
+            return encounter
+        return dataclasses.replace(encounter, detection_range=float(self.detection_range))
+
+
+NO_STRESS = Stress()
+
+
+def obstacle_tracks(encounter, stress=NO_STRESS):
+    """Return the obstacles' tracks (constant velocity, or turning under ``stress``)."""
+    enc = encounter
+    if stress.turn_rate <= 0.0:
+        return [constant_velocity(i, o.position, o.velocity, o.radius)
+                for i, o in enumerate(enc.obstacles)]
+    rng = np.random.default_rng(np.random.SeedSequence(enc.seed, spawn_key=(enc.index, 3)))
+    senses = rng.choice((-1.0, 1.0), size=len(enc.obstacles))
+    return [constant_turn(i, o.position, o.velocity, o.radius, sense * stress.turn_rate,
+                          enc.timeout + 1.0)
+            for i, (o, sense) in enumerate(zip(enc.obstacles, senses, strict=True))]
+
+
+def feed_rng(encounter):
+    """Return the generator of the noisy obstacle feed of an encounter."""
+    return np.random.default_rng(np.random.SeedSequence(encounter.seed,
+                                                        spawn_key=(encounter.index, 2)))
+
+
 def parse_configs(text):
     """Return the configuration names of a comma-separated list ('all' = every one)."""
     if text is None or text == 'all':
-        return tuple(CONFIGURATIONS)
+        return tuple(CONFIGURATIONS) + (BOUND,)
     names = tuple(n.strip() for n in str(text).split(',') if n.strip())
-    bad = [n for n in names if n not in CONFIGURATIONS]
+    bad = [n for n in names if n not in CONFIGURATIONS and n != BOUND]
     if bad or not names:
         raise ValueError(f'configs={text!r}: unknown {bad}; expected a comma-separated subset '
                          f'of {list(CONFIGURATIONS)}')
@@ -211,6 +292,7 @@ class _Recorder:
         self.resumes = 0
         self.max_start_jump = 0.0
         self.interrupt_points = []
+        self.decisions = []
         self.trajectory = []
 
 
@@ -236,7 +318,7 @@ def obstacle_set(truth):
                                np.column_stack([truth['vx'], truth['vy']]), truth['radius'])
 
 
-def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
+def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress=NO_STRESS):
     """
     Fly one encounter under one configuration and return its figures.
 
@@ -250,6 +332,8 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
         Also return the flown trajectory and the planned paths (for drawing).
     dt : float
         Step [s] of the simulator, the tracker and the avoider (the nodes' lockstep step).
+    stress : Stress
+        Sensor range override, feed noise and dropouts, turning obstacles (none by default).
 
     Returns
     -------
@@ -274,14 +358,17 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
         ``replan_time_ms`` (mean of the planner's replans), ``replan_time_max_ms``,
         ``max_start_curvature_jump`` (largest |kappa(0) - kappa flown| of a replan [1/m]),
         ``sim_time_s``, ``steps``. With ``record_trajectory`` also ``trajectory`` (list of
-        [t, x, y]) and ``paths`` (list of sampled planned paths, each a list of [x, y]).
+        [t, x, y]), ``paths`` (list of sampled planned paths, each a list of [x, y]) and
+        ``decisions`` (each bands decision: t, x, y, course and the free heading intervals
+        [sense, course change low, high] [rad]).
 
     """
     if config_name not in CONFIGURATIONS:
         raise ValueError(f'config_name={config_name!r} is not one of {list(CONFIGURATIONS)}')
     mode, law = CONFIGURATIONS[config_name]
-    enc = encounter
+    enc = stress.apply(encounter)
     rec = _Recorder()
+    started = time.perf_counter()
     kmax = enc.kappa_max
     planning = planning_config(enc)
     planner = Planner(planning, enc.goal)
@@ -299,8 +386,8 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
     path_fresh = True       # the avoider holds the path the tracker flies
     vehicle = Vehicle(vehicle_model(enc), enc.start, enc.speed, dt, enc.wind, enc.gust_std,
                       enc.gust_tau, gust_rng(enc))
-    tracks = [constant_velocity(i, o.position, o.velocity, o.radius)
-              for i, o in enumerate(enc.obstacles)]
+    tracks = obstacle_tracks(enc, stress)
+    f_rng = feed_rng(enc) if stress.noisy else None
     spec = MissionSpec(goal=(enc.goal[0], enc.goal[1]), goal_tolerance=enc.goal_tolerance,
                        safety_radius=enc.safety_radius, timeout=enc.timeout)
     truth = obstacle_states(tracks, 0.0)
@@ -326,16 +413,23 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
             rec.ye2_sum += cmd.y_e * cmd.y_e
             rec.ye_n += 1
             rec.ye_max = max(rec.ye_max, abs(cmd.y_e))
+        feed = truth if f_rng is None else measure(truth, f_rng, stress.position_std,
+                                                   stress.velocity_std, stress.dropout)
         near = bool(len(tracks)) and bool(np.any(
             (truth['x'] - odom.x) ** 2 + (truth['y'] - odom.y) ** 2 <= detection2))
         if avoider is not None:
             state = UavState(t, odom.x, odom.y, course, ground_speed, odom.curvature)
             t0 = time.perf_counter()
-            step = avoider.step(state, obstacle_set(truth), planner.path, path_fresh)
+            step = avoider.step(state, obstacle_set(feed), planner.path, path_fresh)
             elapsed = time.perf_counter() - t0
             if near:
                 rec.step_times.append(elapsed)
             out = step.interrupt
+            if record_trajectory and step.bands is not None:
+                rec.decisions.append({
+                    't': t, 'x': odom.x, 'y': odom.y, 'course': course,
+                    'status': step.status.value,
+                    'free': [[s_, lo, hi] for s_, lo, hi in step.bands.conflict_intervals()]})
             if out is not None:
                 rec.interrupts += 1
                 rec.interrupt_points.append([float(out.q[0]), float(out.q[1])])
@@ -353,15 +447,15 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
                 if result.ok:
                     paths.append(result.path)
                     tracker.set_path(ExactPath(result.path), vstate)
-        elif mode == 'direct_vo' and near:
-            pos = np.column_stack([truth['x'], truth['y']])
-            vel = np.column_stack([truth['vx'], truth['vy']])
+        elif mode == 'direct_vo' and near and len(feed):
+            pos = np.column_stack([feed['x'], feed['y']])
+            vel = np.column_stack([feed['vx'], feed['vy']])
             inr = (pos[:, 0] - odom.x) ** 2 + (pos[:, 1] - odom.y) ** 2 <= detection2
             t0 = time.perf_counter()
             look = min(tracker.s + VO_LOOKAHEAD_TIME * enc.speed, nominal_exact.length)
             px, py, _, _ = nominal_exact.evaluate_extended(look)
             preferred = math.atan2(py - odom.y, px - odom.x)
-            rad = truth['radius'][inr] + enc.safety_radius + VO_MARGIN
+            rad = feed['radius'][inr] + enc.safety_radius + VO_MARGIN
             xy = np.array([odom.x, odom.y])
             heading, free, pref_free = direct_vo_heading(
                 xy, ground_speed, course, preferred, pos[inr], vel[inr], rad)
@@ -421,10 +515,12 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT):
         'replan_time_max_ms': ms(rec.replan_times, np.max),
         'max_start_curvature_jump': rec.max_start_jump,
         'sim_time_s': float(end.t), 'steps': vehicle.k,
+        'run_time_s': time.perf_counter() - started,
     }
     if record_trajectory:
         out['trajectory'] = rec.trajectory
         out['paths'] = [p.samples(5.0)[:, 1:3].tolist() for p in paths]
+        out['decisions'] = rec.decisions
     return out
 
 
@@ -435,4 +531,4 @@ def _course_free(position, speed, course, pos, vel, rad):
 
 #: Fields that hold wall-clock measurements (excluded from determinism comparisons).
 TIMING_FIELDS = ('decision_time_ms', 'decision_time_max_ms', 'step_decision_time_ms',
-                 'replan_time_ms', 'replan_time_max_ms')
+                 'replan_time_ms', 'replan_time_max_ms', 'run_time_s')

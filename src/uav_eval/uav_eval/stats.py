@@ -72,7 +72,46 @@ def _rate(rows, key):
     return k, n
 
 
-def summarize(rows):
+def _free_rates(rows, avoidable):
+    """Collision-free rate and Wilson interval of ``rows``, overall and over the avoidable."""
+    n = len(rows)
+    k = sum(1 for r in rows if not r['collision'])
+    out = {'n': n, 'collision_free_rate': k / n if n else None,
+           'collision_free_ci95': wilson_interval(k, n)}
+    if avoidable is not None:
+        sub = [r for r in rows if r['id'] in avoidable]
+        ka = sum(1 for r in sub if not r['collision'])
+        out.update({'n_avoidable': len(sub),
+                    'collision_free_rate_avoidable': ka / len(sub) if sub else None,
+                    'collision_free_ci95_avoidable': wilson_interval(ka, len(sub))})
+    return out
+
+
+def _breakdown(rows, avoidable):
+    by_kind = {kind: _free_rates([r for r in rows if r['kind'] == kind], avoidable)
+               for kind in sorted({r['kind'] for r in rows})}
+    by_count = {str(m): _free_rates([r for r in rows if r['n_obstacles'] == m], avoidable)
+                for m in sorted({r['n_obstacles'] for r in rows})}
+    return by_kind, by_count
+
+
+def summarize_bound(rows):
+    """Summarize configuration ``bound`` (records of :func:`uav_eval.bound.bound_record`)."""
+    by_kind, by_count = _breakdown(rows, None)
+    free = _free_rates(rows, None)
+    families = {}
+    for r in rows:
+        families[r['bound_family'] or 'none'] = families.get(r['bound_family'] or 'none', 0) + 1
+    return {**free, 'collisions': sum(1 for r in rows if r['collision']),
+            'avoidable': sum(1 for r in rows if r['avoidable']),
+            'witness_families': families,
+            'witness_clearance_m': quantiles([r['bound_clearance_m'] for r in rows
+                                              if r['avoidable'] and r['bound_clearance_m'] < 1e8]),
+            'run_time_s': float(sum(r.get('run_time_s', 0.0) for r in rows)),
+            'by_kind': by_kind, 'by_obstacle_count': by_count}
+
+
+def summarize(rows, avoidable=None):
     """
     Summarize the per-encounter records of one configuration (results.json schema).
 
@@ -80,6 +119,8 @@ def summarize(rows):
     ----------
     rows : list of dict
         Records of :func:`uav_eval.simulate.run_encounter`, one configuration.
+    avoidable : set of str, optional
+        Ids of the encounters the bound avoids; adds the ``*_avoidable`` rates.
 
     Returns
     -------
@@ -88,18 +129,8 @@ def summarize(rows):
     """
     n = len(rows)
     free = sum(1 for r in rows if not r['collision'])
-    by_kind = {}
-    for kind in sorted({r['kind'] for r in rows}):
-        sub = [r for r in rows if r['kind'] == kind]
-        k = sum(1 for r in sub if not r['collision'])
-        by_kind[kind] = {'n': len(sub), 'collision_free_rate': k / len(sub),
-                         'collision_free_ci95': wilson_interval(k, len(sub))}
-    by_count = {}
-    for m in sorted({r['n_obstacles'] for r in rows}):
-        sub = [r for r in rows if r['n_obstacles'] == m]
-        k = sum(1 for r in sub if not r['collision'])
-        by_count[str(m)] = {'n': len(sub), 'collision_free_rate': k / len(sub),
-                            'collision_free_ci95': wilson_interval(k, len(sub))}
+    by_kind, by_count = _breakdown(rows, avoidable)
+    rates = _free_rates(rows, avoidable)
     sum_sq = sum(r['cross_track_sum_sq'] for r in rows)
     steps = sum(r['cross_track_steps'] for r in rows)
     ratio = [r['max_curvature_ratio'] for r in rows]
@@ -115,6 +146,7 @@ def summarize(rows):
         'collisions': n - free,
         'collision_free_rate': free / n if n else None,
         'collision_free_ci95': wilson_interval(free, n),
+        **{k: v for k, v in rates.items() if k.endswith('avoidable')},
         'goal_reached_rate': goal / n if n else None,
         'timeout_rate': timeouts / n if n else None,
         'min_clearance_m': quantiles([r['min_clearance_m'] for r in rows]),
@@ -128,6 +160,10 @@ def summarize(rows):
                                            default=0.0),
         'interrupts': sum(r['interrupts'] for r in rows),
         'unverified_interrupts': sum(r['unverified_interrupts'] for r in rows),
+        'recoveries': sum(r.get('recoveries', 0) for r in rows),
+        'max_start_curvature_jump': max((r.get('max_start_curvature_jump', 0.0) for r in rows),
+                                        default=0.0),
+        'run_time_s': float(sum(r.get('run_time_s', 0.0) for r in rows)),
         'cross_track_rms_m': math.sqrt(sum_sq / steps) if steps else 0.0,
         'cross_track_rms_per_encounter_m': quantiles([r['cross_track_rms_m'] for r in rows]),
         'cross_track_max_m': max((r['cross_track_max_m'] for r in rows), default=0.0),

@@ -122,6 +122,46 @@ def constant_velocity(obstacle_id, position, velocity, radius, t0=0.0):
     return ObstacleTrack(int(obstacle_id), float(radius), [float(t0)], [p], v, v)
 
 
+def constant_turn(obstacle_id, position, velocity, radius, rate, duration, knot_step=0.25):
+    """
+    Return a track that turns at a constant ``rate`` [rad/s], at ``position`` when t = 0.
+
+    The circle of radius |v| / |rate| is sampled at knots ``knot_step`` seconds apart (chords
+    flown at the chord's speed, within |v| rate knot_step^2 / 8 of the circle) over
+    [0, ``duration``]; the obstacle then goes straight with the last chord's velocity.
+
+    """
+    p = np.asarray(position, dtype=float).reshape(2)
+    v = np.asarray(velocity, dtype=float).reshape(2)
+    if not (math.isfinite(rate) and math.isfinite(duration) and duration > 0.0):
+        raise ValueError(f'rate={rate!r} must be finite and duration={duration!r} > 0 [s]')
+    t = np.arange(0.0, duration + knot_step, knot_step)
+    speed = float(np.hypot(v[0], v[1]))
+    h0 = math.atan2(v[1], v[0])
+    if abs(rate) < 1e-12 or speed == 0.0:
+        return constant_velocity(obstacle_id, p, v, radius)
+    r = speed / rate
+    h = h0 + rate * t
+    knots = np.column_stack([p[0] + r * (np.sin(h) - math.sin(h0)),
+                             p[1] - r * (np.cos(h) - math.cos(h0))])
+    v_after = (knots[-1] - knots[-2]) / knot_step
+    return ObstacleTrack(int(obstacle_id), float(radius), t, knots, v, v_after)
+
+
+def track_positions(track, t):
+    """Return the positions (k, 2) [m] of one track at times ``t`` (k,) [s], vectorized."""
+    t = np.asarray(t, dtype=float)
+    kt, kp = track.knot_t, track.knot_p
+    x = np.interp(t, kt, kp[:, 0])
+    y = np.interp(t, kt, kp[:, 1])
+    before, after = t < kt[0], t > kt[-1]
+    x = np.where(before, kp[0, 0] + track.v_before[0] * (t - kt[0]), x)
+    y = np.where(before, kp[0, 1] + track.v_before[1] * (t - kt[0]), y)
+    x = np.where(after, kp[-1, 0] + track.v_after[0] * (t - kt[-1]), x)
+    y = np.where(after, kp[-1, 1] + track.v_after[1] * (t - kt[-1]), y)
+    return np.column_stack([x, y])
+
+
 def scripted(obstacle_id, waypoints, speed, radius, t0=0.0):
     """
     Return a track through ``waypoints`` at a constant ``speed``, leaving the first at t0.

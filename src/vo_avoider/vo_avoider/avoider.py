@@ -265,6 +265,57 @@ class Step:
     alerts: int = 0
 
 
+class ObstacleFilter:
+    """
+    Smooth the obstacle feed per id and coast obstacles through dropouts (pure, per step).
+
+    Each id's estimate is predicted at constant velocity to the new stamp and corrected by the
+    measurement with the weight a = 1 - exp(-dt / tau) (first-order smoothing of position and
+    velocity, time constant ``tau``): white feed noise is averaged over about tau seconds.
+    With an exact feed (the simulator without noise) the prediction equals the measurement and
+    the estimate is the measurement. An id missing from a message is kept, propagated, for up
+    to ``timeout`` seconds (a dropout), then forgotten. ``tau`` = 0 passes the feed through.
+
+    """
+
+    def __init__(self, tau, timeout):
+        self.tau, self.timeout = float(tau), float(timeout)
+        self._tracks = {}        # id -> [t, x, y, vx, vy, radius]
+
+    def reset(self):
+        self._tracks.clear()
+
+    def update(self, t, obstacles):
+        """Take the feed at time ``t`` [s]; return the estimated ObstacleSet at ``t``."""
+        if self.tau <= 0.0 and self.timeout <= 0.0:
+            return obstacles
+        tracks = self._tracks
+        seen = set()
+        for oid, (x, y), (vx, vy), r in zip(obstacles.ids.tolist(),
+                                            obstacles.positions.tolist(),
+                                            obstacles.velocities.tolist(),
+                                            obstacles.radii.tolist(), strict=True):
+            seen.add(oid)
+            old = tracks.get(oid)
+            if old is None or t <= old[0] or self.tau <= 0.0:
+                tracks[oid] = [t, x, y, vx, vy, r]
+                continue
+            dt = t - old[0]
+            a = 1.0 - math.exp(-dt / self.tau)
+            px, py = old[1] + old[3] * dt, old[2] + old[4] * dt
+            tracks[oid] = [t, px + a * (x - px), py + a * (y - py),
+                           old[3] + a * (vx - old[3]), old[4] + a * (vy - old[4]), r]
+        for oid in [k for k, v in tracks.items() if k not in seen and t - v[0] > self.timeout]:
+            del tracks[oid]
+        if not tracks:
+            return ObstacleSet.empty()
+        ids = sorted(tracks)
+        rows = np.array([tracks[k] for k in ids], dtype=float)
+        dt = (t - rows[:, 0])[:, None]           # coasted ids: propagate to t
+        return ObstacleSet.trusted(np.array(ids), rows[:, 1:3] + rows[:, 3:5] * dt,
+                                   rows[:, 3:5].copy(), rows[:, 5].copy())
+
+
 def in_range(position, obstacles, detection_range, cap):
     """
     Return the obstacles within ``detection_range`` [m] of ``position``, nearest first, capped.
@@ -301,10 +352,12 @@ class Avoider:
         self.config = config
         self.planning = config.planning() if planning is None else planning
         self.threats = ThreatTracker(config, self.planning)
+        self.feed = ObstacleFilter(config.track_tau, config.track_timeout)
         self.reset()
 
     def reset(self):
         self.threats.reset()
+        self.feed.reset()
         self.pending = None            # Interrupt issued, its path not yet received
         self.active = None             # the last Interrupt whose path is flown
         self.path = None               # the path the decision takes as flown
@@ -321,6 +374,7 @@ class Avoider:
         self.config = config
         self.planning = config.planning() if planning is None else planning
         self.threats.config, self.threats.planning = config, self.planning
+        self.feed.tau, self.feed.timeout = config.track_tau, config.track_timeout
         if self._alerts.maxlen != config.alert_n:
             self._alerts = deque(self._alerts, maxlen=config.alert_n)
 
@@ -347,7 +401,8 @@ class Avoider:
         """
         cfg = self.config
         speed = state.ground_speed if state.ground_speed >= cfg.min_speed else cfg.speed
-        near = in_range(state.position, obstacles, cfg.detection_range, cfg.max_obstacles)
+        tracked = self.feed.update(state.t, obstacles)
+        near = in_range(state.position, tracked, cfg.detection_range, cfg.max_obstacles)
         path = self._current(state.t, path, path_fresh)
         if cfg.decision == 'paper':
             return self._paper(state, speed, near, path)

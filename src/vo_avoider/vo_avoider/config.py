@@ -78,6 +78,10 @@ class AvoiderConfig:
         'decided again [s]')
     resume: bool = _flag(True, 'bands: go straight back to the goal once every obstacle '
                          'recedes and the direct path is verified clear')
+    track_tau: float = _param(0.3, 0.0, 10.0,
+                              'obstacle feed smoothing time constant, 0 = off [s]')
+    track_timeout: float = _param(1.0, 0.0, 60.0,
+                                  'an obstacle missing from the feed is coasted this long [s]')
     max_obstacles: int = _param(20, 1, 10000,
                                 'nearest obstacles in range considered per step (cap)')
     # paper decision (section 2.3) and its verification ladder

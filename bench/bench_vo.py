@@ -1,10 +1,16 @@
 """
-Decision time of the VO avoider core for 1, 10, 100 and 1000 obstacles in range.
+Decision cost of the VO avoider core: the bands decision beside the paper's, same scenes.
 
 Run by hand (not a test): ``.venv/bin/python bench/bench_vo.py [--repeat 30] [--seed 0]``.
-Prints a Markdown table for docs/BENCHMARKS.md: the printed method (cones, turn angles, Q) and
-the full decision with the space-time verification (PH replans checked against every
-obstacle's predicted motion), median wall time over random scenes.
+Prints Markdown tables for docs/BENCHMARKS.md, median (and max) wall time over random scenes
+with n obstacles in range (one on a collision course, the others random within 300 m):
+
+- bands: the heading bands alone (:func:`vo_avoider.bands.heading_bands`, 1 deg, both senses);
+  the per-step re-check of the flown path (an ``Avoider.step`` that finds it clear); the full
+  decision (``Avoider.step`` on an alerting step: bands, screening, PH realization through the
+  planner's replan function, verification);
+- paper: the printed decision (cones, turn angles, Q) and the decision with its space-time
+  verification ladder.
 """
 
 import argparse
@@ -15,64 +21,98 @@ import time
 
 import numpy as np
 
+from ph_planner.path import plan_path
+from ph_planner.replan import clear_plan_cache
+from vo_avoider.avoider import Avoider, ObstacleSet, UavState
+from vo_avoider.bands import heading_bands
 from vo_avoider.config import AvoiderConfig
 from vo_avoider.interrupt import decide
 from vo_avoider.verify import verify_decision
 
-SPEED = 50.0
-GOAL = (200.0, 600.0, math.pi / 2)
+SPEED = 40.0
+GOAL = (0.0, 1200.0, math.pi / 2)
 
 
 def _scene(rng, n):
-    """UAV at the origin heading +y; one obstacle on a collision course, n - 1 others in range."""
+    """UAV at the origin heading +y; one obstacle on a collision course, n - 1 others."""
     heading = math.pi / 2
     v_u = SPEED * np.array([math.cos(heading), math.sin(heading)])
     pos = np.empty((n, 2))
     vel = np.empty((n, 2))
-    # the threat: crossing from the left, meeting the UAV after 3 s (150 m ahead)
-    vel[0] = 40.0 * np.array([1.0, 0.1])
-    pos[0] = v_u * 3.0 - vel[0] * 3.0
-    r = rng.uniform(30.0, 100.0, n - 1)
+    # the threat: crossing from the left, meeting the UAV after 6 s (240 m ahead)
+    vel[0] = 30.0 * np.array([1.0, 0.1])
+    pos[0] = v_u * 6.0 - vel[0] * 6.0
+    r = rng.uniform(120.0, 300.0, n - 1)
     a = rng.uniform(-math.pi, math.pi, n - 1)
     pos[1:] = np.c_[r * np.cos(a), r * np.sin(a)]
     b = rng.uniform(-math.pi, math.pi, n - 1)
     vel[1:] = rng.uniform(5.0, 40.0, (n - 1, 1)) * np.c_[np.cos(b), np.sin(b)]
-    radii = np.full(n, 25.0)
+    radii = np.full(n, 20.0)
     return (0.0, 0.0, heading), pos, vel, radii
+
+
+def _ms(values):
+    return statistics.median(values) * 1e3, max(values) * 1e3
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--repeat', type=int, default=30, help='scenes per obstacle count')
     ap.add_argument('--seed', type=int, default=0)
-    ap.add_argument('--counts', type=int, nargs='+', default=[1, 10, 100, 1000])
+    ap.add_argument('--counts', type=int, nargs='+', default=[1, 5, 10, 100])
     args = ap.parse_args()
-    cfg = AvoiderConfig()
+    cfg = AvoiderConfig(detection_range=400.0, max_obstacles=200)
+    paper = AvoiderConfig(detection_range=400.0, decision='paper')
+    nominal = plan_path([(0.0, 0.0, math.pi / 2), GOAL], cfg.kappa_max).path
     rng = np.random.default_rng(args.seed)
     rows = []
     for n in args.counts:
-        t_dec, t_ver, cleared = [], [], 0
+        t_band, t_check, t_dec, t_pp, t_pv = [], [], [], [], []
+        issued = 0
         for k in range(args.repeat):
             print(f'\r{n} obstacles: scene {k + 1}/{args.repeat}', end='', file=sys.stderr)
             pose, pos, vel, radii = _scene(rng, n)
+            rad = radii + cfg.safety_radius
+            clear_plan_cache()      # every decision plans afresh (no memo across scenes)
             t0 = time.perf_counter()
-            d = decide(pose[:2], pose[2], SPEED, pos, vel, radii, cfg)
-            t1 = time.perf_counter()
+            heading_bands(pose[:2], pose[2], SPEED, pos, vel, rad, cfg.flyable_rate(SPEED),
+                          cfg.clearance_margin, cfg.band_lookahead)
+            t_band.append(time.perf_counter() - t0)
+            # the full decision: two alerting steps, the second decides
+            av = Avoider(cfg)
+            obs = ObstacleSet(np.arange(n), pos, vel, radii)
+            av.step(UavState(0.0, 0.0, 0.0, pose[2], SPEED), obs, nominal)
+            t0 = time.perf_counter()
+            step = av.step(UavState(0.02, 0.0, 0.8, pose[2], SPEED), obs.at(0.02), nominal)
+            t_dec.append(time.perf_counter() - t0)
+            issued += step.interrupt is not None
+            # the per-step re-check of the verified path, on the steps that follow
+            if step.interrupt is not None:
+                for j in range(2, 6):
+                    t = 0.02 * j
+                    t0 = time.perf_counter()
+                    after = av.step(UavState(t, 0.0, SPEED * t, pose[2], SPEED), obs.at(t),
+                                    nominal, False)
+                    if after.interrupt is None and after.bands is None:
+                        t_check.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            d = decide(pose[:2], pose[2], SPEED, pos, vel, rad, paper)
+            t_pp.append(time.perf_counter() - t0)
             if d.needed:
-                v = verify_decision(d, pose, SPEED, 0.0, GOAL, pos, vel, radii, cfg,
-                                    kappa_start=0.0)
-                cleared += int(v.cleared)
-            t2 = time.perf_counter()
-            t_dec.append(t1 - t0)
-            t_ver.append(t2 - t0)
+                verify_decision(d, pose, SPEED, 0.0, GOAL, pos, vel, rad, paper,
+                                kappa_start=0.0)
+            t_pv.append(time.perf_counter() - t0)
         print('', file=sys.stderr)
-        rows.append((n, statistics.median(t_dec) * 1e3, statistics.median(t_ver) * 1e3,
-                     float(np.percentile(t_ver, 90)) * 1e3, cleared, args.repeat))
-    print('| obstacles in range | printed decision, median | with verification, median | '
-          'with verification, p90 | verified clear |')
-    print('|---|---|---|---|---|')
-    for n, a, b, c, ok, m in rows:
-        print(f'| {n} | {a:.3f} ms | {b:.1f} ms | {c:.1f} ms | {ok}/{m} |')
+        rows.append((n, _ms(t_band), _ms(t_check) if t_check else (math.nan, math.nan),
+                     _ms(t_dec), issued, _ms(t_pp), _ms(t_pv)))
+    print('| obstacles in range | bands: heading bands | bands: per-step re-check | '
+          'bands: full decision | paper: printed decision | paper: with verification |')
+    print('|---|---|---|---|---|---|')
+    for n, b, c, d, ok, pp, pv in rows:
+        print(f'| {n} | {b[0]:.2f} / {b[1]:.2f} ms | {c[0]:.2f} / {c[1]:.2f} ms | '
+              f'{d[0]:.1f} / {d[1]:.1f} ms ({ok}/{args.repeat} issued) | '
+              f'{pp[0]:.2f} / {pp[1]:.2f} ms | {pv[0]:.1f} / {pv[1]:.1f} ms |')
+    print('\nEach cell: median / max wall time over the scenes.')
 
 
 if __name__ == '__main__':

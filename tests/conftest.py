@@ -19,10 +19,15 @@ from uav_common.ros_env import MAX_DOMAIN_ID, ros_environment
 _DOMAIN = int(os.environ.get('UAV_TEST_DOMAIN_ID', random.SystemRandom().randint(
     1, MAX_DOMAIN_ID - 1)))
 _LOG_DIR = tempfile.mkdtemp(prefix='uav-test-roslog-')
+#: The profile is chosen from the caller's environment, before it is replaced below.
+PROFILE = os.environ.get('HYPOTHESIS_PROFILE', 'ci' if os.environ.get('CI') else 'dev')
+# Built from the caller's environment (PATH, HOME, ... survive), then put in place, so that
+# this process and every child see the loopback set-up and nothing of the shell's DDS setting.
+_ENV = ros_environment(dict(os.environ), domain_id=_DOMAIN, discovery_range='localhost',
+                       log_dir=_LOG_DIR)
 os.environ.clear()
-os.environ.update(ros_environment(dict(os.environ), domain_id=_DOMAIN,
-                                  discovery_range='localhost', log_dir=_LOG_DIR))
+os.environ.update(_ENV)
 
 settings.register_profile('ci', max_examples=300, deadline=None, derandomize=True)
 settings.register_profile('dev', max_examples=50, deadline=None)
-settings.load_profile(os.getenv('HYPOTHESIS_PROFILE', 'ci' if os.getenv('CI') else 'dev'))
+settings.load_profile(PROFILE)

@@ -143,3 +143,19 @@ def test_every_command_has_help(script):
     assert run.stdout.startswith('usage:'), run.stdout[:200]
     if script.endswith('_node'):
         assert 'ROS parameters' in run.stdout
+
+
+def test_the_session_environment_keeps_the_callers_and_the_ci_profile_loads():
+    import hypothesis
+
+    from tests import conftest
+    # the caller's environment survives the loopback set-up (PATH reaches every child)
+    assert os.environ.get('PATH') and os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    want = os.environ.get('HYPOTHESIS_PROFILE', 'ci' if os.environ.get('CI') else 'dev')
+    assert conftest.PROFILE == want
+    active = hypothesis.settings.default
+    expected = hypothesis.settings.get_profile(want)
+    assert active.max_examples == expected.max_examples
+    assert active.derandomize == expected.derandomize
+    if want == 'ci':
+        assert active.max_examples == 300 and active.derandomize

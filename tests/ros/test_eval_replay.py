@@ -1,4 +1,4 @@
-"""An encounter of uav-eval flown by the real nodes over DDS agrees with the batch simulator."""
+"""Encounters flown by the real nodes over DDS (lockstep): avoided, and equal to the batch run."""
 
 import json
 import os
@@ -7,8 +7,8 @@ import subprocess
 import sys
 
 import pytest
-from uav_eval.encounters import generate
-from uav_eval.replay import batch_twin
+from uav_eval.encounters import canonical, generate
+from uav_eval.replay import batch_twin, write_mission
 from uav_eval.simulate import run_encounter
 
 pytestmark = pytest.mark.ros
@@ -18,22 +18,19 @@ BIN = Path(sys.executable).parent
 #: floating-point summation order can differ (measured ~1e-12 m).
 ATOL = 1e-6
 RTOL_CROSS_TRACK = 1e-3      # cross-track RMS: the orchestrator samples tracker/errors
+CLEARANCE_MARGIN = 5.0       # [m] the avoider's default clearance_margin
 
 
-def _fly(index, config, tmp_path):
+def _fly(args, tmp_path):
     run = subprocess.run(
-        [str(BIN / 'uav-mission'), '--encounter', f'0:{index}', '--encounter-config', config,
-         '--no-record', '--quiet', '--no-progress', '--log-dir', str(tmp_path)],
+        [str(BIN / 'uav-mission'), *args, '--no-record', '--quiet', '--no-progress',
+         '--log-dir', str(tmp_path)],
         env=dict(os.environ), capture_output=True, text=True, timeout=300)
     assert (tmp_path / 'result.json').exists(), run.stdout[-2000:] + run.stderr[-2000:]
     return json.loads((tmp_path / 'result.json').read_text()), run
 
 
-# 0:2 the paper's method collides with, bands avoids it; 0:3 bands turns twice
-@pytest.mark.parametrize('index, config', [(2, 'bands'), (3, 'bands'), (2, 'paper_verified')])
-def test_batch_and_dds_agree_on_an_encounter(index, config, tmp_path):
-    dds, run = _fly(index, config, tmp_path)
-    batch = run_encounter(batch_twin(generate(0, index)), config)
+def _agree(dds, batch, run):
     assert (dds['outcome'] == 'collision') == batch['collision'], run.stdout[-2000:]
     assert len(dds['interrupt_points']) == batch['interrupts']
     for got, want in zip(dds['interrupt_points'], batch['interrupt_points'], strict=True):
@@ -46,3 +43,21 @@ def test_batch_and_dds_agree_on_an_encounter(index, config, tmp_path):
                                                          rel=RTOL_CROSS_TRACK)
         assert dds['cross_track_max_m'] == pytest.approx(batch['cross_track_max_m'],
                                                          rel=RTOL_CROSS_TRACK)
+
+
+@pytest.mark.parametrize('kind', ['head_on', 'crossing', 'overtaking', 'faster'])
+def test_textbook_encounters_are_avoided_over_dds(kind, tmp_path):
+    enc = canonical(kind)
+    mission = write_mission(tmp_path / 'mission.yaml', enc, 'bands')
+    dds, run = _fly([str(mission)], tmp_path)
+    assert dds['outcome'] == 'goal_reached', run.stdout[-2000:]
+    assert dds['min_clearance_m'] >= CLEARANCE_MARGIN
+    assert len(dds['interrupt_points']) >= 1
+    _agree(dds, run_encounter(enc, 'bands'), run)
+
+
+# 0:2 the paper's method collides with and bands avoids
+@pytest.mark.parametrize('index, config', [(2, 'bands'), (2, 'paper_verified')])
+def test_batch_and_dds_agree_on_an_encounter(index, config, tmp_path):
+    dds, run = _fly(['--encounter', f'0:{index}', '--encounter-config', config], tmp_path)
+    _agree(dds, run_encounter(batch_twin(generate(0, index)), config), run)

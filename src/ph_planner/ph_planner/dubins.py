@@ -165,3 +165,31 @@ def route_poses(poses, radius, max_single_turn=math.pi / 2.0):
             out.extend(via_poses(a, b, radius))
         out.append(b)
     return np.array(out, dtype=float)
+
+
+def sample(start, word, lengths, radius, spacing):
+    """
+    Return points (m, 2) every ``spacing`` metres along a Dubins path, and their arc lengths.
+
+    The last point is the path's end.
+
+    """
+    total = float(sum(lengths))
+    s = np.append(np.arange(0.0, total, float(spacing)), total)
+    out = np.empty((s.size, 2))
+    x, y, h = (float(v) for v in start)
+    done = 0.0
+    for kind, length in zip(word, lengths, strict=True):
+        m = (s >= done) & (s <= done + length)
+        u = s[m] - done
+        if kind == 'S':
+            out[m, 0] = x + u * math.cos(h)
+            out[m, 1] = y + u * math.sin(h)
+        else:
+            sgn = 1.0 if kind == 'L' else -1.0
+            hh = h + sgn * u / radius
+            out[m, 0] = x + sgn * radius * (np.sin(hh) - math.sin(h))
+            out[m, 1] = y + sgn * radius * (math.cos(h) - np.cos(hh))
+        x, y, h = _advance((x, y, h), kind, length, radius)
+        done += length
+    return out, s

@@ -18,6 +18,7 @@ The rules that live here and nowhere else:
 
 from dataclasses import dataclass, field
 import enum
+import functools
 import math
 
 import numpy as np
@@ -146,6 +147,13 @@ class PlanResult:
         return None if self.plan is None else self.plan.path
 
 
+#: Plans remembered by :func:`plan_route` (a pure function of its arguments, memoized like
+#: ``functools.lru_cache``). The avoider verifies a request and the planner then builds it: in
+#: one process (the batch evaluation) the second call returns the first's result; in two
+#: processes (the nodes) each computes it.
+CACHE_SIZE = 64
+
+
 def plan_route(poses, config, kappa_start=None):
     """
     Plan a curvature-bounded PH path through ``poses`` and check the known obstacles.
@@ -168,6 +176,18 @@ def plan_route(poses, config, kappa_start=None):
     poses = np.array(poses, dtype=float)
     if poses.ndim != 2 or poses.shape[1] != 3 or poses.shape[0] < 2:
         raise ValueError(f'poses must have shape (n + 1, 3) with n >= 1, got {poses.shape}')
+    return _plan_cached(poses.tobytes(), poses.shape[0], config,
+                        None if kappa_start is None else float(kappa_start))
+
+
+def clear_plan_cache():
+    """Forget the memoized plans (benchmarks that must time every plan afresh)."""
+    _plan_cached.cache_clear()
+
+
+@functools.lru_cache(maxsize=CACHE_SIZE)
+def _plan_cached(data, n, config, kappa_start):
+    poses = np.frombuffer(data, dtype=float).reshape(n, 3)     # read-only: results are shared
     if not np.all(np.isfinite(poses)):
         return PlanResult(poses, None, Refusal.NOT_FINITE,
                           f'poses {poses.round(3).tolist()} are not finite', kappa_start)

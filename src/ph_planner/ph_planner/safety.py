@@ -327,7 +327,7 @@ def segment_distances(a, b):
 
 
 def swept_clearance(path, speed, t0, positions, velocities, radii, s0=0.0, horizon=math.inf,
-                    spacing=SWEPT_SPACING):
+                    spacing=SWEPT_SPACING, stride=1):
     """
     Lower bound of the clearance of a UAV flying ``path`` from arc ``s0`` at time ``t0``.
 
@@ -349,7 +349,10 @@ def swept_clearance(path, speed, t0, positions, velocities, radii, s0=0.0, horiz
     horizon : float
         Only the next ``horizon`` seconds of the flight are checked [s].
     spacing : float
-        Arc-length spacing of the samples [m].
+        Arc-length spacing of the path's cached samples [m].
+    stride : int
+        Use every ``stride``-th sample (the bound is then that of spacing * stride): a cheap
+        check that shares the samples of a fine one.
 
     Returns
     -------
@@ -375,6 +378,8 @@ def swept_clearance(path, speed, t0, positions, velocities, radii, s0=0.0, horiz
     if n == 0:
         return SweptClearance(math.inf, 0.0, -1, float(t0), float(s0), np.zeros(0))
     smp = path.samples(spacing)
+    if stride > 1:
+        smp = smp[::int(stride)]
     s_all = smp[:, 0]
     s0 = min(max(float(s0), 0.0), path.length)
     s_end = min(path.length, s0 + speed * horizon) if math.isfinite(horizon) else path.length
@@ -394,7 +399,8 @@ def swept_clearance(path, speed, t0, positions, velocities, radii, s0=0.0, horiz
     u = -(ax * ex + ay * ey) / np.maximum(ee, 1e-300)
     np.clip(u, 0.0, 1.0, out=u)
     seg = np.sqrt((ax + u * ex) ** 2 + (ay + u * ey) ** 2) - rad    # (m - 1, n)
-    error = spacing * spacing * path.max_abs_curvature() / 8.0
+    step = spacing * max(int(stride), 1)
+    error = step * step * path.max_abs_curvature() / 8.0
     i = seg.argmin(axis=0)
     per = seg[i, np.arange(n)] - error
     j = int(per.argmin())

@@ -67,6 +67,8 @@ class Bound:
         allowance [m] (>= 0), or the best over every manoeuvre tried when none clears.
     evaluated : int
         Manoeuvres evaluated.
+    detection : tuple or None
+        (t, x, y, psi_air) the search started from.
 
     """
 
@@ -78,6 +80,7 @@ class Bound:
     turn2: float
     clearance: float
     evaluated: int
+    detection: tuple = None
 
 
 def detection_state(encounter, tracks, dt=FLIGHT_DT):
@@ -215,7 +218,7 @@ def avoidability(encounter, detection=None, chunk=400, tracks=None):
         i = int(np.argmax(c))
         if c[i] >= 0.0:
             return Bound(True, t0, 'turn_straight', 1 if turns[i, 0] >= 0 else -1,
-                         abs(float(turns[i, 0])), 0.0, float(c[i]), evaluated)
+                         abs(float(turns[i, 0])), 0.0, float(c[i]), evaluated, det)
         best = max(best, float(c[i]))
     grid = np.arange(TURN2_STEP, 2.0 * math.pi, TURN2_STEP)
     a1, a2 = np.meshgrid(grid, grid, indexing='ij')
@@ -231,9 +234,9 @@ def avoidability(encounter, detection=None, chunk=400, tracks=None):
         if c[i] >= 0.0:
             return Bound(True, t0, 'turn_turn_straight', 1 if turns[i, 0] >= 0 else -1,
                          abs(float(turns[i, 0])), abs(float(turns[i, 1])), float(c[i]),
-                         evaluated)
+                         evaluated, det)
         best = max(best, float(c[i]))
-    return Bound(False, t0, '', 0, 0.0, 0.0, best, evaluated)
+    return Bound(False, t0, '', 0, 0.0, 0.0, best, evaluated, det)
 
 
 def bound_record(encounter, stress=None):

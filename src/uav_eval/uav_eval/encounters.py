@@ -257,3 +257,37 @@ def gust_rng(encounter):
     """Return the generator of the encounter's gusts (independent of the draw above)."""
     return np.random.default_rng(np.random.SeedSequence(
         encounter.seed, spawn_key=(encounter.index, 1)))
+
+
+#: The four canonical encounters of :func:`canonical`: obstacle start [m], velocity [m/s].
+CANONICAL = {
+    'head_on': ((900.0, 0.0), (-30.0, 0.0)),        # meets the UAV at ~12.9 s
+    'crossing': ((500.0, -400.0), (0.0, 32.0)),     # crosses the route at x = 500 m at 12.5 s
+    'overtaking': ((300.0, 0.0), (12.0, 0.0)),      # the UAV catches it at ~10.7 s
+    'faster': ((-300.0, 0.0), (60.0, 0.0)),         # catches the UAV from behind at 15 s
+}
+
+
+def canonical(kind, speed=40.0, detection_range=300.0, radius=20.0):
+    """
+    Return a textbook encounter of one kind on the straight route (0, 0, 0) -> (1000, 0, 0).
+
+    One obstacle on the route (exactly on a collision course, no miss offset), no wind, no
+    gusts, no sideslip; ``seed`` 9999, ``index`` the kind's position in :data:`KINDS`.
+
+    """
+    if kind not in CANONICAL:
+        raise ValueError(f'kind={kind!r} is not one of {list(CANONICAL)}')
+    start, goal = (0.0, 0.0, 0.0), (1000.0, 0.0, 0.0)
+    plan = nominal_plan(start, goal, KAPPA_MAX)
+    big_t = plan.path.length / speed
+    pos, vel = CANONICAL[kind]
+    t_c = math.hypot(pos[0], pos[1]) / max(math.hypot(speed - vel[0], vel[1]), 1e-9)
+    ob = Obstacle(kind, pos, vel, float(radius), float(t_c))
+    return Encounter(seed=9999, index=KINDS.index(kind), kind=kind, start=start, goal=goal,
+                     speed=float(speed), kappa_max=KAPPA_MAX, yaw_rate_limit=YAW_RATE_LIMIT,
+                     detection_range=float(detection_range), safety_radius=SAFETY_RADIUS,
+                     goal_tolerance=GOAL_TOLERANCE, obstacles=(ob,), wind=(0.0, 0.0),
+                     gust_std=0.0, gust_tau=2.0, sideslip_amplitude=0.0,
+                     sideslip_frequency=0.0, sideslip_phase=0.0,
+                     nominal_length=float(plan.path.length), timeout=float(2.0 * big_t + 20.0))

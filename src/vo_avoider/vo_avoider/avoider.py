@@ -48,7 +48,7 @@ from ph_planner.dubins import shortest as dubins_shortest
 from ph_planner.replan import replan
 from ph_planner.safety import swept_clearance
 from vo_avoider.bands import SENSES, heading_bands, lookahead_for
-from vo_avoider.screening import screen
+from vo_avoider.screening import refine, screen
 from vo_avoider.threats import ThreatTracker
 
 
@@ -421,7 +421,7 @@ class Avoider:
         px, py, _, _ = path.evaluate(s_now)
         offset = math.hypot(px - state.x, py - state.y)
         check = swept_clearance(path, speed, state.t, near.positions, near.velocities, rad,
-                                s0=s_now, horizon=lookahead, spacing=RECHECK_SPACING)
+                                s0=s_now, horizon=lookahead, stride=RECHECK_STRIDE)
         clearance = check.clearance - offset
         conflict = clearance < cfg.alert_margin
         self._alerts.append(conflict)
@@ -488,7 +488,7 @@ class Avoider:
         cands = screen(bands, speed, rel, near.velocities, rad, goal[:2] - state.position,
                        self._pairs(bands, free_any), min_leg=0.5 * r_turn)
         tried = []
-        for j in self._order(cands, free_any):
+        for j in self._order(cands, free_any, bands, speed, near, rad, goal, state.position):
             i, k = int(cands.sense_index[j]), int(cands.k[j])
             found = self._realize(state, speed, near, rad, goal, bands, i, k,
                                   state.position + cands.q[j])
@@ -508,7 +508,7 @@ class Avoider:
         flyable = [c for c in tried if c is not None]
         if flyable:
             best = max(flyable, key=lambda c: c.clearance)
-            if best.clearance > clearance:
+            if best.clearance > clearance + RECOVERY_GAIN:
                 self.sense = best.sense
                 return self._issue(replace(best, kind=kind), status, clearance, len(near),
                                    bands, alerts, f'{why}: best predicted clearance '
@@ -516,7 +516,7 @@ class Avoider:
         self._next_try = state.t + RETRY_PERIOD_S
         return Step(Status.NO_SOLUTION, clearance=clearance, in_range=len(near), bands=bands,
                     alerts=alerts, message=f'{why}, and no flyable path improves the flown '
-                                           f'one ({clearance:.2f} m)')
+                                           f'one ({clearance:.2f} m) by {RECOVERY_GAIN} m')
 
     def _pairs(self, bands, free_any):
         """(sense index, turn index) pairs to screen: the first free run of each sense."""
@@ -538,17 +538,34 @@ class Avoider:
             pairs += [(i, k) for k in ks]
         return pairs
 
-    def _order(self, cands, free_any):
-        """Candidate rows in order of preference (persistence, then length or clearance)."""
+    def _order(self, cands, free_any, bands, speed, near, rad, goal, origin):
+        """
+        Candidate rows in order of preference.
+
+        Candidates whose straight-return proxy clears get their Dubins return measured
+        (:func:`vo_avoider.screening.refine`, the shortest REFINE of them); those that still
+        clear come first, the kept turn sense before the other, then the shortest; then every
+        other candidate by decreasing proxy clearance.
+
+        """
         target = self.config.clearance_margin + SCREEN_BUFFER
         keep = np.array([SENSES[i] for i in cands.sense_index]) == self.sense
-        ok = cands.clearance >= target if free_any else np.zeros(len(cands), dtype=bool)
-        first = np.lexsort((cands.length, ~keep))           # kept sense first, then shortest
-        first = first[ok[first]]
-        rest = np.flatnonzero(~ok)
-        rest = rest[np.argsort(-cands.clearance[rest], kind='stable')]
+        clearance, length = cands.clearance.copy(), cands.length.copy()
+        ok = clearance >= target if free_any else np.zeros(len(cands), dtype=bool)
+        rows = np.flatnonzero(ok)
+        rows = rows[np.argsort(length[rows], kind='stable')][:REFINE]
+        if rows.size:
+            radius = DUBINS_INFLATION * max(1.0 / self.config.kappa_max,
+                                            speed / self.config.yaw_rate_limit)
+            c, ln = refine(cands, rows, bands, speed, near.positions - origin,
+                           near.velocities, rad, np.append(goal[:2] - origin, goal[2]), radius)
+            clearance[rows], length[rows] = c, ln
+        good = rows[clearance[rows] >= target]
+        first = good[np.lexsort((length[good], ~keep[good]))]
+        rest = np.setdiff1d(np.arange(len(cands)), first)
+        rest = rest[np.argsort(-clearance[rest], kind='stable')]
         seen = set()
-        for j in np.concatenate([first, rest]):
+        for j in np.concatenate([first, rest]).astype(int):
             key = (int(cands.sense_index[j]), int(cands.k[j]) // 3, round(float(cands.t_q[j])))
             if key in seen:
                 continue
@@ -651,9 +668,9 @@ def _same_path(a, b, tol=1e-6):
 
 #: [m] half width of the local projection around the previous step's arc length.
 PROJECT_WINDOW = 20.0
-#: [m] sample spacing of the per-step re-check (proven error spacing^2 kappa_max / 8: 3 cm
-#: at kappa_max 0.01 1/m); verification of a new path uses the finer SWEPT_SPACING (5 mm).
-RECHECK_SPACING = 5.0
+#: The per-step re-check uses every 3rd of the verification's samples (6 m apart: proven error
+#: (6 m)^2 kappa_max / 8 = 4.5 cm at kappa_max 0.01 1/m; the verification's is 5 mm).
+RECHECK_STRIDE = 3
 #: Dubins via poses are placed on turns this much wider than the vehicle's tightest one.
 DUBINS_INFLATION = 1.2
 #: [s] between two attempts to go back to the route.
@@ -661,6 +678,10 @@ RESUME_PERIOD_S = 1.0
 #: Going back to the route is tried only when the path left is longer than this times the
 #: shortest (Dubins) path to the goal.
 RESUME_GAIN = 1.05
+#: [m] an unverified (recovery or best-effort) path replaces the flown one only when its
+#: predicted clearance is better by this much: no churn of paths a few cm apart, each of which
+#: the tracker would have to converge to again.
+RECOVERY_GAIN = 2.0
 #: [s] after a decision that found nothing before the next one (bounded work per step).
 RETRY_PERIOD_S = 0.1
 #: PH paths planned and verified per decision, at most.
@@ -669,3 +690,5 @@ MAX_REALIZATIONS = 4
 SCREEN_STRIDE = math.radians(3.0)
 #: [m] proxy clearance beyond clearance_margin that ranks a candidate as likely to verify.
 SCREEN_BUFFER = 5.0
+#: Candidates whose Dubins return is measured per decision (the shortest by the proxy).
+REFINE = 24

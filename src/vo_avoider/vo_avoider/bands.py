@@ -36,6 +36,9 @@ import numpy as np
 #: Turn senses, in the order of the first axis of every (2, K) array: anticlockwise, clockwise.
 SENSES = (1, -1)
 TWO_PI = 2.0 * math.pi
+#: [m] an obstacle whose closest approach to the straight leg is beyond R_j + margin + this
+#: does not count for the passing time (it passes far from the UAV).
+PASS_BAND = 40.0
 #: Default heading step [rad]: 1 deg (the issue's bound).
 BAND_STEP = math.radians(1.0)
 
@@ -71,8 +74,9 @@ class Bands:
         Obstacle that sets ``clearance`` (-1 without obstacles).
     passing_time : ndarray, shape (2, K)
         Latest closest-approach time along the straight part over the obstacles that are
-        still approaching when the turn ends [s] (the turn's end time when none is): after it
-        every obstacle is receding from the straight line flown.
+        still approaching when the turn ends and come within ``PASS_BAND`` of R_j + margin
+        [s] (the turn's end time when none does): after it every such obstacle is receding
+        from the straight line flown.
     arc_clearance : ndarray, shape (2, K)
         Lower bound of min over obstacles of (distance - R_j) during the turn alone [m].
     velocities : ndarray, shape (2, K, 2)
@@ -303,7 +307,9 @@ def heading_bands(position, course, speed, positions, velocities, radii, rate, m
     best = np.minimum(arc_min, straight_min) - rad[:, None, None]       # (n, 2, K)
     worst = np.argmin(best, axis=0)
     clearance = np.min(best, axis=0)
-    t_pass = np.where(rw < 0.0, t_star, 0.0)
+    # passing: the latest closest approach of the obstacles that come near the straight leg
+    near_leg = straight_min - rad[:, None, None] < margin + PASS_BAND
+    t_pass = np.where((rw < 0.0) & near_leg, t_star, 0.0)
     passing_time = turn_times + np.max(t_pass, axis=0)
     inputs = dict(rad=rad, lower=lower, start=start, rx=rx, ry=ry, wx=wx, wy=wy, rw=rw,
                   w2=w2, span=span, times=times)

@@ -21,7 +21,11 @@ import math
 import numpy as np
 
 #: Seconds after the last obstacle's passing time at which Q may be placed.
-Q_DELAYS = (0.5, 2.0, 4.0, 8.0)
+Q_DELAYS = (0.5, 2.0, 4.0)
+#: Seconds after the end of the turn at which Q may be placed as well (an early return).
+Q_EARLY = (1.0, 3.0, 6.0)
+#: [s] time step of the sampled Dubins return legs of :func:`refine`.
+RETURN_DT = 0.25
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,6 +45,8 @@ class Candidates:
         Proxy clearance beyond R_j [m].
     length : ndarray, shape (m,)
         Proxy path length to the goal [m].
+    clear_to_q : ndarray, shape (m,)
+        Proxy clearance of the turn and the leg to Q alone [m].
 
     """
 
@@ -50,6 +56,7 @@ class Candidates:
     q: np.ndarray
     clearance: np.ndarray
     length: np.ndarray
+    clear_to_q: np.ndarray
 
     def __len__(self):
         return int(self.k.size)
@@ -94,13 +101,16 @@ def screen(bands, speed, positions, velocities, radii, goal, ks, delays=Q_DELAYS
 
     """
     ks = np.asarray(list(ks), dtype=int).reshape(-1, 2)
-    delays = np.asarray(delays, dtype=float)
-    si = np.repeat(ks[:, 0], delays.size)
-    k = np.repeat(ks[:, 1], delays.size)
-    d = np.tile(delays, ks.shape[0])
+    # Q at the passing time plus each delay, or early, a few seconds after the turn
+    d = np.concatenate([np.asarray(delays, dtype=float), np.asarray(Q_EARLY, dtype=float)])
+    after_pass = np.concatenate([np.ones(len(delays), bool), np.zeros(len(Q_EARLY), bool)])
+    si = np.repeat(ks[:, 0], d.size)
+    k = np.repeat(ks[:, 1], d.size)
+    after = np.tile(after_pass, ks.shape[0])
+    d = np.tile(d, ks.shape[0])
     t_turn = bands.turn_times[k]
-    t_q = np.maximum(np.maximum(bands.passing_time[si, k], t_turn) + d,
-                     t_turn + min_leg / speed)
+    t_ref = np.where(after, np.maximum(bands.passing_time[si, k], t_turn), t_turn)
+    t_q = np.maximum(t_ref + d, t_turn + min_leg / speed)
     end = bands.ends[si, k]                                         # (m, 2)
     g = bands.velocities[si, k]                                     # (m, 2)
     q = end + g * (t_q - t_turn)[:, None]
@@ -112,6 +122,7 @@ def screen(bands, speed, positions, velocities, radii, goal, ks, delays=Q_DELAYS
     rad = np.asarray(radii, dtype=float)
     if pos.shape[0] == 0:
         clearance = np.full(k.size, math.inf)
+        clear_to_q = clearance.copy()
     else:
         # leg B: from the turn's end (t_turn) to Q (t_q) along g
         ob = pos[None] + vel[None] * t_turn[:, None, None]
@@ -123,7 +134,44 @@ def screen(bands, speed, positions, velocities, radii, goal, ks, delays=Q_DELAYS
         r_c = q[:, None, :] - oc
         w_c = speed * u[:, None, :] - vel[None]
         leg_c = _leg_min(r_c, w_c, (dist_goal / speed)[:, None])
-        straight = np.min(np.minimum(leg_b, leg_c) - rad[None, :], axis=1)
-        clearance = np.minimum(bands.arc_clearance[si, k], straight)
+        to_q = np.min(leg_b - rad[None, :], axis=1)
+        back = np.min(leg_c - rad[None, :], axis=1)
+        clear_to_q = np.minimum(bands.arc_clearance[si, k], to_q)
+        clearance = np.minimum(clear_to_q, back)
     length = speed * t_q + dist_goal
-    return Candidates(si, k, t_q, q, clearance, length)
+    return Candidates(si, k, t_q, q, clearance, length, clear_to_q)
+
+
+def refine(cands, rows, bands, speed, positions, velocities, radii, goal, radius):
+    """
+    Replace the straight return of candidate ``rows`` by the Dubins path to the goal pose.
+
+    The PH realization returns to the goal along Dubins via poses (turn radius ``radius``)
+    where one quintic cannot, so its length and clearance are those of the Dubins path (sampled
+    every RETURN_DT seconds; the allowance (|v| + |v_j|) RETURN_DT / 2 is subtracted, so the
+    proxy stays conservative). Returns (clearance, length) arrays for ``rows``.
+
+    """
+    from ph_planner.dubins import sample, shortest
+
+    pos = np.asarray(positions, dtype=float).reshape(-1, 2)
+    vel = np.asarray(velocities, dtype=float).reshape(-1, 2)
+    rad = np.asarray(radii, dtype=float).reshape(-1)
+    allowance = (speed + np.hypot(vel[:, 0], vel[:, 1])) * RETURN_DT / 2.0
+    goal = np.asarray(goal, dtype=float)
+    clear = np.empty(len(rows))
+    length = np.empty(len(rows))
+    for n, j in enumerate(rows):
+        i, k = int(cands.sense_index[j]), int(cands.k[j])
+        q = (float(cands.q[j, 0]), float(cands.q[j, 1]), float(bands.headings[i, k]))
+        word, pieces = shortest(q, goal, radius)
+        pts, s = sample(q, word, pieces, radius, speed * RETURN_DT)
+        t = cands.t_q[j] + s / speed
+        worst = math.inf
+        for o in range(pos.shape[0]):
+            d = np.hypot(pts[:, 0] - pos[o, 0] - vel[o, 0] * t,
+                         pts[:, 1] - pos[o, 1] - vel[o, 1] * t)
+            worst = min(worst, float(d.min()) - rad[o] - allowance[o])
+        clear[n] = min(float(cands.clear_to_q[j]), worst)
+        length[n] = speed * cands.t_q[j] + sum(pieces)
+    return clear, length

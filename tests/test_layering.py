@@ -56,3 +56,39 @@ def test_checker_catches_a_ros_import(tmp_path):
         assert len(_ros_imports(bad)) == 2
     finally:
         SRC = saved
+
+
+def _package_modules():
+    return sorted(p for p in SRC.glob('*/*/*.py'))
+
+
+def _module_name(path):
+    return f'{path.parent.name}.{path.stem}'
+
+
+def _imports(path):
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            yield node.lineno, node.module, [a.name for a in node.names]
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                yield node.lineno, a.name, []
+
+
+@pytest.mark.parametrize('path', _package_modules(), ids=lambda p: str(p.relative_to(SRC)))
+def test_no_module_imports_another_modules_underscore_names(path):
+    own = _module_name(path)
+    bad = [f'{path.relative_to(SRC)}:{line} imports {name} from {module}'
+           for line, module, names in _imports(path) if module != own
+           for name in names if name.startswith('_') and not name.startswith('__')]
+    assert bad == []
+
+
+@pytest.mark.parametrize('path', _package_modules(), ids=lambda p: str(p.relative_to(SRC)))
+def test_no_package_imports_the_evaluation(path):
+    if path.parent.name == 'uav_eval':
+        return
+    bad = [f'{path.relative_to(SRC)}:{line} imports {module}'
+           for line, module, _ in _imports(path) if module.split('.')[0] == 'uav_eval']
+    assert bad == []

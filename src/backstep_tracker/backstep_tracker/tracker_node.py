@@ -27,13 +27,11 @@ than ``odom_timeout`` (node clock, so sim time with ``use_sim_time``) gives the 
 zero yaw rate at cruise speed, and a warning. Nothing non-finite is ever published.
 """
 
-from dataclasses import fields
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, Header
@@ -44,7 +42,7 @@ from backstep_tracker.laws import Tracker, VehicleState
 from backstep_tracker.paths import ExactPath, PolylinePath
 from uav_common import convert_ros, topics
 from uav_common.node_main_ros import run_node
-from uav_common.params_ros import check_parameters
+from uav_common.params_ros import check_parameters, declare_from_schema
 from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS, STATUS_QOS
 
 ERROR_NAMES = ('t', 'x_e', 'y_e', 'psi_e', 's', 'omega')
@@ -86,7 +84,7 @@ class TrackerNode(Node):
 
     def __init__(self):
         super().__init__('backstep_tracker')
-        self._config = TrackerConfig(**self._declare_from(TrackerConfig()))
+        self._config = TrackerConfig(**declare_from_schema(self, TrackerConfig))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._tracker = Tracker(self._config)
@@ -118,20 +116,6 @@ class TrackerNode(Node):
         self.create_timer(1.0 / self._config.rate, self._on_timer)
 
     # --- parameters -----------------------------------------------------------------------
-
-    def _declare_from(self, defaults):
-        values = {}
-        for f in fields(defaults):
-            kw = {'description': f.metadata['doc'], 'read_only': f.metadata['read_only']}
-            if 'range' in f.metadata:
-                lo, hi = f.metadata['range']
-                kw['floating_point_range'] = [FloatingPointRange(from_value=float(lo),
-                                                                 to_value=float(hi))]
-            elif 'choices' in f.metadata:
-                kw['additional_constraints'] = f'one of {", ".join(f.metadata["choices"])}'
-            values[f.name] = self.declare_parameter(
-                f.name, getattr(defaults, f.name), ParameterDescriptor(**kw)).value
-        return values
 
     def _check_parameters(self, params):
         return check_parameters(self._config, params)

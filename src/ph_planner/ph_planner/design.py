@@ -32,13 +32,13 @@ from scipy.optimize import brentq
 from ph_planner.quintic import (
     DegenerateCurveError,
     PHQuintic,
-    _batch_curvature_polys,
-    _polyval_rows,
-    _select_batch,
     batch_bending_energy,
+    batch_curvature_polys,
     batch_max_abs_curvature,
     candidates,
     ph_hermite_batch,
+    polyval_rows,
+    select_batch,
 )
 
 OBJECTIVES = ('length', 'bending_energy')
@@ -180,7 +180,7 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
     def measure(le_s, le_f):
         n = le_s.size
         # the inputs were validated once above: go straight to construction and selection
-        w0, w1, w2 = _select_batch(np.full(n, p0), np.exp(le_s) * u0, np.full(n, p5),
+        w0, w1, w2 = select_batch(np.full(n, p0), np.exp(le_s) * u0, np.full(n, p5),
                                    np.exp(le_f) * u1)
         kmax = batch_screen_curvature(w0, w1, w2, screen_t)
         if objective == 'length':
@@ -230,11 +230,11 @@ SCREEN_POINTS = 65
 
 def batch_screen_curvature(w0, w1, w2, t):
     """Max over the samples t of |kappa| [1/m] for many segments (a lower bound of the max)."""
-    num, sig = _batch_curvature_polys(w0, w1, w2)
+    num, sig = batch_curvature_polys(w0, w1, w2)
     tt = np.broadcast_to(t, (num.shape[0], t.size))
-    s = _polyval_rows(sig, tt)
+    s = polyval_rows(sig, tt)
     with np.errstate(divide='ignore', invalid='ignore'):
-        k = np.abs(_polyval_rows(num, tt)) / s ** 2
+        k = np.abs(polyval_rows(num, tt)) / s ** 2
     return np.where(np.min(s, axis=1) > 0, np.max(k, axis=1), np.inf)
 
 

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ph_planner.design import DEFAULT_EPS_RATIO, design_segment, design_segment_g2, start_curvature
-from ph_planner.quintic import T_STEP_TOL, DegenerateCurveError, PHQuintic, _parameter_at
+from ph_planner.quintic import T_STEP_TOL, DegenerateCurveError, PHQuintic, parameter_at
 from uav_common import pathgeom
 
 
@@ -49,11 +49,11 @@ class PHPath:
         self._w = np.array([[c.w0, c.w1, c.w2] for c in segments])
         # Scalar fast path (one s at a time, as a tracker asks 50 times a second): per segment,
         # plain-float power coefficients of s(t), sigma(t) = s'(t), r(t) and w(t).
-        from ph_planner.quintic import _B2M_5
+        from ph_planner.quintic import B2M_5
         self._scalar = []
         for c, cp in zip(segments, self._cp, strict=True):
-            sp = [float(v) for v in _B2M_5 @ c.arc_length_coefficients]
-            rp = [complex(v) for v in _B2M_5 @ (cp[:, 0] + 1j * cp[:, 1])]
+            sp = [float(v) for v in B2M_5 @ c.arc_length_coefficients]
+            rp = [complex(v) for v in B2M_5 @ (cp[:, 0] + 1j * cp[:, 1])]
             self._scalar.append((sp, [k * sp[k] for k in range(1, 6)], rp,
                                  (c.w0, 2.0 * (c.w1 - c.w0), c.w0 - 2.0 * c.w1 + c.w2)))
 
@@ -79,7 +79,7 @@ class PHPath:
         t = np.empty_like(flat_local)
         for seg in np.unique(flat_k):
             m = flat_k == seg
-            t[m] = _parameter_at(self._s_coeffs[seg:seg + 1], flat_local[m][None, :])[0]
+            t[m] = parameter_at(self._s_coeffs[seg:seg + 1], flat_local[m][None, :])[0]
         return k, t.reshape(np.shape(s))
 
     def evaluate(self, s):
@@ -119,7 +119,7 @@ class PHPath:
         total = float(self.segment_lengths[k])
         t, lo, hi = (target / total if total > 0 else 0.0), 0.0, 1.0
         tol = 1e-13 * max(total, 1e-300)
-        for _ in range(60):   # safeguarded Newton on the monotone quintic, as _parameter_at
+        for _ in range(60):   # safeguarded Newton on the monotone quintic, as parameter_at
             f = ((((sp[5] * t + sp[4]) * t + sp[3]) * t + sp[2]) * t + sp[1]) * t + sp[0] - target
             if abs(f) <= tol:
                 break

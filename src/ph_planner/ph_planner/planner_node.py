@@ -10,19 +10,12 @@ this file converts messages. A request that cannot be planned keeps the last goo
 says why on the status.
 """
 
-from dataclasses import fields
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
-from rcl_interfaces.msg import (
-    FloatingPointRange,
-    ParameterDescriptor,
-    ParameterType,
-)
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
 from ph_planner.config import PlannerConfig
@@ -37,18 +30,15 @@ from uav_common.convert_ros import (
     segments_to_msg,
 )
 from uav_common.node_main_ros import run_node
-from uav_common.params_ros import check_parameters
+from uav_common.params_ros import check_parameters, declare_from_schema
 from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS
-
-_TYPES = {float: ParameterType.PARAMETER_DOUBLE, bool: ParameterType.PARAMETER_BOOL,
-          str: ParameterType.PARAMETER_STRING, list: ParameterType.PARAMETER_DOUBLE_ARRAY}
 
 
 class PlannerNode(Node):
 
     def __init__(self):
         super().__init__('ph_planner')
-        self._config = PlannerConfig(**self._declare_from(PlannerConfig()))
+        self._config = PlannerConfig(**declare_from_schema(self, PlannerConfig))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._planner = Planner(self._config.planning(), self._config.goal)
@@ -72,28 +62,6 @@ class PlannerNode(Node):
             self._publish_status(DiagnosticStatus.OK, 'waiting for odometry to plan from')
 
     # ---- parameters -------------------------------------------------------------------------
-
-    def _declare_from(self, defaults):
-        values = {}
-        for f in fields(defaults):
-            lo, hi = f.metadata['range']
-            kind = _TYPES[f.type]
-            descriptor = ParameterDescriptor(
-                description=f.metadata['doc'], read_only=f.metadata['read_only'], type=kind)
-            if kind == ParameterType.PARAMETER_DOUBLE:
-                descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo),
-                                                                      to_value=float(hi))]
-            if f.metadata['choices']:
-                descriptor.additional_constraints = f'one of {list(f.metadata["choices"])}'
-            default = getattr(defaults, f.name)
-            if kind == ParameterType.PARAMETER_DOUBLE_ARRAY:
-                # declared by type: an empty list cannot carry a type in rclpy
-                value = self.declare_parameter(f.name, Parameter.Type.DOUBLE_ARRAY,
-                                               descriptor).value
-                values[f.name] = list(value) if value is not None else []
-            else:
-                values[f.name] = self.declare_parameter(f.name, default, descriptor).value
-        return values
 
     def _check_parameters(self, params):
         return check_parameters(self._config, params)

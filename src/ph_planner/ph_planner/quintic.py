@@ -41,7 +41,7 @@ _GL_T = 0.5 * (_GL_X + 1.0)
 _GL_W = 0.5 * _GL_W
 
 # Bernstein-to-monomial matrices: row k of the power coefficients from Bernstein coefficients.
-_B2M_2 = np.array([[1.0, 0.0, 0.0], [-2.0, 2.0, 0.0], [1.0, -2.0, 1.0]])
+B2M_2 = np.array([[1.0, 0.0, 0.0], [-2.0, 2.0, 0.0], [1.0, -2.0, 1.0]])
 
 
 def _bernstein_to_monomial(n):
@@ -53,8 +53,8 @@ def _bernstein_to_monomial(n):
     return m
 
 
-_B2M_4 = _bernstein_to_monomial(4)
-_B2M_5 = _bernstein_to_monomial(5)
+B2M_4 = _bernstein_to_monomial(4)
+B2M_5 = _bernstein_to_monomial(5)
 
 
 class DegenerateCurveError(ValueError):
@@ -329,7 +329,7 @@ class PHQuintic:
     def arc_length(self, t):
         """Return s(t) = integral of sigma from 0 to t [m], a quintic in t."""
         t = np.asarray(t, dtype=float)
-        coeffs = _B2M_5 @ self.arc_length_coefficients
+        coeffs = B2M_5 @ self.arc_length_coefficients
         return np.polynomial.polynomial.polyval(t, coeffs)
 
     def curvature(self, t):
@@ -423,7 +423,7 @@ class PHQuintic:
         inside a shrinking bracket, to |s(t) - s*| <= 1e-13 x the length.
 
         """
-        return _parameter_at(self.arc_length_coefficients[None, :],
+        return parameter_at(self.arc_length_coefficients[None, :],
                              np.atleast_1d(np.asarray(s, dtype=float))[None, :],
                              (self.w0, self.w1, self.w2)).reshape(np.shape(s))
 
@@ -434,14 +434,14 @@ class PHQuintic:
         return xy[..., 0], xy[..., 1], self.heading(t), self.curvature(t)
 
 
-def _parameter_at(s_coeffs, s_target, w=None, iterations=60):
+def parameter_at(s_coeffs, s_target, w=None, iterations=60):
     """
     Vectorized t(s) for segments with arc-length Bernstein coefficients ``s_coeffs`` (m, 6).
 
     ``s_target`` has shape (m, k). Returns t with shape (m, k).
 
     """
-    m5 = _B2M_5
+    m5 = B2M_5
     power = s_coeffs @ m5.T                     # (m, 6) power coefficients, low first
     dpower = power[:, 1:] * np.arange(1, 6)     # derivative, low first (m, 5)
     total = s_coeffs[:, -1:]                    # (m, 1)
@@ -453,12 +453,12 @@ def _parameter_at(s_coeffs, s_target, w=None, iterations=60):
     # chord-proportional start gets there in a handful of steps (quadratic convergence).
     tol = 1e-13 * np.maximum(total, 1e-300)
     for _ in range(iterations):
-        f = _polyval_rows(power, t) - target
+        f = polyval_rows(power, t) - target
         if np.all(np.abs(f) <= tol):
             break
         lo = np.where(f < 0, t, lo)
         hi = np.where(f >= 0, t, hi)
-        df = _polyval_rows(dpower, t)
+        df = polyval_rows(dpower, t)
         step = np.where(df > 0, f / np.where(df > 0, df, 1.0), 0.0)
         t_new = t - step
         # converged entries keep their t: a bisection there (f = 0 puts t on the bracket's
@@ -473,7 +473,7 @@ def _parameter_at(s_coeffs, s_target, w=None, iterations=60):
     return t
 
 
-def _polyval_rows(power, t):
+def polyval_rows(power, t):
     """Evaluate row-wise power polynomials (m, n) at t (m, k) by Horner."""
     out = np.zeros_like(t) + power[:, -1:]
     for j in range(power.shape[1] - 2, -1, -1):
@@ -640,7 +640,7 @@ class PHBatch:
         return batch_turning(self.w0, self.w1, self.w2)[1] / (2.0 * np.pi)
 
 
-def _batch_curvature_polys(w0, w1, w2):
+def batch_curvature_polys(w0, w1, w2):
     a0, a1, a2 = w0, 2.0 * (w1 - w0), w0 - 2.0 * w1 + w2
     # N(t) = 2 Im(conj(a0 + a1 t + a2 t^2) (a1 + 2 a2 t)); its t^3 term vanishes.
     n0 = 2.0 * (np.conj(a0) * a1).imag
@@ -658,7 +658,7 @@ def _batch_curvature_polys(w0, w1, w2):
 
 def batch_max_abs_curvature(w0, w1, w2):
     """Exact max |kappa| [1/m] for arrays of (w0, w1, w2); inf where the curve has a cusp."""
-    num, sig = _batch_curvature_polys(np.asarray(w0), np.asarray(w1), np.asarray(w2))
+    num, sig = batch_curvature_polys(np.asarray(w0), np.asarray(w1), np.asarray(w2))
     m = num.shape[0]
     dnum = np.stack([num[:, 1], 2.0 * num[:, 2]], axis=-1)
     dsig = sig[:, 1:] * np.arange(1, 5)
@@ -669,8 +669,8 @@ def batch_max_abs_curvature(w0, w1, w2):
     for i in range(3):
         crit[:, i:i + 4] -= 2.0 * num[:, i:i + 1] * dsig
     ts = np.concatenate([np.zeros((m, 1)), np.ones((m, 1)), _batch_roots_01(crit)], axis=1)
-    s = _polyval_rows(sig, np.where(np.isnan(ts), 0.0, ts))
-    k = np.abs(_polyval_rows(num, np.where(np.isnan(ts), 0.0, ts))) / np.where(s > 0, s, 1.0) ** 2
+    s = polyval_rows(sig, np.where(np.isnan(ts), 0.0, ts))
+    k = np.abs(polyval_rows(num, np.where(np.isnan(ts), 0.0, ts))) / np.where(s > 0, s, 1.0) ** 2
     k = np.where(np.isnan(ts), 0.0, k)
     lengths = np.sum(sig * (1.0 / np.arange(1, 6)), axis=-1)
     cusp = np.min(np.where(np.isnan(ts), np.inf, s), axis=1) <= CUSP_RTOL * np.maximum(
@@ -791,10 +791,10 @@ def ph_hermite_batch(start, goal, eps_start, eps_goal):
     p5 = goal[:, 0] + 1j * goal[:, 1]
     d0 = es * np.exp(1j * start[:, 2])
     d1 = eg * np.exp(1j * goal[:, 2])
-    return PHBatch(p0, *_select_batch(p0, d0, p5, d1))
+    return PHBatch(p0, *select_batch(p0, d0, p5, d1))
 
 
-def _select_batch(p0, d0, p5, d1):
+def select_batch(p0, d0, p5, d1):
     """Return (w0, w1, w2) of the selected interpolant for each complex Hermite problem."""
     m = p0.size
     cands = batch_candidates(p0, d0, p5, d1)
@@ -816,10 +816,10 @@ def _select_batch(p0, d0, p5, d1):
 
 def batch_bending_energy(w0, w1, w2):
     """Bending energy [1/m] of many segments (48-point Gauss-Legendre; inf at a cusp)."""
-    num, sig = _batch_curvature_polys(np.asarray(w0), np.asarray(w1), np.asarray(w2))
+    num, sig = batch_curvature_polys(np.asarray(w0), np.asarray(w1), np.asarray(w2))
     t = np.broadcast_to(_GL_T, (num.shape[0], _GL_T.size))
-    s = _polyval_rows(sig, t)
-    n = _polyval_rows(num, t)
+    s = polyval_rows(sig, t)
+    n = polyval_rows(num, t)
     with np.errstate(divide='ignore', invalid='ignore'):
         e = np.sum(_GL_W * n ** 2 / s ** 3, axis=1)
     return np.where(np.min(s, axis=1) > 0, e, np.inf)

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.polynomial import polynomial as P
 from scipy.optimize import minimize_scalar
 
-from ph_planner.quintic import _B2M_5
+from ph_planner.quintic import B2M_5
 
 _ROOT_IMAG_TOL = 1e-7
 
@@ -69,7 +69,7 @@ def _segment_power(curve):
     """Complex power coefficients (low first) of r(t) and of s(t) (real) on one segment."""
     cp = curve.control_points
     z = cp[:, 0] + 1j * cp[:, 1]
-    return _B2M_5 @ z, _B2M_5 @ curve.arc_length_coefficients
+    return B2M_5 @ z, B2M_5 @ curve.arc_length_coefficients
 
 
 def _min_of_poly_distance(d):

@@ -72,7 +72,7 @@ class BagSummary:
     ros_distro: str
 
 
-def _check_bag(path):
+def check_bag(path):
     path = Path(path)
     if not path.is_dir():
         raise BagError(f'bag {path} is not a directory')
@@ -94,7 +94,7 @@ def summarize(path):
         Not a directory, no metadata.yaml, or a bag rosbags cannot open.
 
     """
-    path = _check_bag(path)
+    path = check_bag(path)
     try:
         with Reader(path) as reader:
             topics = []

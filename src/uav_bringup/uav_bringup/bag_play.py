@@ -21,7 +21,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rosbags.rosbag2 import Reader
 
-from uav_bringup.bag_info import BagError, _check_bag
+from uav_bringup.bag_info import BagError, check_bag
 from uav_bringup.cli_common import ToolError, absolute_topic
 from uav_bringup.msgtypes import MessageTypeError, adapted_qos, get_message_class, qos_profile
 
@@ -85,7 +85,7 @@ class Player:
         self.opt = options
         self.published = 0
         try:
-            _check_bag(options.bag)
+            check_bag(options.bag)
             self._reader = Reader(options.bag)
             self._reader.open()
         except BagError as err:

@@ -91,8 +91,8 @@ def load_mission(bag):
         The bag cannot be read, or a tracker record has names that differ between messages.
 
     """
-    from uav_bringup.bag_info import _check_bag
-    bag = _check_bag(bag)
+    from uav_bringup.bag_info import check_bag
+    bag = check_bag(bag)
     store = get_typestore(Stores.ROS2_JAZZY)
     wanted = {_name(t) for t in (topics.PLANNED_PATH, topics.ODOM, topics.OBSTACLES,
                                  topics.INTERRUPT_POINT, topics.TRACKING_ERROR)}

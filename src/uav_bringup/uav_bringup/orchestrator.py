@@ -17,7 +17,10 @@ import math
 import os
 from pathlib import Path
 import random
+import re
+import shutil
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -106,8 +109,8 @@ def build_parser():
                    help='validate the mission file and exit (0 if valid)')
     p.add_argument('--encounter', metavar='SEED:INDEX',
                    help='fly encounter INDEX of the uav-eval seed SEED on the nodes instead of '
-                        'a mission file (the mission is written by uav_eval.replay into the '
-                        'run folder)')
+                        'a mission file (the mission is written by `uav-eval --replay` into '
+                        'the run folder)')
     p.add_argument('--encounter-config', default='bands', metavar='NAME',
                    help='uav-eval configuration of the replayed encounter (default bands; '
                         'paper_verified, paper_printed, paper_verified/<law>)')
@@ -323,10 +326,9 @@ class Watcher:
         """Return what the printed method of section 2.3 decides at the first detection."""
         import numpy as np
         try:
-            from vo_avoider.interrupt import decide
-            from vo_avoider.verify import verify_decision
+            from vo_avoider.report import printed_decision
         except ImportError as err:
-            return {'error': f'vo_avoider core not importable: {err}'}
+            return {'error': f'vo_avoider not importable: {err}'}
         cfg = self.avoider_config
         inr = [i for i, d in enumerate(dist) if d <= self.detection_range]
         pos = np.array([[float(obs[i]['x']), float(obs[i]['y'])] for i in inr])
@@ -336,22 +338,8 @@ class Watcher:
         speed = speed if speed >= cfg.min_speed else cfg.speed
         out = {'detection_time_s': t, 'detection_point': [x, y],
                'paper_interrupt_point': list(PAPER_Q), 'paper_turn_angle_deg': PAPER_ALPHA_DEG}
-        try:
-            d = decide((x, y), yaw, speed, pos, vel, rad, cfg)
-        except ValueError as err:
-            out['error'] = str(err)
-            return out
-        side = {1: 'anticlockwise', -1: 'clockwise'}.get(d.side, 'none')
-        out.update({'needed': bool(d.needed), 'interrupt_point': [float(v) for v in d.q],
-                    'turn_angle_deg': math.degrees(d.alpha) if math.isfinite(d.alpha) else None,
-                    'side': side, 'predicted_clearance_m': None})
-        if d.needed and self.goal is not None:
-            try:
-                v = verify_decision(d, (x, y, yaw), speed, t, self.goal, pos, vel, rad, cfg,
-                                    kappa_start=yaw_rate / speed)
-                out['predicted_clearance_m'] = float(v.printed.clearance)
-            except (ValueError, ArithmeticError) as err:
-                out['verify_error'] = str(err)
+        out.update(printed_decision((x, y, yaw), speed, pos, vel, rad, cfg, goal=self.goal,
+                                    kappa_start=yaw_rate / speed, t=t))
         return out
 
     def _on_status(self, msg):
@@ -790,26 +778,36 @@ def _sanitize(obj):
 
 
 def _encounter_mission(args):
-    """Write the replay mission of ``--encounter SEED:INDEX``; return its path."""
-    try:
-        from uav_eval.encounters import parse_id
-        from uav_eval.replay import write_mission
-    except ImportError as err:   # uav_eval is a separate package
-        raise MissionError(f'--encounter needs the uav_eval package: {err}') from None
-    try:
-        seed, index = parse_id(args.encounter)
-    except (TypeError, ValueError) as err:
-        raise MissionError(f'--encounter {args.encounter!r}: {err}') from None
+    """
+    Write the replay mission of ``--encounter SEED:INDEX`` with ``uav-eval --replay``.
+
+    The evaluation is another package's command (``uav_bringup`` imports none of it): it
+    writes ``mission_<seed>_<index>.yaml`` into the run folder, whose path is returned.
+
+    """
+    m = re.fullmatch(r'\s*(\d+):(\d+)\s*', str(args.encounter))
+    if m is None:
+        raise MissionError(f"--encounter {args.encounter!r}: expected 'seed:index' (two "
+                           'integers >= 0)')
+    seed, index = int(m.group(1)), int(m.group(2))
     folder = Path(args.log_dir) if args.log_dir else Path('runs') / f'encounter_{seed}_{index}'
     folder.mkdir(parents=True, exist_ok=True)
     if args.log_dir is None:
         args.log_dir = str(folder)
-    try:
-        base = next((d for d in config_dirs() if (d / 'paper').is_dir()), None)
-        return write_mission(folder / f'mission_{seed}_{index}.yaml', (seed, index),
-                             config=args.encounter_config, config_dir=base)
-    except (TypeError, ValueError, KeyError) as err:
-        raise MissionError(f'--encounter {args.encounter!r}: {err}') from None
+    here = Path(sys.executable).parent / 'uav-eval'
+    exe = str(here) if here.exists() else shutil.which('uav-eval')
+    if exe is None:
+        raise MissionError('--encounter needs the uav-eval command (package uav_eval)')
+    cmd = [exe, '--replay', f'{seed}:{index}', '--configs', args.encounter_config,
+           '--out', str(folder)]
+    base = next((d for d in config_dirs() if (d / 'paper').is_dir()), None)
+    if base is not None:
+        cmd += ['--replay-config-dir', str(base)]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    if run.returncode != 0:
+        raise MissionError(f'--encounter {args.encounter!r}: uav-eval --replay failed: '
+                           f'{run.stderr.strip()[-500:]}')
+    return Path(run.stdout.strip().splitlines()[-1])
 
 
 def main(argv=None):

@@ -19,31 +19,45 @@ def check_parameters(config, params):
     return SetParametersResult(successful=True)
 
 
-def declare_from_schema(node, schema, skip=()):
+def declare_from_schema(node, schema, ros_name=None):
     """
     Declare a node's ROS parameters from its config dataclass and return their values.
 
-    Each field gives its default (whose Python type fixes the ROS type: float, int, bool,
-    str), its description (``metadata['doc']``), ``read_only``, and its ``range`` (a
-    floating-point or integer range) or ``choices`` (listed in the description and the
-    additional constraints). A value out of range makes ``declare_parameter`` raise, so a bad
-    parameters file stops the node at start with a message naming the parameter.
+    The one declaration of the four nodes. Each field gives its default (whose Python type
+    fixes the ROS type: float, int, bool, str; a list, tuple or None default is a double array,
+    or a string array with ``metadata['strings']``), its description (``metadata['doc']``),
+    ``read_only``, and its ``range`` (a floating-point or integer range) or ``choices``
+    (listed in the description and the additional constraints). A value out of range makes
+    ``declare_parameter`` raise, so a bad parameters file stops the node at start with a
+    message naming the parameter. ``ros_name`` maps a field name to its ROS name (for example
+    ``obstacles_x`` -> ``obstacles.x``); returned values are keyed by field name, arrays as
+    tuples.
 
     """
     from dataclasses import MISSING, fields
 
-    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    from rcl_interfaces.msg import (
+        FloatingPointRange,
+        IntegerRange,
+        ParameterDescriptor,
+        ParameterType,
+    )
+    from rclpy.parameter import Parameter
 
     values = {}
     for f in fields(schema):
-        if f.name in skip:
-            continue
         meta = f.metadata
-        default = f.default if f.default is not MISSING else f.default_factory()
+        if f.default is not MISSING:
+            default = f.default
+        elif f.default_factory is not MISSING:
+            default = f.default_factory()
+        else:
+            default = None
+        name = ros_name(f.name) if ros_name is not None else f.name
         doc = meta.get('doc', '')
         kwargs = {'description': doc, 'read_only': bool(meta.get('read_only', False))}
-        lo, hi = meta.get('range', (None, None))
-        if lo is not None and isinstance(default, bool) is False:
+        lo, hi = meta.get('range') or (None, None)
+        if lo is not None and not isinstance(default, bool):
             if isinstance(default, int):
                 kwargs['integer_range'] = [IntegerRange(from_value=int(lo), to_value=int(hi),
                                                         step=1)]
@@ -54,6 +68,17 @@ def declare_from_schema(node, schema, skip=()):
         if choices:
             kwargs['description'] = f'{doc}; one of {", ".join(choices)}'
             kwargs['additional_constraints'] = f'one of {list(choices)}'
-        values[f.name] = node.declare_parameter(f.name, default,
-                                                ParameterDescriptor(**kwargs)).value
+        if default is None or isinstance(default, (list, tuple)):
+            strings = bool(meta.get('strings'))
+            kwargs['type'] = (ParameterType.PARAMETER_STRING_ARRAY if strings
+                              else ParameterType.PARAMETER_DOUBLE_ARRAY)
+            kind = Parameter.Type.STRING_ARRAY if strings else Parameter.Type.DOUBLE_ARRAY
+            # declared by type when empty: an empty list cannot carry a type in rclpy
+            value = node.declare_parameter(name, list(default) if default else kind,
+                                           ParameterDescriptor(**kwargs)).value
+            cast = str if strings else float
+            values[f.name] = tuple(cast(v) for v in (value if value is not None else ()))
+        else:
+            values[f.name] = node.declare_parameter(name, default,
+                                                    ParameterDescriptor(**kwargs)).value
     return values

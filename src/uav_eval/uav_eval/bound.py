@@ -246,9 +246,9 @@ def bound_record(encounter, stress=None):
     from uav_eval.simulate import NO_STRESS, obstacle_tracks
     stress = NO_STRESS if stress is None else stress
     enc = stress.apply(encounter)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     b = avoidability(enc, tracks=obstacle_tracks(enc, stress))
-    elapsed = time.perf_counter() - t0
+    elapsed = time.process_time() - t0
     return {'id': encounter.id, 'index': encounter.index, 'kind': encounter.kind,
             'n_obstacles': len(encounter.obstacles), 'config': 'bound',
             'outcome': 'avoidable' if b.avoidable else 'unavoidable',

@@ -71,6 +71,9 @@ def build_parser():
                         'bands)')
     p.add_argument('--replay-gusts', action='store_true',
                    help='keep the gusts in the replay mission (their stream differs)')
+    p.add_argument('--replay-config-dir', default=None, metavar='DIR',
+                   help='folder holding paper/*.yaml for the replay mission (default: the '
+                        "repository's config/)")
     g = p.add_argument_group('stresses (none by default: the documented encounter set)')
     g.add_argument('--detection-range', type=float, default=None, metavar='R',
                    help="override every encounter's sensor range [m] (the paper's is 100)")
@@ -95,7 +98,8 @@ def main(argv=None):
             seed, index = parse_id(args.replay)
             config = configs[0] if args.configs else 'bands'
             path = write_mission(Path(args.out) / f'mission_{seed}_{index}.yaml',
-                                 (seed, index), config, gusts=args.replay_gusts)
+                                 (seed, index), config, gusts=args.replay_gusts,
+                                 config_dir=args.replay_config_dir)
             print(path)
             return 0
         if args.n < 1:

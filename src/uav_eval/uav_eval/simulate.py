@@ -368,7 +368,7 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
     mode, law = CONFIGURATIONS[config_name]
     enc = stress.apply(encounter)
     rec = _Recorder()
-    started = time.perf_counter()
+    started = time.process_time()      # CPU seconds: not inflated by a busy machine
     kmax = enc.kappa_max
     planning = planning_config(enc)
     planner = Planner(planning, enc.goal)
@@ -515,7 +515,7 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         'replan_time_max_ms': ms(rec.replan_times, np.max),
         'max_start_curvature_jump': rec.max_start_jump,
         'sim_time_s': float(end.t), 'steps': vehicle.k,
-        'run_time_s': time.perf_counter() - started,
+        'run_time_s': time.process_time() - started,
     }
     if record_trajectory:
         out['trajectory'] = rec.trajectory

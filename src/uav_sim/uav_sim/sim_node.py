@@ -35,7 +35,6 @@ speed). Both are held over the step (zero-order hold). Before the first command 
 is 0.
 """
 
-from dataclasses import fields
 import math
 import time
 
@@ -43,15 +42,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, TwistStamped
 from nav_msgs.msg import Odometry
 import numpy as np
-from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
-    ParameterType,
-)
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import PointCloud2
@@ -62,7 +54,7 @@ from uav_common import topics
 from uav_common.convert_ros import seconds_to_stamp, yaw_to_quaternion
 from uav_common.node_main_ros import run_node
 from uav_common.obstacles_ros import obstacles_to_cloud
-from uav_common.params_ros import check_parameters
+from uav_common.params_ros import check_parameters, declare_from_schema
 from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, STATE_QOS
 from uav_sim.config import SimConfig, ros_name
 from uav_sim.obstacles import COLLISION, RUNNING, TIMEOUT, MissionMonitor, measure, obstacle_states
@@ -96,7 +88,7 @@ class SimNode(Node):
 
     def __init__(self):
         super().__init__('uav_sim')
-        self._config = SimConfig(**self._declare_from(SimConfig()))
+        self._config = SimConfig(**declare_from_schema(self, SimConfig, ros_name=ros_name))
         if self.get_parameter('use_sim_time').value:
             self.get_logger().warn('use_sim_time is true: ignored, uav_sim drives /clock itself')
         self.add_on_set_parameters_callback(self._check_parameters)
@@ -153,36 +145,6 @@ class SimNode(Node):
             if c.start_when_subscribed else f'mode {c.mode}, dt {c.dt} s')
 
     # -- parameters ---------------------------------------------------------------------------
-
-    def _declare_from(self, defaults):
-        values = {}
-        for f in fields(defaults):
-            name = ros_name(f.name)
-            default = getattr(defaults, f.name)
-            descriptor = ParameterDescriptor(description=f.metadata['doc'],
-                                             read_only=f.metadata['read_only'])
-            rng = f.metadata['range']
-            if f.type is int:
-                descriptor.integer_range = [IntegerRange(from_value=int(rng[0]),
-                                                         to_value=int(rng[1]), step=1)]
-            elif f.type is float:
-                descriptor.floating_point_range = [FloatingPointRange(from_value=rng[0],
-                                                                      to_value=rng[1])]
-            if f.metadata.get('strings'):
-                descriptor.type = ParameterType.PARAMETER_STRING_ARRAY
-                value = self.declare_parameter(
-                    name, list(default) if default else Parameter.Type.STRING_ARRAY,
-                    descriptor).value
-                values[f.name] = tuple(str(v) for v in (value if value is not None else ()))
-            elif f.type is tuple:
-                descriptor.type = ParameterType.PARAMETER_DOUBLE_ARRAY
-                value = self.declare_parameter(
-                    name, list(default) if default else Parameter.Type.DOUBLE_ARRAY,
-                    descriptor).value
-                values[f.name] = tuple(float(v) for v in (value if value is not None else ()))
-            else:
-                values[f.name] = self.declare_parameter(name, default, descriptor).value
-        return values
 
     def _check_parameters(self, params):
         return check_parameters(self._config, params)

@@ -16,7 +16,8 @@ odometry message it carries that odometry's stamp (frame_id ''); when the tracke
 new path it carries the path's header stamp with frame_id ``'path'``. A path stamped S (a
 replan answers an interrupt detected at S) is applied only once the odometry stamped S has
 been answered, so the command of step S is computed with the old path and every later one with
-the new path whatever the arrival order (lockstep determinism, README.md (uav-mission)). The exact
+the new path whatever the arrival order (lockstep determinism, docs/uav_bringup.md).
+The exact
 segments (``planned_path/ph``) carry no stamp: the n-th of them is paired with the n-th
 ``planned_path``, which the planner publishes first.
 

@@ -3,7 +3,7 @@
 
 The verbs and output follow ``ros2 bag`` (which cannot be installed here,
 ../shared/TOOLCHAIN.md); the files are written through ``rosbags`` and open in rosbags, in the
-``mcap`` library's ROS 2 decoder, in Foxglove and in PlotJuggler. See README.md (tools).
+``mcap`` library's ROS 2 decoder, in Foxglove and in PlotJuggler. See docs/uav_bringup.md.
 
 ``info``, ``reindex`` and ``plot`` do not need rclpy; ``record`` and ``play`` do.
 """

@@ -3,7 +3,7 @@ Mission files of ``uav-mission``: schema, validation and the command lines they 
 
 Pure (stdlib, PyYAML and the packages' pure parameter schemas): everything a mission file can get
 wrong is found here, before any process starts. Every error names the file, the key and the
-value. The format is documented in README.md (uav-mission); in short::
+value. The format is documented in docs/uav_bringup.md (uav-mission); in short::
 
     name: paper_section5
     nodes:                        # node name -> how to start it

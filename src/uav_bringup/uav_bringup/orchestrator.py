@@ -6,8 +6,8 @@ node with :class:`uav_common.procs.Child` in an environment from
 :func:`uav_common.ros_env.ros_environment` (loopback discovery unless ``--discovery-range``),
 wait until each node is in the ROS graph, give the simulator its go on ``uav_sim/start``, watch
 the mission status, the nodes and the signals, stop everything (SIGINT, wait, escalate; clean
-/dev/shm), print the result table and write the result JSON. README.md (uav-mission) documents the
-command line, the mission file, the exit codes and the result keys.
+/dev/shm), print the result table and write the result JSON. docs/uav_bringup.md documents
+the command line, the mission file, the exit codes and the result keys.
 """
 
 import argparse

@@ -1,7 +1,7 @@
 """
 Replay an encounter through the real nodes: the mission file for ``uav-mission``.
 
-:func:`mission_for` returns the mission (docs/orchestrator.md format) of an encounter: the
+:func:`mission_for` returns the mission (docs/uav_bringup.md, mission file) of an encounter: the
 four nodes of config/mission_paper.yaml with their params files from config/paper/, plus
 inline parameters for the encounter's start, goal, speed, limits, sensor range, R_s, wind,
 sideslip and law, and ``scenario.obstacles`` for the obstacles. ``uav-mission --encounter ID``
@@ -33,7 +33,7 @@ def batch_twin(encounter, gusts=False):
 
 def mission_for(encounter, config='bands', gusts=False, config_dir=None):
     """
-    Return the mission dict (docs/orchestrator.md) that flies ``encounter`` on the nodes.
+    Return the mission dict (docs/uav_bringup.md) that flies ``encounter`` on the nodes.
 
     Parameters
     ----------

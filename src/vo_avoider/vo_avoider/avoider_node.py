@@ -13,7 +13,7 @@ propagated to its stamp at their constant velocities; counted as ``unpaired``).
 
 Lockstep: after each decision it publishes a std_msgs/Header on ``vo_avoider/step`` stamped
 with the odometry it answered, frame_id ``interrupt`` when it issued an interrupt point on that
-step, so that the simulator can wait for it (README.md (uav-mission)).
+step, so that the simulator can wait for it (docs/uav_bringup.md (uav-mission)).
 """
 
 import math

@@ -242,7 +242,7 @@ def paper_scenario(turn_side_rule='opposite_obstacle_velocity'):
     range 100 m, obstacle radius 20 m, obstacle speed 40 m/s at theta_o = 6.6 deg. Our choices
     (ERRATA "Section 2.3"): kappa_max = 0.01 1/m, the obstacle start, R_s and R, fitted so that
     the printed method reproduces Q = (215, 200) and alpha = 76.4 deg anticlockwise as closely as
-    it can (see README.md (vo_avoider) for the residuals).
+    it can (see docs/vo_avoider.md for the residuals).
 
     """
     theta_o = math.radians(6.6)

@@ -1,7 +1,7 @@
 """
 The printed decision of section 2.3: guidance time, turn side, turn angle alpha, interrupt point Q.
 
-Choices where the paper is silent (ERRATA "Section 2.3"; README.md (vo_avoider) lists them all):
+Choices where the paper is silent (ERRATA "Section 2.3"; docs/vo_avoider.md lists them all):
 
 - **Which obstacle decides Q**: the one that sets the guidance time t = min t_ci (the most
   imminent collision). The turn angle still covers all colliding obstacles (psi = max psi_i).

@@ -19,7 +19,7 @@ import time
 
 import pytest
 
-from uav_common.procs import SHM_DIR, Child
+from uav_common.procs import SHM_DIR, Child, clean_orphan_shm
 
 pytestmark = pytest.mark.ros
 
@@ -227,3 +227,60 @@ def test_plot_of_the_mission_bag_draws_what_the_bag_holds(paper_run, tmp_path):
     _, res = paper_run
     np.testing.assert_allclose(data['fig3_planning']['interrupt'], res['interrupt_points'][0],
                                rtol=0, atol=1e-9)
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:                                # a zombie is dead too
+        return Path(f'/proc/{pid}/stat').read_text().split()[2] != 'Z'
+    except OSError:
+        return False
+
+
+def _wait_gone(pids, timeout):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if not any(_alive(p) for p in pids):
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def test_no_child_outlives_a_sigkilled_orchestrator(tmp_path):
+    before = _orphans()
+    orch = Child('uav-mission', [str(BIN / 'uav-mission'), '--no-record', '--log-dir',
+                                 str(tmp_path / 'run'), '--no-progress', '--lockstep'],
+                 env=dict(os.environ), log_path=tmp_path / 'orchestrator.log')
+    pids = []
+    try:
+        assert orch.wait_for_line(lambda s: 'starting the clock' in s, 60.0), orch.output()
+        pids = [int(m) for m in re.findall(r'started \w+ \(pid (\d+)\)', orch.output())]
+        assert len(pids) == 4 and all(_alive(p) for p in pids)
+        os.kill(orch.pid, signal.SIGKILL)
+        # the kernel signals every node (parent-death signal): all gone, whatever the load
+        assert _wait_gone(pids, 30.0), [p for p in pids if _alive(p)]
+    finally:
+        for p in pids:
+            if _alive(p):
+                os.kill(p, signal.SIGKILL)
+        orch.stop()
+        clean_orphan_shm()
+    assert _orphans() <= before
+
+
+def test_a_closed_output_pipe_is_no_error(tmp_path):
+    before = _orphans()
+    cmd = (f'set -o pipefail; "{BIN / "uav-mission"}" --no-record --log-dir "{tmp_path}/run" '
+           f'--no-progress --lockstep | head -1')
+    run = subprocess.run(['bash', '-c', cmd], env=dict(os.environ), capture_output=True,
+                         text=True, timeout=RUN_TIMEOUT_S)
+    res = json.loads((tmp_path / 'run' / 'result.json').read_text())
+    assert run.returncode == 0 and res['outcome'] == 'goal_reached', run.stderr[-2000:]
+    assert 'Traceback' not in run.stderr and 'BrokenPipe' not in run.stderr
+    pids = list(res['pids'].values())
+    assert len(pids) == 4 and _wait_gone(pids, 30.0), [p for p in pids if _alive(p)]
+    clean_orphan_shm()
+    assert _orphans() <= before

@@ -14,6 +14,29 @@ import threading
 import time
 
 SHM_DIR = Path('/dev/shm')
+#: Linux prctl option: deliver a signal to this process when its parent dies.
+PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent_pid):
+    """
+    Return a ``preexec_fn`` that makes the child receive SIGTERM when its parent dies.
+
+    Whatever ends the parent (SIGKILL, a crash, a closed pipe), the kernel signals the child,
+    so no node outlives ``uav-mission``. A parent that died before the call was made is caught
+    by comparing the parent pid. A no-op where prctl is not available (not Linux).
+
+    """
+    def set_death_signal():
+        try:
+            import ctypes
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+        except (OSError, AttributeError):
+            return
+        if os.getppid() != parent_pid:
+            os._exit(1)
+    return set_death_signal
 
 
 class Child:
@@ -34,7 +57,8 @@ class Child:
         self._lock = threading.Lock()
         self.proc = subprocess.Popen(
             self.argv, env=env, cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT, text=True, bufsize=1, start_new_session=True)
+            stderr=subprocess.STDOUT, text=True, bufsize=1, start_new_session=True,
+            preexec_fn=_die_with_parent(os.getpid()))
         self.started = time.monotonic()
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()

@@ -184,3 +184,27 @@ def test_orchestrator_hands_loopback_discovery_to_its_children(tmp_path, monkeyp
                                                '--discovery-range', 'subnet'])
     orch = orch_mod.Orchestrator(args, mission, orch_mod.Terminal(quiet=True, progress=False))
     assert orch.env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SUBNET'
+
+
+@pytest.mark.parametrize('text, match', [
+    (b'a: &a [1, 2]\nb: [*a, *a]\n', 'aliases'),
+    (b'name: caf\xe9\n', 'not UTF-8'),
+    (b'a: ' + b'[' * 200 + b']' * 200 + b'\n', 'nested deeper'),
+    (b'seed: ' + b'9' * 400 + b'\n', 'out of range'),
+    (b'a: [1, 2\n', 'not valid YAML'),
+])
+def test_hostile_files_are_one_message_each(tmp_path, text, match):
+    from uav_bringup.mission import MissionError, load_yaml
+    f = tmp_path / 'm.yaml'
+    f.write_bytes(text)
+    with pytest.raises(MissionError, match=match):
+        load_yaml(f)
+
+
+def test_a_large_file_is_refused_before_it_is_read(tmp_path):
+    from uav_bringup.mission import MissionError, load_yaml
+    from uav_common.yamlsafe import MAX_BYTES
+    f = tmp_path / 'm.yaml'
+    f.write_bytes(b'# ' + b'x' * MAX_BYTES + b'\n')
+    with pytest.raises(MissionError, match='more than'):
+        load_yaml(f)

@@ -84,3 +84,15 @@ def test_yaml_file_and_plot(tmp_path):
 def test_help():
     run = _run('--help')
     assert run.returncode == 0 and '--kmax' in run.stdout
+
+
+@pytest.mark.parametrize('text, match', [('kmax: [1]\n', 'kmax must be a number'),
+                                         ('via: 5\n', 'via must be a list'),
+                                         ('a: &x 1\nb: *x\n', 'aliases')])
+def test_bad_plan_files_are_one_line_and_exit_2(tmp_path, capsys, text, match):
+    from ph_planner.cli import main
+    f = tmp_path / 'plan.yaml'
+    f.write_text(text)
+    assert main([str(f)]) == 2
+    err = capsys.readouterr().err
+    assert match in err and 'Traceback' not in err and len(err.strip().splitlines()) == 1

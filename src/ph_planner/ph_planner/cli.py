@@ -57,12 +57,12 @@ def _parser():
 
 
 def _load_yaml(path):
-    import yaml
+    from uav_common.yamlsafe import YamlFileError, load_file
 
     try:
-        data = yaml.safe_load(Path(path).read_text()) or {}
-    except (OSError, yaml.YAMLError) as err:
-        raise ValueError(f'cannot read {path}: {err}') from None
+        data = load_file(path, 'plan file') or {}
+    except YamlFileError as err:
+        raise ValueError(str(err)) from None
     if not isinstance(data, dict):
         raise ValueError(f'{path}: expected a mapping with start and goal, got {type(data)}')
     unknown = set(data) - {'start', 'goal', 'via', 'kmax', 'eps_start', 'eps_goal',
@@ -70,6 +70,15 @@ def _load_yaml(path):
     if unknown:
         raise ValueError(f'{path}: unknown keys {sorted(unknown)}')
     return data
+
+
+def _number(value, name):
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise ValueError(f'{name} must be a number, got {value!r}')
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f'{name} must be a number, got {value!r}') from None
 
 
 def _pose(value, name):
@@ -87,9 +96,14 @@ def plan_from_args(args):
     spec = _load_yaml(args.file) if args.file else {}
     start = _pose(args.start or spec.get('start', PAPER_START), 'start')
     goal = _pose(args.goal or spec.get('goal', PAPER_GOAL), 'goal')
-    via = [_pose(v, f'via[{i}]') for i, v in enumerate(args.via or spec.get('via', []) or [])]
+    vias = args.via or spec.get('via', []) or []
+    if not isinstance(vias, (list, tuple)):
+        raise ValueError(f'via must be a list of [x, y, theta] poses, got {vias!r}')
+    if vias and not isinstance(vias[0], (list, tuple)) and len(vias) == 3:
+        vias = [vias]                  # one pose given without the outer list
+    via = [_pose(v, f'via[{i}]') for i, v in enumerate(vias)]
     kmax = args.kmax if args.kmax is not None else spec.get('kmax', PlannerConfig().kappa_max)
-    kmax = float(kmax)
+    kmax = _number(kmax, 'kmax')
     if not (math.isfinite(kmax) and kmax > 0):
         raise ValueError(f'--kmax={kmax} must be a finite value > 0 [1/m]')
     objective = args.objective or spec.get('objective', 'length')
@@ -102,7 +116,7 @@ def plan_from_args(args):
     if eps_s is not None:
         if via:
             raise ValueError('fixed --eps-start/--eps-goal apply to one segment; drop --via')
-        curve = ph_hermite(start, goal, float(eps_s), float(eps_g))
+        curve = ph_hermite(start, goal, _number(eps_s, 'eps_start'), _number(eps_g, 'eps_goal'))
         km = curve.max_abs_curvature()[0]
         if km > kmax:
             raise InfeasibleCurvatureError(km, kmax, (eps_s, eps_g),

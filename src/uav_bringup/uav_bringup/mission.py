@@ -30,6 +30,8 @@ import re
 
 import yaml
 
+from uav_common.yamlsafe import YamlFileError, load_file
+
 MODES = ('lockstep', 'realtime')
 #: Keys of a node entry and of the sections; anything else is a typo and an error.
 NODE_KEYS = {'package', 'executable', 'params', 'parameters', 'remaps', 'namespace', 'respawn',
@@ -262,14 +264,17 @@ def known_executables(packages):
 
 
 def load_yaml(path, what='file'):
-    """Read a YAML file; a missing or unparsable file is a :class:`MissionError`."""
-    path = Path(path)
-    if not path.is_file():
-        raise MissionError(f'{path}: {what} not found')
+    """
+    Read a YAML file with size, depth and alias limits (:mod:`uav_common.yamlsafe`).
+
+    A missing, unreadable, non-UTF-8, unbounded or unparsable file is a :class:`MissionError`
+    naming it.
+
+    """
     try:
-        return yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        raise MissionError(f'{path}: not valid YAML: {err}') from None
+        return load_file(path, what)
+    except YamlFileError as err:
+        raise MissionError(str(err)) from None
 
 
 def read_params_file(path, node_fqn):
@@ -464,6 +469,8 @@ def _scenario(data, path, nodes):
         out_obst[key] = tuple(float(v) for v in values)
     paper = _bool(data.get('paper_scenario', False), path, 'scenario.paper_scenario')
     sim_node = data.get('sim_node', 'uav_sim')
+    _expect(isinstance(sim_node, str), path, 'scenario.sim_node', sim_node,
+            'must be the name of a node of the mission')
     _expect(sim_node in nodes, path, 'scenario.sim_node', sim_node,
             f'must name one of the nodes ({", ".join(sorted(nodes))})')
     return Scenario(

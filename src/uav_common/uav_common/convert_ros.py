@@ -34,7 +34,15 @@ def yaw_to_quaternion(yaw):
 
 
 def quaternion_to_yaw(q):
-    """Return the yaw [rad] of a quaternion (any roll/pitch is ignored)."""
+    """
+    Return the yaw [rad] of a quaternion (any roll/pitch is ignored).
+
+    NaN when a component is not finite (z = inf is not a yaw of 135 deg): every caller then
+    refuses the message as non-finite.
+
+    """
+    if not math.isfinite(q.x + q.y + q.z + q.w):
+        return math.nan
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 

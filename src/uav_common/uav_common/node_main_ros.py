@@ -13,8 +13,9 @@ import signal
 import sys
 
 import rclpy
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.signals import SignalHandlerOptions
 
 from uav_common.ros_env import default_to_loopback
@@ -68,6 +69,28 @@ def _wants_help(argv):
     return '-h' in argv or '--help' in argv
 
 
+RCLError = rclpy_implementation.RCLError
+
+
+def _check_params_files(argv):
+    """Return why a ``--params-file`` of ``argv`` cannot be used ('' when all can)."""
+    from uav_common.yamlsafe import YamlFileError, load_file
+
+    argv = list(argv)
+    for i, arg in enumerate(argv):
+        if arg == '--params-file':
+            if i + 1 >= len(argv):
+                return '--params-file needs a file name'
+            try:
+                data = load_file(argv[i + 1], 'parameters file')
+            except YamlFileError as err:
+                return str(err)
+            if not isinstance(data, dict):
+                return (f'{argv[i + 1]}: expected "<node or /**>: ros__parameters: ...", got '
+                        f'{type(data).__name__}')
+    return ''
+
+
 def run_node(factory, args=None, name='node', description='', schema=None):
     """
     Create the node with ``factory()`` and spin it until SIGINT or SIGTERM.
@@ -80,8 +103,16 @@ def run_node(factory, args=None, name='node', description='', schema=None):
     if _wants_help(args):
         print(node_help(name, description, schema))
         return 0
+    problem = _check_params_files(sys.argv[1:] if args is None else args)
+    if problem:
+        print(f'[{name}] cannot start: {problem}', file=sys.stderr, flush=True)
+        return 2
     default_to_loopback()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGINT)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGINT)
+    except Exception as err:  # noqa: BLE001 - rcl's argument parser: one line, exit 2
+        print(f'[{name}] cannot start: bad --ros-args: {err}', file=sys.stderr, flush=True)
+        return 2
     stop = []
     # SIGTERM only sets a flag that the spin loop checks (within SIGNAL_POLL_S): raising from
     # the handler would land inside whatever callback runs, and the events executor logs that
@@ -98,7 +129,8 @@ def run_node(factory, args=None, name='node', description='', schema=None):
             executor.spin_once(timeout_sec=SIGNAL_POLL_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (NodeStartError, ParameterException, ValueError, TypeError) as err:
+    except (NodeStartError, ParameterException, ValueError, TypeError,
+            NameValidationException, RCLError) as err:
         # rclpy raises these for parameters out of range or of the wrong type.
         name = node.get_name() if node is not None else name
         print(f'[{name}] cannot start: {err}', file=sys.stderr, flush=True)

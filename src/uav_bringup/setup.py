@@ -22,6 +22,8 @@ setup(
             'uav-mission = uav_bringup.orchestrator:main',
             'uav-bag = uav_bringup.bag:main',
             'uav-topic = uav_bringup.topic:main',
+            'uav-param = uav_bringup.node_tools:param_main',
+            'uav-node = uav_bringup.node_tools:node_main',
 
         ],
     },

@@ -56,8 +56,8 @@ def test_textbook_encounters_are_avoided_over_dds(kind, tmp_path):
     _agree(dds, run_encounter(enc, 'bands'), run)
 
 
-# 0:2 the paper's method collides with and bands avoids
-@pytest.mark.parametrize('index, config', [(2, 'bands'), (2, 'paper_verified')])
+# 0:2, which the paper's method collides with (bands: the textbook runs above)
+@pytest.mark.parametrize('index, config', [(2, 'paper_verified')])
 def test_batch_and_dds_agree_on_an_encounter(index, config, tmp_path):
     dds, run = _fly(['--encounter', f'0:{index}', '--encounter-config', config], tmp_path)
     _agree(dds, run_encounter(batch_twin(generate(0, index)), config), run)

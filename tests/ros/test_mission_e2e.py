@@ -4,8 +4,9 @@ uav-mission end to end over DDS: the paper's mission in lockstep, four node proc
 Each run lets uav-mission pick its own random ROS_DOMAIN_ID (not the session's), so that a
 concurrent test session on the same machine is less likely to share its graph.
 
-One session-scoped run is shared by the outcome, replan and clearance tests; a second run checks
-determinism; a third has one node SIGKILLed mid-run.
+One session-scoped run is shared by the outcome, replan and clearance tests; a second one, its
+output cut by a closed pipe, checks determinism; one flies the paper's own decision; one has a
+node SIGKILLed mid-run, one the orchestrator itself.
 """
 
 import json
@@ -102,17 +103,6 @@ def test_bands_turns_before_the_paper_method_detects(paper_run, paper_method_run
     # so the printed method's collision course never comes (README, section 5 table)
     assert bands['min_clearance_m'] > paper['min_clearance_m'] > 0.0
     assert not bands['paper_method']['needed']
-
-
-def test_two_lockstep_runs_fly_the_same_trajectory(paper_run, tmp_path_factory):
-    _, first = paper_run
-    _, second = _run(tmp_path_factory, 'paper2')
-    a, b = first['trajectory'], second['trajectory']
-    assert len(a) == len(b) == first['steps'] and len(a) > 100
-    worst = max(abs(u - v) for ra, rb in zip(a, b, strict=True) for u, v in zip(ra, rb,
-                                                                                strict=True))
-    assert worst <= ATOL_TRAJECTORY, worst
-    assert first['outcome'] == second['outcome']
 
 
 def _orphans():
@@ -271,7 +261,8 @@ def test_no_child_outlives_a_sigkilled_orchestrator(tmp_path):
     assert _orphans() <= before
 
 
-def test_a_closed_output_pipe_is_no_error(tmp_path):
+def test_a_closed_output_pipe_is_no_error_and_lockstep_repeats(paper_run, tmp_path):
+    """A second run of the paper mission, its output cut by ``head -1``: same trajectory."""
     before = _orphans()
     cmd = (f'set -o pipefail; "{BIN / "uav-mission"}" --no-record --log-dir "{tmp_path}/run" '
            f'--no-progress --lockstep | head -1')
@@ -284,3 +275,11 @@ def test_a_closed_output_pipe_is_no_error(tmp_path):
     assert len(pids) == 4 and _wait_gone(pids, 30.0), [p for p in pids if _alive(p)]
     clean_orphan_shm()
     assert _orphans() <= before
+    # two lockstep runs of one mission fly the same trajectory (determinism)
+    _, first = paper_run
+    a, b = first['trajectory'], res['trajectory']
+    assert len(a) == len(b) == first['steps'] and len(a) > 100
+    worst = max(abs(u - v) for ra, rb in zip(a, b, strict=True) for u, v in zip(ra, rb,
+                                                                                strict=True))
+    assert worst <= ATOL_TRAJECTORY, worst
+    assert first['outcome'] == res['outcome']

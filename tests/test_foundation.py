@@ -135,7 +135,8 @@ def test_a_process_started_by_hand_defaults_to_loopback():
 
 @pytest.mark.parametrize('script', ['ph_planner_node', 'vo_avoider_node',
                                     'backstep_tracker_node', 'uav_sim_node', 'ph-plan',
-                                    'uav-mission', 'uav-bag', 'uav-topic', 'uav-eval'])
+                                    'uav-mission', 'uav-bag', 'uav-topic', 'uav-eval',
+                                    'uav-param', 'uav-node'])
 def test_every_command_has_help(script):
     run = subprocess.run([str(BIN / script), '--help'], capture_output=True, text=True,
                          timeout=60)

@@ -291,6 +291,8 @@ class _Recorder:
         self.recoveries = 0
         self.resumes = 0
         self.max_start_jump = 0.0
+        self.max_join_jump = 0.0
+        self.max_cmd_step = 0.0
         self.interrupt_points = []
         self.decisions = []
         self.trajectory = []
@@ -310,6 +312,9 @@ def _note_plan(rec, result, kappa_max, elapsed, replan=True):
     jump = result.plan.start_curvature_jump
     if replan and jump is not None:
         rec.max_start_jump = max(rec.max_start_jump, abs(jump))
+    joins = result.plan.curvature_jumps
+    if len(joins):
+        rec.max_join_jump = max(rec.max_join_jump, float(np.max(np.abs(joins))))
 
 
 def obstacle_set(truth):
@@ -357,6 +362,9 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         ``step_decision_time_ms`` (mean over every avoider call with an obstacle in range),
         ``replan_time_ms`` (mean of the planner's replans), ``replan_time_max_ms``,
         ``max_start_curvature_jump`` (largest |kappa(0) - kappa flown| of a replan [1/m]),
+        ``max_join_curvature_jump`` (largest curvature jump at a join of a planned path
+        [1/m]), ``max_command_step`` (largest change of the yaw-rate command between two
+        steps [rad/s]), ``run_time_s`` (CPU seconds of the run),
         ``sim_time_s``, ``steps``. With ``record_trajectory`` also ``trajectory`` (list of
         [t, x, y]), ``paths`` (list of sampled planned paths, each a list of [x, y]) and
         ``decisions`` (each bands decision: t, x, y, course and the free heading intervals
@@ -471,6 +479,8 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
             rec.decision_times.append(elapsed)
         if record_trajectory:
             rec.trajectory.append([t, odom.x, odom.y])
+        if vehicle.k:
+            rec.max_cmd_step = max(rec.max_cmd_step, abs(omega_cmd - vehicle.omega_cmd))
         new = vehicle.step(omega_cmd)
         rec.flown += math.hypot(new.x - odom.x, new.y - odom.y)
         truth = obstacle_states(tracks, new.t)
@@ -514,6 +524,8 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         'replan_time_ms': ms(rec.replan_times, np.mean),
         'replan_time_max_ms': ms(rec.replan_times, np.max),
         'max_start_curvature_jump': rec.max_start_jump,
+        'max_join_curvature_jump': rec.max_join_jump,
+        'max_command_step': rec.max_cmd_step,
         'sim_time_s': float(end.t), 'steps': vehicle.k,
         'run_time_s': time.process_time() - started,
     }

@@ -148,23 +148,27 @@ def turning(word, lengths, radius):
                if kind != 'S')
 
 
-def route_poses(poses, radius, max_single_turn=math.pi / 2.0):
+def route_poses(poses, radius, max_single_turn=math.pi / 2.0, return_index=False):
     """
     Insert Dubins via poses between consecutive ``poses`` (n, 3) where one PH segment may fail.
 
     A leg whose shortest Dubins path at ``radius`` turns by more than ``max_single_turn`` in
     total gets the via poses of :func:`via_poses`; other legs are left as they are. Returns
-    the poses with the vias inserted, shape (m, 3), first and last unchanged.
+    the poses with the vias inserted, shape (m, 3), first and last unchanged, and with
+    ``return_index`` also where each of the given poses now is (n,).
 
     """
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
     out = [poses[0]]
+    where = [0]
     for a, b in zip(poses[:-1], poses[1:], strict=True):
         word, lengths = shortest(a, b, radius)
         if turning(word, lengths, radius) > max_single_turn:
             out.extend(via_poses(a, b, radius))
+        where.append(len(out))
         out.append(b)
-    return np.array(out, dtype=float)
+    arr = np.array(out, dtype=float)
+    return (arr, np.array(where)) if return_index else arr
 
 
 def sample(start, word, lengths, radius, spacing):

@@ -9,9 +9,9 @@ Python dependencies. The topics read, by their names in :mod:`uav_common.topics`
 - ``uav/odom`` (nav_msgs/Odometry): the flown path, timed by ``header.stamp``;
 - ``obstacles`` (sensor_msgs/PointCloud2, decoded by
   :func:`uav_common.obstacles_ros.cloud_to_obstacles`): the obstacle tracks;
-- ``interrupt_point`` (nav_msgs/Path: detection pose, via poses, Q last): the interrupt point
-  Q; the detection point is the UAV position (odometry interpolated linearly) at the
-  interrupt's ``header.stamp``;
+- ``interrupt_point`` (nav_msgs/Path: detection pose, via poses, Q the one with z = 1): the
+  interrupt point Q; the detection point is the UAV position (odometry interpolated linearly)
+  at the interrupt's ``header.stamp``;
 - ``tracker/errors`` (std_msgs/Float64MultiArray of :func:`uav_common.convert_ros.record_to_msg`,
   names from ``layout.dim[0].label``): t, x_e, y_e, psi_e, omega for figures 4-7.
 
@@ -116,8 +116,13 @@ def load_mission(bag):
                 t = _stamp(msg.header)
                 obstacles.extend((t, float(r['id']), r['x'], r['y'], r['radius']) for r in arr)
             elif topic == _name(topics.INTERRUPT_POINT):
-                if msg.poses:       # Q is the last pose (the detection pose alone: none)
-                    q = msg.poses[-1].pose.position
+                rest = msg.poses[1:]
+                if rest:            # Q is the via pose marked z = 1 (else the last one)
+                    marked = [p for p in rest if p.pose.position.z == 1.0]
+                    q = (marked[0] if marked else rest[-1]).pose.position
+                    interrupts.append((_stamp(msg.header), q.x, q.y))
+                elif msg.poses:     # straight back to the goal: Q is the detection pose
+                    q = msg.poses[0].pose.position
                     interrupts.append((_stamp(msg.header), q.x, q.y))
             else:
                 record = msg_to_record(msg)
@@ -185,10 +190,12 @@ def figure_data(mission, safety_radius=DEFAULT_SAFETY_RADIUS, zoom=DEFAULT_ZOOM)
             circles[key] = (rows[k, 2], rows[k, 3], rows[k, 4] + safety_radius)
             closest[key] = (uav[k, 0], uav[k, 1])
     detection = interrupt = None
-    if mission.interrupts.shape[0]:
-        t_q, qx, qy = mission.interrupts[0]
-        interrupt = np.array([qx, qy])
-        detection = _uav_at(mission.odom, t_q)
+    decisions = []          # (detection point, Q) of every interrupt, in order
+    for t_q, qx, qy in mission.interrupts:
+        decisions.append((_uav_at(mission.odom, t_q), np.array([qx, qy])))
+    if decisions:
+        detection, interrupt = decisions[0]
+    middle = [p[:, :2] for p in mission.paths[1:-1]]
     centre = detection if detection is not None else (
         flown[len(flown) // 2] if len(flown) else np.zeros(2))
     xlim = (centre[0] - zoom, centre[0] + zoom)
@@ -202,7 +209,8 @@ def figure_data(mission, safety_radius=DEFAULT_SAFETY_RADIUS, zoom=DEFAULT_ZOOM)
     return {
         'fig3_planning': {'planned': planned, 'replanned': replanned, 'flown': flown,
                           'tracks': tracks, 'circles': circles, 'closest_uav': closest,
-                          'detection': detection, 'interrupt': interrupt},
+                          'detection': detection, 'interrupt': interrupt,
+                          'decisions': decisions, 'intermediate': middle},
         'fig4_x_error': {'t': t, 'x_e': col('x_e')},
         'fig5_y_error': {'t': t, 'y_e': col('y_e')},
         'fig6_heading_error': {'t': t, 'psi_e': col('psi_e')},
@@ -215,6 +223,9 @@ def figure_data(mission, safety_radius=DEFAULT_SAFETY_RADIUS, zoom=DEFAULT_ZOOM)
 def _paths_axes(ax, d, with_markers):
     if len(d['planned']):
         ax.plot(*d['planned'].T, '-', color='tab:blue', lw=1.5, label='planned path')
+    for j, p in enumerate(d.get('intermediate', [])):
+        ax.plot(*p.T, '--', color='tab:gray', lw=0.8,
+                label='earlier replanned paths' if j == 0 else None)
     if len(d['replanned']):
         ax.plot(*d['replanned'].T, '--', color='tab:green', lw=1.5, label='replanned path')
     if len(d['flown']):
@@ -233,12 +244,21 @@ def _paths_axes(ax, d, with_markers):
                 ux, uy = d['closest_uav'][oid]
                 ax.plot([ux], [uy], 'x', color='tab:orange', ms=7,
                         label='UAV at closest approach' if i == 0 else None)
-        if d['detection'] is not None:
-            ax.plot(*np.reshape(d['detection'], (2, 1)), 'o', color='tab:purple', ms=7,
-                    label='detection point')
-        if d['interrupt'] is not None:
-            ax.plot(*np.reshape(d['interrupt'], (2, 1)), '*', color='tab:brown', ms=12,
-                    label='interrupt point Q')
+        decisions = d.get('decisions') or ([(d['detection'], d['interrupt'])]
+                                           if d['interrupt'] is not None else [])
+        for j, (det, q) in enumerate(decisions):
+            if det is not None:
+                ax.plot(*np.reshape(det, (2, 1)), 'o', color='tab:purple', ms=7,
+                        label='detection point' if j == 0 else None)
+                if len(decisions) > 1:
+                    ax.annotate(str(j + 1), np.reshape(det, 2), textcoords='offset points',
+                                xytext=(5, -10), color='tab:purple', fontsize=8)
+            if q is not None and (det is None or np.hypot(*(q - det)) > 1e-6):
+                ax.plot(*np.reshape(q, (2, 1)), '*', color='tab:brown', ms=12,
+                        label='interrupt point Q' if j == 0 else None)
+                if len(decisions) > 1:
+                    ax.annotate(str(j + 1), np.reshape(q, 2), textcoords='offset points',
+                                xytext=(6, 4), color='tab:brown', fontsize=8)
     ax.set_xlabel('x (east) [m]')
     ax.set_ylabel('y (north) [m]')
     ax.set_aspect('equal', adjustable='datalim')

@@ -380,11 +380,11 @@ class Watcher:
             pass
 
     def _on_interrupt(self, msg):
-        from uav_common.convert_ros import pose_stamped_to_array
-        if not msg.poses:
+        from uav_common.convert_ros import interrupt_q
+        q = interrupt_q(msg)     # a back-to-the-route interrupt has only the detection pose
+        if q is None:
             return
-        # Q is the last pose (a back-to-the-route interrupt has only the detection pose)
-        x, y, yaw = (float(v) for v in pose_stamped_to_array(msg.poses[-1]))
+        x, y, yaw = (float(v) for v in q)
         key = (_ns(msg.header.stamp), x, y)
         if not any(i[:3] == key for i in self.interrupts):
             self.interrupts.append((*key, yaw, time.monotonic()))

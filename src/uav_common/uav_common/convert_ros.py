@@ -11,8 +11,10 @@ Layouts
 - ``interrupt_point`` (nav_msgs/Path): a replan request. ``header.stamp`` is the odometry
   stamp it was decided on; ``poses[0]`` is the detection pose (x, y, course as yaw) and its
   ``position.z`` the curvature flown there [1/m] (this is a planar stack: z is otherwise
-  unused); ``poses[1:]`` are the via poses, the interrupt point Q last (none: straight to the
-  goal). The planner rebuilds exactly the path the avoider verified from it.
+  unused); ``poses[1:]`` are the via poses (none: straight to the goal), among them the
+  interrupt point Q, whose ``position.z`` is 1 (0 for the other via poses; Dubins via poses
+  may follow Q on its way back to the goal). The planner rebuilds exactly the path the
+  avoider verified from it.
 - ``tracker/errors`` and other flat records (std_msgs/Float64MultiArray): one row of named
   values; ``layout.dim[0].label`` holds the comma-separated names.
 """
@@ -24,6 +26,9 @@ from geometry_msgs.msg import PoseStamped, Quaternion
 from nav_msgs.msg import Path
 import numpy as np
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+#: ``position.z`` of the via pose that is the interrupt point Q in an ``interrupt_point``.
+Q_MARK = 1.0
 
 
 def yaw_to_quaternion(yaw):
@@ -104,16 +109,29 @@ def odometry_course(msg):
             msg.twist.twist.angular.z)
 
 
-def interrupt_message(stamp, start, curvature, via, frame_id='map'):
+def interrupt_message(stamp, start, curvature, via, frame_id='map', q_index=-1):
     """Build the ``interrupt_point`` nav_msgs/Path (layout in the module docstring)."""
     msg = Path()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     first = pose_stamped(start[0], start[1], start[2], stamp, frame_id)
     first.pose.position.z = float(curvature)
-    msg.poses = [first] + [pose_stamped(x, y, h, stamp, frame_id)
-                           for x, y, h in np.asarray(via, dtype=float).reshape(-1, 3)]
+    rest = [pose_stamped(x, y, h, stamp, frame_id)
+            for x, y, h in np.asarray(via, dtype=float).reshape(-1, 3)]
+    if rest:
+        rest[q_index].pose.position.z = Q_MARK
+    msg.poses = [first] + rest
     return msg
+
+
+def interrupt_q(msg):
+    """Return (x, y, heading) of an ``interrupt_point``'s Q (the detection pose when none)."""
+    if not msg.poses:
+        return None
+    rest = msg.poses[1:]
+    marked = [p for p in rest if p.pose.position.z == Q_MARK]
+    pose = marked[0] if marked else (rest[-1] if rest else msg.poses[0])
+    return pose_stamped_to_array(pose)
 
 
 def interrupt_from_message(msg):

@@ -196,7 +196,7 @@ class Interrupt:
     curvature : float
         Curvature flown there [1/m] (the planner's G2 gate decides whether to match it).
     via : ndarray, shape (m, 3)
-        Via poses, Q last; m = 0 for a RESUME (straight to the goal).
+        Via poses, Q among them (``q_index``); m = 0 for a RESUME (straight to the goal).
     kind : Kind
     path : PHPath
         The path the avoider verified (what the planner will publish).
@@ -206,6 +206,8 @@ class Interrupt:
         Turn sense (+1 anticlockwise, -1 clockwise, 0 none).
     heading_change : float
         Course change of the chosen heading [rad].
+    q_index : int
+        Which via pose is the interrupt point Q (Dubins via poses may follow it); -1: the last.
 
     """
 
@@ -218,15 +220,16 @@ class Interrupt:
     clearance: float
     sense: int = 0
     heading_change: float = 0.0
+    q_index: int = -1
 
     @property
     def q(self):
-        """The interrupt point Q (the last via pose), or the start for a RESUME."""
-        return (self.via[-1] if len(self.via) else self.start)[:2]
+        """The interrupt point Q (a via pose), or the start for a RESUME."""
+        return (self.via[self.q_index] if len(self.via) else self.start)[:2]
 
     @property
     def q_heading(self):
-        return float((self.via[-1] if len(self.via) else self.start)[2])
+        return float((self.via[self.q_index] if len(self.via) else self.start)[2])
 
 
 @dataclass(frozen=True, eq=False)
@@ -584,14 +587,15 @@ class Avoider:
         heading = float(bands.headings[i, k])
         radius = DUBINS_INFLATION * max(1.0 / self.config.kappa_max,
                                         speed / self.config.yaw_rate_limit)
-        poses = route_poses([state.pose, (q[0], q[1], heading), goal], radius)
+        poses, where = route_poses([state.pose, (q[0], q[1], heading), goal], radius,
+                                   return_index=True)
         via = poses[1:-1]
         result = replan(state.pose, state.curvature, via, goal, self.planning)
         if not result.ok:
             return None
         c = swept_clearance(result.path, speed, state.t, near.positions, near.velocities, rad)
         return Interrupt(state.t, state.pose, state.curvature, via, Kind.AVOID, result.path,
-                         c.clearance, SENSES[i], bands.heading_change(i, k))
+                         c.clearance, SENSES[i], bands.heading_change(i, k), int(where[1]) - 1)
 
     def _resume(self, state, speed, near, rad, path, s_now, lookahead):
         """Back to the route: a direct, verified path to the goal once every obstacle recedes."""

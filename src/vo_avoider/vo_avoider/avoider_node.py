@@ -203,7 +203,7 @@ class AvoiderNode(Node):
         out = step.interrupt
         if out is not None:
             self._q_pub.publish(interrupt_message(msg.header.stamp, out.start, out.curvature,
-                                                  out.via, OBSTACLE_FRAME))
+                                                  out.via, OBSTACLE_FRAME, out.q_index))
             self._issued += 1
             self._path_fresh = False
             q = out.q

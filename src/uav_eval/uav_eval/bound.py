@@ -207,35 +207,27 @@ def avoidability(encounter, detection=None, chunk=400, tracks=None):
                         for o in obstacles])
     allowance = (v + float(np.hypot(*wind)) + speed_o) * DT / 2.0
     required = np.array([tr.radius for tr in tracks]) + enc.safety_radius + allowance
-    best, evaluated = -math.inf, 0
     amounts = np.arange(0.0, 2.0 * math.pi, TURN_STEP)
     single = np.concatenate([amounts, -amounts[1:]])[:, None]
-    for a in range(0, single.shape[0], chunk):
-        turns = single[a:a + chunk]
-        x, y = _fly(x0, y0, psi0, v, wind, rate, turns, t)
-        c = _clearances(x, y, obstacles, required)
-        evaluated += turns.shape[0]
-        i = int(np.argmax(c))
-        if c[i] >= 0.0:
-            return Bound(True, t0, 'turn_straight', 1 if turns[i, 0] >= 0 else -1,
-                         abs(float(turns[i, 0])), 0.0, float(c[i]), evaluated, det)
-        best = max(best, float(c[i]))
     grid = np.arange(TURN2_STEP, 2.0 * math.pi, TURN2_STEP)
     a1, a2 = np.meshgrid(grid, grid, indexing='ij')
     first, second = a1.ravel(), a2.ravel()
     double = np.concatenate([np.stack([first, -second], axis=1),
                              np.stack([-first, second], axis=1)])
-    for a in range(0, double.shape[0], chunk):
-        turns = double[a:a + chunk]
-        x, y = _fly(x0, y0, psi0, v, wind, rate, turns, t)
-        c = _clearances(x, y, obstacles, required)
-        evaluated += turns.shape[0]
-        i = int(np.argmax(c))
-        if c[i] >= 0.0:
-            return Bound(True, t0, 'turn_turn_straight', 1 if turns[i, 0] >= 0 else -1,
-                         abs(float(turns[i, 0])), abs(float(turns[i, 1])), float(c[i]),
-                         evaluated, det)
-        best = max(best, float(c[i]))
+    best, evaluated = -math.inf, 0
+    for family, turns_all in (('turn_straight', single), ('turn_turn_straight', double)):
+        for a in range(0, turns_all.shape[0], chunk):
+            turns = turns_all[a:a + chunk]
+            x, y = _fly(x0, y0, psi0, v, wind, rate, turns, t)
+            c = _clearances(x, y, obstacles, required)
+            evaluated += turns.shape[0]
+            i = int(np.argmax(c))
+            if c[i] >= 0.0:
+                second_turn = abs(float(turns[i, 1])) if turns.shape[1] > 1 else 0.0
+                return Bound(True, t0, family, 1 if turns[i, 0] >= 0 else -1,
+                             abs(float(turns[i, 0])), second_turn, float(c[i]), evaluated,
+                             det)
+            best = max(best, float(c[i]))
     return Bound(False, t0, '', 0, 0.0, 0.0, best, evaluated, det)
 
 

@@ -104,3 +104,45 @@ def test_one_verified_interrupt_per_threat_and_bad_rows_dropped(start_node, prob
     assert int(last['interrupt_points_issued']) == 1
     assert int(last['path_mismatches']) == 0
     assert math.isfinite(float(last['predicted_clearance']))
+
+
+def test_no_free_heading_publishes_a_flyable_recovery_and_says_so(start_node, probe):
+    node = probe.node
+    got, status = [], []
+    ph_pub = node.create_publisher(Float64MultiArray, topics.PLANNED_PATH_PH, LATCHED_QOS)
+    node.create_subscription(Path, topics.INTERRUPT_POINT, got.append, LATCHED_QOS)
+    node.create_subscription(DiagnosticArray, topics.AVOIDER_STATUS, status.append, STATUS_QOS)
+    odom_pub = node.create_publisher(Odometry, topics.ODOM, STATE_QOS)
+    cloud_pub = node.create_publisher(PointCloud2, topics.OBSTACLES, SENSOR_QOS)
+    start_node('vo_avoider_node', '--ros-args', '-p', 'detection_range:=900.0',
+               '-p', 'status_period:=0.0')
+    assert probe.spin_until(lambda: odom_pub.get_subscription_count() > 0
+                            and cloud_pub.get_subscription_count() > 0
+                            and ph_pub.get_subscription_count() > 0, timeout=30.0)
+    goal = (1200.0, 0.0, 0.0)
+    ph_pub.publish(segments_to_msg(plan_path([(0.0, 0.0, 0.0), goal], 0.01).path
+                                   .control_points))
+    probe.spin_for(0.5)
+    # a ring of twelve obstacles converging on the UAV: no heading is free
+    ang = np.radians(np.arange(0.0, 360.0, 30.0))
+    pos = 160.0 * np.column_stack([np.cos(ang), np.sin(ang)])
+    vel = -25.0 * np.column_stack([np.cos(ang), np.sin(ang)])
+    obstacles = make_obstacles(list(range(12)), pos, vel, np.full(12, 20.0))
+    t0 = 50.0
+    for k in range(6):
+        t = t0 + 0.02 * k
+        moved = obstacles.copy()
+        moved['x'] += moved['vx'] * (t - t0)
+        moved['y'] += moved['vy'] * (t - t0)
+        cloud_pub.publish(obstacles_to_cloud(moved, seconds_to_stamp(t), 'map'))
+        probe.spin_for(0.02)
+        odom_pub.publish(_odom(t, SPEED * (t - t0), 0.0, 0.0))
+        probe.spin_for(0.05)
+    assert probe.spin_until(lambda: got and any(
+        st.message.startswith('RECOVERY') for m in status for st in m.status), timeout=30.0)
+    _, start, kappa, via = interrupt_from_message(got[0])
+    path = replan(start, kappa, via, goal, PlanningConfig()).path
+    assert path is not None and path.max_abs_curvature() <= 0.01 * (1 + 1e-9)
+    rec = [st for m in status for st in m.status if st.message.startswith('RECOVERY')][0]
+    level = rec.level if isinstance(rec.level, int) else ord(rec.level)     # a byte field
+    assert 'conflict-free heading' in rec.message and level == 2

@@ -193,7 +193,7 @@ def write_plots(out, records, results):
     ax.set_xticklabels(kinds)
     ax.set_ylabel('collision-free [%]')
     ax.set_ylim(0, 105)
-    ax.legend(fontsize=8, loc='lower right')
+    ax.legend(fontsize=8, loc='upper center', bbox_to_anchor=(0.5, -0.08), ncol=3)
     fig.tight_layout()
     fig.savefig(out / 'success_by_kind.png', dpi=110)
     plt.close(fig)
@@ -252,7 +252,7 @@ def draw_encounter(ax, encounter, config):
         ax.plot(traj[k, 1], traj[k, 2], 'o', ms=3, color='tab:red')
     for d in r.get('decisions', [])[:1]:          # the first decision's heading bands
         from matplotlib.patches import Wedge
-        radius = 0.25 * encounter.detection_range
+        radius = 60.0           # [m] the sectors are drawn this size around the decision point
         ax.add_patch(Wedge((d['x'], d['y']), radius, 0.0, 360.0, color='tab:red', alpha=0.15,
                            lw=0))
         for sense, lo, hi in d['free']:   # free final headings; clockwise runs reversed

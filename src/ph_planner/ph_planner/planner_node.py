@@ -155,7 +155,13 @@ class PlannerNode(Node):
             f'max|kappa| {path.max_abs_curvature():.5f} 1/m')
         clearances = [min_distance_to_circle(path, (x, y), r, cfg.safety_radius)
                       for x, y, r in cfg.obstacles]
-        self._publish_status(DiagnosticStatus.OK, why, clearances)
+        level, jump = DiagnosticStatus.OK, result.flown_curvature_jump
+        if jump is not None and not result.g2:      # said, never silently downgraded
+            level = DiagnosticStatus.WARN
+            why = (f'{why}; G1 start: curvature jump {jump:+.6f} 1/m from the flown '
+                   f'{result.kappa_flown:+.6f} 1/m (no G2 start within kappa_max)')
+            self.get_logger().warning(why)
+        self._publish_status(level, why, clearances)
         return True
 
     def _fail(self, message):
@@ -179,8 +185,10 @@ class PlannerNode(Node):
                 'curvature_jumps': ';'.join(f'{j:.6g}' for j in p.curvature_jumps),
                 'g2_start': str(p.g2_start).lower(),
             })
-            if p.start_curvature_jump is not None:
-                values['start_curvature_jump'] = f'{p.start_curvature_jump:.6g}'
+            jump = last.flown_curvature_jump
+            if jump is not None:        # against the curvature flown, not the gated request
+                values['start_curvature_jump'] = f'{jump:.6g}'
+                values['g2_start'] = str(last.g2).lower()
         if clearances:
             worst = min(clearances, key=lambda c: c.margin)
             values['min_clearance'] = f'{worst.margin:.6g}'

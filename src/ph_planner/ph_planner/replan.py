@@ -16,6 +16,7 @@ The rules that live here and nowhere else:
   R_obstacle + R_s is refused (planning around it is the fleet issue's work).
 """
 
+import dataclasses
 from dataclasses import dataclass, field
 import enum
 import functools
@@ -23,7 +24,7 @@ import math
 
 import numpy as np
 
-from ph_planner.design import InfeasibleCurvatureError
+from ph_planner.design import InfeasibleCurvatureError, start_curvature
 from ph_planner.path import plan_path
 from ph_planner.safety import min_distance_to_circle
 
@@ -137,10 +138,29 @@ class PlanResult:
     message: str = ''
     kappa_start: float | None = None
     best_curvature: float = 0.0
+    kappa_flown: float | None = None
 
     @property
     def ok(self):
         return self.refusal is Refusal.NONE
+
+    @property
+    def g2(self):
+        """True when the path starts with the flown curvature (G2 join with the flight)."""
+        return self.ok and self.kappa_start is not None and self.plan.g2_start and \
+            self.kappa_flown is not None and abs(self.kappa_start - self.kappa_flown) <= 1e-9
+
+    @property
+    def flown_curvature_jump(self):
+        """kappa(0) of the path minus the flown curvature [1/m] (None: none flown, or refused).
+
+        Unlike ``plan.start_curvature_jump`` (against the gated request) this is what the UAV
+        meets: it is also reported when the G2 gate closed (|kappa flown| >= kappa_max) or the
+        G2 design found no tangent lengths within the bound and the start fell back to G1.
+        """
+        if not self.ok or self.kappa_flown is None:
+            return None
+        return start_curvature(self.plan.path.segments[0]) - self.kappa_flown
 
     @property
     def path(self):
@@ -241,7 +261,10 @@ def replan(start_pose, kappa_flown, via, goal, config):
     via = np.asarray(via, dtype=float).reshape(-1, 3)
     poses = np.vstack([np.asarray(start_pose, dtype=float).reshape(1, 3), via,
                        np.asarray(goal, dtype=float).reshape(1, 3)])
-    return plan_route(poses, config, config.start_curvature(kappa_flown))
+    result = plan_route(poses, config, config.start_curvature(kappa_flown))
+    if kappa_flown is not None and math.isfinite(float(kappa_flown)):
+        result = dataclasses.replace(result, kappa_flown=float(kappa_flown))
+    return result
 
 
 class Planner:

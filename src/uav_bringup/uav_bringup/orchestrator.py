@@ -449,6 +449,11 @@ class Watcher:
             'cross_track_rms_m': (math.sqrt(sum(v * v for v in ye) / len(ye)) if ye else None),
             'cross_track_max_m': max((abs(v) for v in ye), default=None),
             'max_curvature_planned': max(planned, default=None),
+            'max_start_curvature_jump': max(
+                (abs(float(v['start_curvature_jump'])) for v in self.planner_status
+                 if 'start_curvature_jump' in v), default=None),
+            'g1_replans': len({v.get('plans') for v in self.planner_status
+                               if v.get('g2_start') == 'false' and 'start_curvature_jump' in v}),
             'max_curvature_flown': max(kappa_flown, default=None),
             'replan_latency_ms': ok_lat[0] if ok_lat else None,
             'replan_latencies_ms': latencies,

@@ -291,6 +291,7 @@ class _Recorder:
         self.recoveries = 0
         self.resumes = 0
         self.max_start_jump = 0.0
+        self.g1_replans = 0
         self.max_join_jump = 0.0
         self.max_cmd_step = 0.0
         self.interrupt_points = []
@@ -309,9 +310,11 @@ def _note_plan(rec, result, kappa_max, elapsed, replan=True):
     rec.plans += 1
     kmax = float(np.max(result.plan.max_curvature))
     rec.max_kappa_ratio = max(rec.max_kappa_ratio, kmax / kappa_max)
-    jump = result.plan.start_curvature_jump
+    jump = result.flown_curvature_jump
     if replan and jump is not None:
         rec.max_start_jump = max(rec.max_start_jump, abs(jump))
+        if not result.g2:
+            rec.g1_replans += 1
     joins = result.plan.curvature_jumps
     if len(joins):
         rec.max_join_jump = max(rec.max_join_jump, float(np.max(np.abs(joins))))
@@ -361,7 +364,9 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         issued an interrupt, the per-step decision for direct_vo), ``decision_time_max_ms``,
         ``step_decision_time_ms`` (mean over every avoider call with an obstacle in range),
         ``replan_time_ms`` (mean of the planner's replans), ``replan_time_max_ms``,
-        ``max_start_curvature_jump`` (largest |kappa(0) - kappa flown| of a replan [1/m]),
+        ``max_start_curvature_jump`` (largest |kappa(0) - kappa flown| of a replan [1/m],
+        also when the G2 gate closed or the G2 design fell back to G1), ``g1_replans``
+        (replans that did not start with the flown curvature),
         ``max_join_curvature_jump`` (largest curvature jump at a join of a planned path
         [1/m]), ``max_command_step`` (largest change of the yaw-rate command between two
         steps [rad/s]), ``run_time_s`` (CPU seconds of the run),
@@ -524,6 +529,7 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         'replan_time_ms': ms(rec.replan_times, np.mean),
         'replan_time_max_ms': ms(rec.replan_times, np.max),
         'max_start_curvature_jump': rec.max_start_jump,
+        'g1_replans': rec.g1_replans,
         'max_join_curvature_jump': rec.max_join_jump,
         'max_command_step': rec.max_cmd_step,
         'sim_time_s': float(end.t), 'steps': vehicle.k,

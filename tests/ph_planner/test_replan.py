@@ -1,0 +1,63 @@
+"""The one replan function: the G2 gate and what it reports against the curvature flown."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ph_planner.replan import PlanningConfig, Refusal, replan
+
+START = (0.0, 0.0, 0.0)
+GOAL = (600.0, 150.0, 0.3)
+Q = (200.0, 60.0, 0.5)
+
+
+def _k0(result):
+    """kappa(0) of the path, by finite differences of the sampled heading (independent)."""
+    path = result.path
+    step = 1e-2
+    _, _, h, _ = path.evaluate(np.array([0.0, step, 2 * step]))
+    d1, d2 = np.diff(np.unwrap(h)) / step        # slopes at s = step/2 and 3 step/2
+    return float((3.0 * d1 - d2) / 2.0)         # extrapolated to s = 0 (error O(step^2))
+
+
+def test_g2_replan_starts_with_the_flown_curvature():
+    cfg = PlanningConfig(kappa_max=0.01)
+    r = replan(START, 0.002, [Q], GOAL, cfg)
+    assert r.ok and r.g2
+    assert r.flown_curvature_jump == pytest.approx(0.0, abs=1e-9)
+    assert _k0(r) == pytest.approx(0.002, abs=2e-6)
+
+
+@pytest.mark.parametrize('kappa_flown', [0.0105, -0.02])
+def test_gate_closed_is_reported_against_the_curvature_flown(kappa_flown):
+    # flown beyond kappa_max: no G2 request, but the jump the UAV meets is still reported
+    cfg = PlanningConfig(kappa_max=0.01)
+    r = replan(START, kappa_flown, [Q], GOAL, cfg)
+    assert r.ok and not r.g2
+    assert r.kappa_start is None and r.kappa_flown == kappa_flown
+    assert r.flown_curvature_jump == pytest.approx(_k0(r) - kappa_flown, abs=2e-6)
+    assert abs(r.flown_curvature_jump) > 5e-4
+
+
+def test_g1_fallback_is_not_called_g2():
+    # turning right at 0.99 kappa_max, Q to the left: no G2 first segment within the bound,
+    # the start falls back to G1 and the result says so (the planner node's WARN status)
+    cfg = PlanningConfig(kappa_max=0.01)
+    q = (120.0 * math.cos(0.4), 120.0 * math.sin(0.4), 0.6)
+    r = replan(START, -0.0099, [q], GOAL, cfg)
+    assert r.ok and r.kappa_start == pytest.approx(-0.0099)
+    assert not r.plan.g2_start and not r.g2
+    assert r.flown_curvature_jump == pytest.approx(_k0(r) + 0.0099, abs=2e-6)
+    assert r.flown_curvature_jump > 0.01            # the right turn becomes a left one
+
+
+def test_g2_off_and_no_flown_curvature():
+    r = replan(START, 0.002, [Q], GOAL, PlanningConfig(g2_replan=False))
+    assert r.ok and not r.g2 and r.flown_curvature_jump is not None
+    r = replan(START, None, [Q], GOAL, PlanningConfig())
+    assert r.ok and not r.g2 and r.flown_curvature_jump is None
+    r = replan(START, math.nan, [Q], GOAL, PlanningConfig())
+    assert r.ok and r.flown_curvature_jump is None
+    assert replan(START, 0.0, [(math.nan, 0, 0)], GOAL, PlanningConfig()).refusal \
+        is Refusal.NOT_FINITE

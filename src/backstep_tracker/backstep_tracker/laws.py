@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from backstep_tracker.config import LAWS, TrackerConfig
-from backstep_tracker.frenet import frenet_errors, wrap_angle
+from backstep_tracker.frenet import error_rates, frenet_errors, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -198,8 +198,7 @@ class PaperBackstepping(Law):
         d1 = 2.0 * (lam1 - k) * x1
         d2 = 2.0 * lam1 * x2 - v * math.sin(x3)
         d3 = -v * x2 * math.cos(x3)
-        x1_dot = -k * x1 - x2 * c * s_dot
-        x2_dot = x1 * c * s_dot - v * math.sin(x3)
+        x1_dot, x2_dot, _ = error_rates(x1, x2, x3, c, s_dot, v, 0.0)   # (9), (10)
         a = d1 * x1_dot + d2 * x2_dot
         return {'s_dot': s_dot, 'z1': z1, 'z2': z2, 'psi_d': psi_d, 'A': a, 'B': -d3,
                 'V2': 0.25 * z1 * z1 + 0.5 * z2 * z2}
@@ -236,7 +235,7 @@ def _bounded_backstepping(x1, x2, x3, c, v, beta_dot, k, psi_d, dpsi_d_dy, gamma
 
     """
     s_dot = v * math.cos(x3) - k * x1
-    x2_dot = x1 * c * s_dot - v * math.sin(x3)
+    _, x2_dot, _ = error_rates(x1, x2, x3, c, s_dot, v, 0.0)            # (10) corrected
     psi_d_dot = dpsi_d_dy * x2_dot
     z2 = float(wrap_angle(x3 - psi_d))
     lam = _sin_ratio(psi_d + z2, psi_d)

@@ -18,7 +18,7 @@ def _anchors(path):
     for line in path.read_text().splitlines():
         m = re.match(r'#+\s+(.*)', line)
         if m:
-            text = re.sub(r'[`*_]', '', m.group(1)).strip().lower()
+            text = re.sub(r'[`*]', '', m.group(1)).strip().lower()   # GitHub keeps '_'
             text = re.sub(r'[^\w\- ]', '', text, flags=re.UNICODE).replace(' ', '-')
             out.add(text)
     return out

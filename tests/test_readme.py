@@ -1,7 +1,7 @@
 """The README's runnable commands run (so the front page cannot rot)."""
 
-from pathlib import Path
 import os
+from pathlib import Path
 import re
 import shlex
 import subprocess

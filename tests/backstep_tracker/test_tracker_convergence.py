@@ -37,7 +37,8 @@ CASES = [(c, s) for c in CURVES for s in STARTS[c]]
 
 
 def _run(law, curve, start, duration=40.0):
-    tracker = Tracker(TrackerConfig(speed=50.0, omega_max=0.5, law=law), ExactPath(CURVES[curve]()))
+    tracker = Tracker(TrackerConfig(speed=50.0, omega_max=0.5, law=law),
+                      ExactPath(CURVES[curve]()))
     return simulate(tracker, start, duration)
 
 

@@ -49,6 +49,13 @@ def _parser():
     p.add_argument('--eps-goal', type=float, default=None, help='goal tangent length [m]')
     p.add_argument('--objective', choices=('length', 'bending_energy'), default=None,
                    help='what the tangent-length search minimizes (default length)')
+    p.add_argument('--fleet', type=Path, metavar='FILE',
+                   help='plan a fleet instead: FILE is a YAML with kmax [1/m], safety_radius '
+                        '[m], optional margin [m] (default 1) and vehicles: a list of {name, '
+                        'start: [x, y, yaw], goal: [x, y, yaw], speed}; every vehicle starts at '
+                        't = 0 and flies its path at its speed (holding its goal after '
+                        'arrival). Plans every path and separates the safety circles '
+                        '(ph_planner.fleet); exit 2 naming the pair that cannot be separated')
     p.add_argument('--json', action='store_true', help='print the result as JSON')
     p.add_argument('--json-out', type=Path, help='also write the JSON result to this file')
     p.add_argument('--plot', type=Path, metavar='FILE.png',
@@ -203,8 +210,163 @@ def plot_path(path, report, filename):
     plt.close(fig)
 
 
+def load_fleet(path):
+    """Read a ``--fleet`` file: (vehicles, kmax, safety_radius, margin); ValueError if bad."""
+    from ph_planner.fleet import Vehicle
+    from uav_common.yamlsafe import YamlFileError, load_file
+
+    try:
+        data = load_file(path, 'fleet file')
+    except YamlFileError as err:
+        raise ValueError(str(err)) from None
+    if not isinstance(data, dict):
+        raise ValueError(f'{path}: expected a mapping with kmax, safety_radius and vehicles, '
+                         f'got {type(data).__name__}')
+    unknown = set(data) - {'kmax', 'safety_radius', 'margin', 'vehicles'}
+    if unknown:
+        raise ValueError(f'{path}: unknown keys {sorted(unknown)} (expected kmax, '
+                         'safety_radius, margin, vehicles)')
+    for key in ('kmax', 'safety_radius', 'vehicles'):
+        if key not in data:
+            raise ValueError(f'{path}: missing key {key!r}')
+    kmax = _number(data['kmax'], 'kmax')
+    if not (math.isfinite(kmax) and 1e-5 <= kmax <= 10.0):
+        raise ValueError(f'kmax={kmax} must be in [1e-5, 10] [1/m]')
+    radius = _number(data['safety_radius'], 'safety_radius')
+    if not (math.isfinite(radius) and 0.0 <= radius <= 1e4):
+        raise ValueError(f'safety_radius={radius} must be in [0, 1e4] [m]')
+    margin = _number(data.get('margin', 1.0), 'margin')
+    if not (math.isfinite(margin) and 0.0 <= margin <= 1e4):
+        raise ValueError(f'margin={margin} must be in [0, 1e4] [m]')
+    items = data['vehicles']
+    if not isinstance(items, list) or not items:
+        raise ValueError(f'vehicles must be a non-empty list, got {items!r}'[:300])
+    if len(items) > 64:
+        raise ValueError(f'{len(items)} vehicles: at most 64 are planned at once')
+    vehicles = []
+    for k, item in enumerate(items):
+        if not isinstance(item, dict):
+            raise ValueError(f'vehicles[{k}] must be a mapping {{name, start, goal, speed}}, '
+                             f'got {item!r}'[:300])
+        extra = set(item) - {'name', 'start', 'goal', 'speed'}
+        missing = {'name', 'start', 'goal', 'speed'} - set(item)
+        if extra or missing:
+            raise ValueError(f'vehicles[{k}]: ' + '; '.join(
+                ([f'unknown keys {sorted(extra)}'] if extra else [])
+                + ([f'missing keys {sorted(missing)}'] if missing else [])))
+        vehicles.append(Vehicle(str(item['name']), _pose(item['start'], f'vehicles[{k}].start'),
+                                _pose(item['goal'], f'vehicles[{k}].goal'),
+                                _number(item['speed'], f'vehicles[{k}].speed')))
+    return vehicles, kmax, radius, margin
+
+
+def plot_fleet(plan, report, filename):
+    """Draw every vehicle's path, its via poses and the closest pair (left); separation(t)."""
+    import matplotlib
+
+    matplotlib.use('Agg')
+    from matplotlib.patches import Circle
+    import matplotlib.pyplot as plt
+
+    radius = report['safety_radius']
+    fig, (ax, axs) = plt.subplots(1, 2, figsize=(13, 6), gridspec_kw={'width_ratios': [1, 1.1]})
+    t_end = max(p.length / v.speed for p, v in zip(plan.paths, plan.vehicles, strict=True))
+    t = np.linspace(0.0, t_end, 1500)
+    for k, (p, v) in enumerate(zip(plan.paths, plan.vehicles, strict=True)):
+        smp = p.samples(max(p.length / 600.0, 0.5))
+        ax.plot(smp[:, 1], smp[:, 2], color=f'C{k % 10}', lw=1.6, label=v.name)
+        ax.plot(*v.start[:2], 's', color=f'C{k % 10}')
+        ax.plot(*v.goal[:2], '*', color=f'C{k % 10}', ms=9)
+        for pose in plan.via[k]:
+            ax.plot(pose[0], pose[1], 'D', color=f'C{k % 10}', ms=4)
+    worst = plan.worst
+    if worst is not None:
+        i, j, c = worst
+        for xy in (c.point, c.other):
+            ax.add_patch(Circle(xy, radius, fill=False, color='k', lw=1.2))
+        ax.annotate(f'closest: {plan.vehicles[i].name}-{plan.vehicles[j].name}, '
+                    f'{c.margin:+.2f} m at t = {c.time:.1f} s', c.point,
+                    textcoords='offset points', xytext=(8, 8), fontsize=8)
+
+        def xy(k):
+            x, y, _, _ = plan.paths[k].evaluate(np.clip(t * plan.vehicles[k].speed, 0,
+                                                        plan.paths[k].length))
+            return np.asarray(x), np.asarray(y)
+
+        pos = [xy(k) for k in range(len(plan.vehicles))]
+        n = len(pos)
+        d = np.full_like(t, np.inf)
+        for a in range(n):
+            for b in range(a + 1, n):
+                d = np.minimum(d, np.hypot(pos[a][0] - pos[b][0], pos[a][1] - pos[b][1]))
+        axs.plot(t, d - 2 * radius, color='C0', label='min over pairs of distance - 2 R_s')
+        axs.axhline(0.0, color='C3', ls='--', lw=1, label='safety circles touch')
+    ax.set_aspect('equal', adjustable='datalim')
+    ax.set_xlabel('x east [m]')
+    ax.set_ylabel('y north [m]')
+    ax.set_title(f"fleet of {len(plan.vehicles)}: min pair separation "
+                 f"{report['min_pair_separation_m']:+.2f} m")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc='best')
+    axs.set_xlabel('time [s]')
+    axs.set_ylabel('separation [m]')
+    axs.set_title('separation over time (every vehicle from t = 0 at its speed)')
+    axs.grid(alpha=0.3)
+    axs.legend(fontsize=8)
+    fig.tight_layout()
+    Path(filename).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(filename, dpi=110)
+    plt.close(fig)
+
+
+def fleet_main(args):
+    """``ph-plan --fleet FILE``: exit 0 separated, 2 not separable or bad input."""
+    from ph_planner.fleet import FleetPlanningError, fleet_report, plan_fleet
+
+    try:
+        vehicles, kmax, radius, margin = load_fleet(args.fleet)
+        plan = plan_fleet(vehicles, kmax, radius, margin=margin)
+    except (FleetPlanningError, ValueError) as err:
+        print(f'ph-plan: error: {err}', file=sys.stderr)
+        if args.json:
+            print(json.dumps({'error': 'bad_input', 'message': str(err)}))
+        return EXIT_INFEASIBLE
+    report = fleet_report(plan, kmax, radius)
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(f'fleet of {len(vehicles)} (kmax {kmax:g} 1/m, R_s {radius:g} m): '
+              f'min pair separation {report["min_pair_separation_m"]:+.3f} m, '
+              f'{plan.rounds} via pose(s) added')
+        for v in report['vehicles']:
+            print(f"  {v['name']:<12} length {v['length']:9.2f} m  max|kappa| "
+                  f"{v['max_curvature']:.5f} 1/m  via {len(v['via'])}")
+    if args.json_out:
+        args.json_out.parent.mkdir(parents=True, exist_ok=True)
+        args.json_out.write_text(json.dumps(report, indent=1))
+    if args.plot:
+        plot_fleet(plan, report, args.plot)
+    for out in (args.json_out, args.plot):
+        if out and not args.json:
+            print(f'  wrote {out}')
+    if not plan.separated:
+        i, j, c = plan.worst
+        print(f'ph-plan: cannot separate {vehicles[i].name} and {vehicles[j].name}: their '
+              f'safety circles overlap by {-c.margin:.3f} m at t = {c.time:.2f} s '
+              f'(at {tuple(round(v, 1) for v in c.point)} and '
+              f'{tuple(round(v, 1) for v in c.other)})', file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return 0
+
+
 def main(argv=None):
     args = _parser().parse_args(argv)
+    if args.fleet is not None:
+        if args.file or args.start or args.goal or args.via or args.eps_start is not None:
+            print('ph-plan: error: --fleet takes its poses from FILE; drop the single-path '
+                  'arguments', file=sys.stderr)
+            return EXIT_INFEASIBLE
+        return fleet_main(args)
     try:
         path, report = plan_from_args(args)
     except InfeasibleCurvatureError as err:

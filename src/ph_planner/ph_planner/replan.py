@@ -152,7 +152,8 @@ class PlanResult:
 
     @property
     def flown_curvature_jump(self):
-        """kappa(0) of the path minus the flown curvature [1/m] (None: none flown, or refused).
+        """
+        kappa(0) of the path minus the flown curvature [1/m] (None: none flown, or refused).
 
         Unlike ``plan.start_curvature_jump`` (against the gated request) this is what the UAV
         meets: it is also reported when the G2 gate closed (|kappa flown| >= kappa_max) or the

@@ -221,7 +221,8 @@ def min_separation(path_a, speed_a, path_b, speed_b, radius_a, radius_b, t_start
     -----
     The time grid has spacing h = min(1, R / (v_a + v_b)) / 4 with R the smaller of the two
     radii and 1 m, so that the distance changes by at most R/4 between nodes; every local
-    minimum on the grid is refined with Brent's method (xtol 1e-9 s).
+    minimum on the grid that can still hold the global one (its node value within (v_a + v_b) h
+    of the best found) is refined with Brent's method (xtol 1e-9 s).
 
     """
     for name, v in (('speed_a', speed_a), ('speed_b', speed_b)):
@@ -244,12 +245,30 @@ def min_separation(path_a, speed_a, path_b, speed_b, radius_a, radius_b, t_start
         xa, ya, xb, yb = positions(t)
         return np.hypot(xa - xb, ya - yb)
 
-    dvals = dist(times)
+    # grid values from each path's 1 m arc-length samples, linearly interpolated: a chord of
+    # length l deviates from the curve by at most l^2 kappa / 8 (the swept bound), so each
+    # grid value is within ``chord_err`` of the exact one; the refinement below is exact
+    spacing = 1.0
+    chord_err = spacing ** 2 * (path_a.max_abs_curvature() + path_b.max_abs_curvature()) / 8.0
+
+    def grid_positions(path, s):
+        table = path.samples(spacing)
+        return np.interp(s, table[:, 0], table[:, 1]), np.interp(s, table[:, 0], table[:, 2])
+
+    xa, ya = grid_positions(path_a, np.clip(times * speed_a, 0, path_a.length))
+    xb, yb = grid_positions(path_b, np.clip((times - t_start_b) * speed_b, 0, path_b.length))
+    dvals = np.hypot(xa - xb, ya - yb)
     cands = [int(np.argmin(dvals))]
     interior = np.flatnonzero((dvals[1:-1] <= dvals[:-2]) & (dvals[1:-1] <= dvals[2:])) + 1
     cands += interior.tolist()
     best_t, best_d = times[cands[0]], dvals[cands[0]]
-    for i in set(cands):
+    # the distance changes by at most (v_a + v_b) h between nodes, so a bracket whose node is
+    # farther than that above the best value found cannot hold the minimum: it is skipped
+    best_d = float(dist(best_t))
+    slack = (speed_a + speed_b) * h + 2.0 * chord_err
+    for i in sorted(set(cands), key=lambda k: dvals[k]):
+        if dvals[i] - slack > best_d:
+            break
         lo, hi = times[max(i - 1, 0)], times[min(i + 1, n - 1)]
         if hi <= lo:
             continue

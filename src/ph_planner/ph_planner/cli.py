@@ -360,6 +360,16 @@ def fleet_main(args):
 
 
 def main(argv=None):
+    try:
+        return _main(argv)
+    except BrokenPipeError:            # `ph-plan ... | head`: the reader left, not an error
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+
+
+def _main(argv=None):
     args = _parser().parse_args(argv)
     if args.fleet is not None:
         if args.file or args.start or args.goal or args.via or args.eps_start is not None:

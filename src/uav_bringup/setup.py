@@ -24,6 +24,7 @@ setup(
             'uav-topic = uav_bringup.topic:main',
             'uav-param = uav_bringup.node_tools:param_main',
             'uav-node = uav_bringup.node_tools:node_main',
+            'uav-view = uav_bringup.view:main',
 
         ],
     },

@@ -103,6 +103,9 @@ def build_parser():
     p.add_argument('--log-dir', metavar='DIR',
                    help='run folder: node logs, generated params, result, bag (default: '
                         'runs/<timestamp>)')
+    p.add_argument('--view', nargs='?', type=int, const=8765, default=None, metavar='PORT',
+                   help='also run the Foxglove bridge uav-view on 127.0.0.1:PORT (default '
+                        '8765): open Foxglove, Open connection, Foxglove WebSocket')
     p.add_argument('--quiet', action='store_true', help='do not echo node log lines')
     p.add_argument('--no-progress', action='store_true', help='no progress line')
     p.add_argument('--check', action='store_true',
@@ -543,6 +546,7 @@ class Orchestrator:
         self.children = {}
         self.respawns = {}
         self.recorder = None
+        self.viewer = None
         self.failed = None
         self.startup_failed = False
         self.bag_dir = None
@@ -597,6 +601,21 @@ class Orchestrator:
                               log_path=self.run_dir / 'logs' / 'uav_bag.log')
         return self.recorder
 
+    def _start_viewer(self):
+        if self.args.view is None:
+            return None
+        exe = self.bin / 'uav-view'
+        if not exe.exists():
+            self.term.say('[uav-mission] warning: uav-view is not installed; no live view')
+            return None
+        argv = [str(exe), '--port', str(self.args.view)]
+        self.viewer = Child('uav_view', argv, env=self.env, echo=self.term.echo,
+                            log_path=self.run_dir / 'logs' / 'uav_view.log')
+        self.term.say(f'[uav-mission] live view: ws://127.0.0.1:{self.args.view} (Foxglove: '
+                      'Open connection > Foxglove WebSocket; layout '
+                      'config/foxglove/paper_mission.json)')
+        return self.viewer
+
     def stop_all(self):
         """SIGINT every child at once (each escalates on its own), the recorder last."""
         self.stopping = True
@@ -608,6 +627,8 @@ class Orchestrator:
             t.join(timeout=30.0)
         if self.recorder is not None:
             self.recorder.stop(grace=10.0)
+        if self.viewer is not None:
+            self.viewer.stop()
         clean_orphan_shm()
 
     def _check_children(self):
@@ -662,6 +683,7 @@ class Orchestrator:
         outcome, reason = None, ''
         try:
             self._start_recorder()
+            self._start_viewer()
             for spec in m.nodes:
                 self._start(spec)
             outcome, reason = self._startup(watcher, t0)
@@ -778,6 +800,9 @@ class Orchestrator:
         res['run_dir'] = str(self.run_dir)
         res['logs'] = {n: str(self.run_dir / 'logs' / f'{n}.log') for n in self.children}
         res['pids'] = {n: int(c.pid) for n, c in self.children.items()}
+        for name, child in (('uav_bag', self.recorder), ('uav_view', self.viewer)):
+            if child is not None:
+                res['pids'][name] = int(child.pid)
         res['bag'] = str(self.bag_dir) if self.recorder is not None else None
         res['wall_time_s'] = wall
         code = EXIT_CODES['startup_failed'] if res['startup_failed'] else \

@@ -42,6 +42,7 @@ from uav_common.qos_ros import LATCHED_QOS, SENSOR_QOS, STATE_QOS, STATUS_QOS
 from vo_avoider.avoider import Avoider, ObstacleSet, Status, UavState
 from vo_avoider.cones import ConeStatus
 from vo_avoider.config import AvoiderConfig
+from vo_avoider.report import format_free_bands
 
 _SIDE_NAME = {1: 'anticlockwise', -1: 'clockwise', 0: 'none'}
 #: [s] of wall time an odometry message waits for the obstacle cloud of its own stamp.
@@ -242,9 +243,7 @@ class AvoiderNode(Node):
                        _kv('q_x', float(i.q[0])), _kv('q_y', float(i.q[1]))]
         if step.bands is not None:
             free = step.bands.conflict_intervals()
-            values.append(_kv('free_bands', ';'.join(
-                f'{"L" if s > 0 else "R"}{math.degrees(a):+.0f}..{math.degrees(b):+.0f}'
-                for s, a, b in free)[:900]))
+            values.append(_kv('free_bands', format_free_bands(free)[:900]))
         paper = step.paper
         if paper is not None:
             d = paper.decision

@@ -67,3 +67,33 @@ def printed_decision(pose, speed, positions, velocities, radii, config, goal=Non
         except (ValueError, ArithmeticError) as err:
             out['verify_error'] = str(err)
     return out
+
+
+def format_free_bands(intervals):
+    """
+    Text of the free heading bands for the avoider's status (``free_bands`` value).
+
+    ``intervals`` is :meth:`vo_avoider.bands.Bands.conflict_intervals`: (sense, delta_lo,
+    delta_hi) with sense +1 anticlockwise (L) or -1 clockwise (R) and the course changes [rad].
+    Written as ``L+0..+120;R-5..-90`` (degrees); :func:`parse_free_bands` reads it back.
+
+    """
+    return ';'.join(f'{"L" if s > 0 else "R"}{math.degrees(a):+.0f}..{math.degrees(b):+.0f}'
+                    for s, a, b in intervals)
+
+
+def parse_free_bands(text):
+    """Inverse of :func:`format_free_bands`: list of (sense, delta_lo, delta_hi) [rad]."""
+    out = []
+    for item in (text or '').split(';'):
+        item = item.strip()
+        if len(item) < 2 or item[0] not in 'LR' or '..' not in item:
+            continue
+        lo, _, hi = item[1:].partition('..')
+        try:
+            a, b = math.radians(float(lo)), math.radians(float(hi))
+        except ValueError:
+            continue
+        if math.isfinite(a) and math.isfinite(b):
+            out.append((1 if item[0] == 'L' else -1, a, b))
+    return out

@@ -1,0 +1,129 @@
+"""
+The ROS side of ``uav-view`` (:mod:`uav_bringup.view`): discovery, raw forwarding, the scene.
+
+Forwarding follows the recorder (:mod:`uav_bringup.bag_record`): a topic is subscribed once it
+has a publisher, raw (the CDR bytes as they arrived), with a QoS every publisher offers
+(:func:`uav_bringup.msgtypes.adapted_qos`, so latched topics arrive too), and its ``ros2msg``
+schema is the definition rosbags generates for an MCAP bag.
+"""
+
+import time
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosbags.typesys import Stores, get_typestore
+
+from uav_bringup.bag_record import ensure_type
+from uav_bringup.msgtypes import MessageTypeError, adapted_qos, get_message_class, qos_to_dict
+from uav_bringup.view import (
+    DISCOVERY_PERIOD_S,
+    SCENE_PERIOD_S,
+    SCENE_TOPIC,
+    SceneState,
+    build_scene,
+)
+from uav_common import topics
+from uav_common.convert_ros import interrupt_q, odometry_course, path_to_array
+from uav_common.obstacles_ros import cloud_to_obstacles
+from vo_avoider.report import parse_free_bands
+
+
+class ViewNode(Node):
+    """Forward every topic to foxglove channels and publish the scene channel."""
+
+    def __init__(self, safety_radius):
+        super().__init__('uav_view', enable_rosout=False, start_parameter_services=False)
+        import foxglove
+        from foxglove.channels import SceneUpdateChannel
+
+        self._foxglove = foxglove
+        self._typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.channels = {}            # topic -> (subscription, channel)
+        self._skipped = set()
+        self.forwarded = 0
+        self.state = SceneState(safety_radius)
+        self._scene = SceneUpdateChannel(SCENE_TOPIC)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(DISCOVERY_PERIOD_S, self._discover, clock=steady)
+        self.create_timer(SCENE_PERIOD_S, self._publish_scene, clock=steady)
+        self._discover()
+
+    # -- forwarding ---------------------------------------------------------------------------
+
+    def _discover(self):
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.channels or topic in self._skipped:
+                continue
+            infos = self.get_publishers_info_by_topic(topic)
+            if infos:
+                self._forward(topic, types[0], infos)
+
+    def _forward(self, topic, type_name, infos):
+        try:
+            cls = get_message_class(type_name)
+            ensure_type(self._typestore, type_name)
+            text, _ = self._typestore.generate_msgdef(type_name, ros_version=2)
+        except (MessageTypeError, ValueError, KeyError) as err:
+            self.get_logger().warning(f'not forwarding {topic}: {err}')
+            self._skipped.add(topic)
+            return
+        fg = self._foxglove
+        channel = fg.Channel(topic, message_encoding='cdr',
+                             schema=fg.Schema(name=type_name, encoding='ros2msg',
+                                              data=text.encode()))
+        offered = [qos_to_dict(i.qos_profile) for i in infos if i.topic_type == type_name]
+        qos = adapted_qos(offered, depth=max([10] + [p['depth'] for p in offered]))
+        decode = self._decoders().get(topic.lstrip('/'))
+
+        def on_data(data, channel=channel, cls=cls, decode=decode):
+            channel.log(bytes(data), log_time=time.time_ns())
+            self.forwarded += 1
+            if decode is not None:
+                try:
+                    from rclpy.serialization import deserialize_message
+
+                    decode(deserialize_message(data, cls))
+                except Exception as err:  # noqa: BLE001 - a bad message must not stop the view
+                    self.get_logger().warning(f'{topic}: not drawn: {err}',
+                                              throttle_duration_sec=5.0)
+
+        sub = self.create_subscription(cls, topic, on_data, qos, raw=True)
+        self.channels[topic] = (sub, channel)
+
+    # -- the scene ----------------------------------------------------------------------------
+
+    def _decoders(self):
+        s = self.state
+
+        def odom(msg):
+            _, x, y, course, _, _ = odometry_course(msg)
+            s.on_odom(float(x), float(y), float(course))
+
+        def path(msg):
+            s.on_path(path_to_array(msg)[:, :2])
+
+        def obstacles(msg):
+            rows = cloud_to_obstacles(msg)
+            s.on_obstacles([(r['x'], r['y'], r['radius']) for r in rows])
+
+        def interrupt(msg):
+            q = interrupt_q(msg)
+            if q is not None:
+                s.q = (float(q[0]), float(q[1]))
+
+        def avoider_status(msg):
+            for st in msg.status:
+                for kv in st.values:
+                    if kv.key == 'free_bands':
+                        s.bands = parse_free_bands(kv.value)
+                        return
+            s.bands = []
+
+        return {topics.ODOM: odom, topics.PLANNED_PATH: path, topics.OBSTACLES: obstacles,
+                topics.INTERRUPT_POINT: interrupt, topics.AVOIDER_STATUS: avoider_status}
+
+    def _publish_scene(self):
+        try:
+            self._scene.log(build_scene(self.state, time.time_ns()), log_time=time.time_ns())
+        except Exception as err:  # noqa: BLE001
+            self.get_logger().warning(f'scene not published: {err}', throttle_duration_sec=5.0)

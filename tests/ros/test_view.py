@@ -1,0 +1,166 @@
+"""
+uav-view over real DDS, read by a WebSocket client written from Foxglove's protocol
+specification (github.com/foxglove/ws-protocol docs/spec.md), not from the bridge's code.
+"""
+
+import asyncio
+import json
+import math
+from pathlib import Path
+import socket
+import struct
+
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path as PathMsg
+import pytest
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from uav_common import topics
+
+pytestmark = pytest.mark.ros
+
+ROOT = Path(__file__).resolve().parents[2]
+LAYOUT = ROOT / 'config' / 'foxglove' / 'paper_mission.json'
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+async def _session(port, subprotocol, want, seconds=25.0):
+    """Connect, subscribe to every channel, collect binary MESSAGE_DATA payloads per topic."""
+    import websockets
+
+    channels, got = {}, {}
+    async with websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=[subprotocol],
+                                  max_size=None) as ws:
+        assert ws.subprotocol == subprotocol
+        loop = asyncio.get_running_loop()
+        end = loop.time() + seconds
+        while loop.time() < end and not want(channels, got):
+            try:
+                raw = await asyncio.wait_for(ws.recv(), 0.5)
+            except asyncio.TimeoutError:
+                continue
+            if isinstance(raw, str):
+                msg = json.loads(raw)
+                if msg['op'] == 'advertise':
+                    new = [c for c in msg['channels'] if c['id'] not in channels]
+                    channels.update({c['id']: c for c in new})
+                    await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                        {'id': c['id'], 'channelId': c['id']} for c in new]}))
+            elif raw[0] == 0x01:                  # MESSAGE_DATA: op, sub id, log time, data
+                sub, _log_time = struct.unpack_from('<IQ', raw, 1)
+                topic = channels[sub]['topic']
+                got.setdefault(topic, []).append(bytes(raw[13:]))
+    return channels, got
+
+
+def test_bridge_forwards_raw_cdr_with_ros2msg_schemas_and_a_scene(start_node, probe):
+    port = _free_port()
+    view = start_node('uav-view', '--port', port)
+    assert view.wait_for_line(lambda line: f'ws://127.0.0.1:{port}' in line, 30.0), \
+        view.output()
+    node = probe.node
+    odom_pub = node.create_publisher(Odometry, topics.ODOM, 10)
+    path_pub = node.create_publisher(PathMsg, topics.PLANNED_PATH, 10)
+
+    def odom(k):
+        m = Odometry()
+        m.header.frame_id = 'map'
+        m.header.stamp.sec = 100 + k
+        m.pose.pose.position.x, m.pose.pose.position.y = 3.0 + k, -4.5
+        m.pose.pose.orientation.w = 1.0
+        m.twist.twist.linear.x = 40.0
+        return m
+
+    path = PathMsg()
+    path.header.frame_id = 'map'
+    for i in range(5):
+        ps = PoseStamped()
+        ps.pose.position.x, ps.pose.position.y = 10.0 * i, 2.0 * i
+        ps.pose.orientation.w = 1.0
+        path.poses.append(ps)
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    results = {}
+    for subprotocol in ('foxglove.sdk.v1', 'foxglove.websocket.v1'):
+        k = 0
+
+        def want(channels, got):
+            nonlocal k
+            odom_pub.publish(odom(k % 50))
+            path_pub.publish(path)
+            k += 1
+            probe.spin_for(0.02)
+            return all(len(got.get(t, [])) >= 3 for t in
+                       ('/uav/odom', '/planned_path', '/uav_view/scene'))
+
+        results[subprotocol] = asyncio.run(_session(port, subprotocol, want))
+    for subprotocol, (channels, got) in results.items():
+        by_topic = {c['topic']: c for c in channels.values()}
+        assert {'/uav/odom', '/planned_path', '/uav_view/scene'} <= set(got), \
+            (subprotocol, sorted(got))
+        odom_ch = by_topic['/uav/odom']
+        assert (odom_ch['encoding'], odom_ch['schemaName'], odom_ch['schemaEncoding']) == \
+            ('cdr', 'nav_msgs/msg/Odometry', 'ros2msg')
+        # the schema is a complete ros2msg definition: a fresh typestore can build the type
+        fresh = get_typestore(Stores.EMPTY)
+        text = odom_ch['schema']
+        first, *rest = text.split('=' * 80 + '\n')
+        types = get_types_from_msg(first, 'nav_msgs/msg/Odometry')
+        for section in rest:
+            head, _, body = section.partition('\n')
+            types.update(get_types_from_msg(body, head.removeprefix('MSG: ').strip()))
+        fresh.register(types)
+        for data in got['/uav/odom']:
+            m = fresh.deserialize_cdr(data, 'nav_msgs/msg/Odometry')
+            k = m.header.stamp.sec - 100
+            assert (m.pose.pose.position.x, m.pose.pose.position.y) == (3.0 + k, -4.5)
+            assert m.header.frame_id == 'map' and m.twist.twist.linear.x == 40.0
+        p = ts.deserialize_cdr(got['/planned_path'][-1], 'nav_msgs/msg/Path')
+        assert [(q.pose.position.x, q.pose.position.y) for q in p.poses] == \
+            [(10.0 * i, 2.0 * i) for i in range(5)]
+        scene = by_topic['/uav_view/scene']
+        assert (scene['encoding'], scene['schemaName']) == ('protobuf', 'foxglove.SceneUpdate')
+    # the scene drew the path and the UAV: the entity ids are in the protobuf payload
+    last = results['foxglove.sdk.v1'][1]['/uav_view/scene'][-1]
+    assert b'planned_path' in last and b'uav' in last and b'map' in last
+    assert not math.isnan(float(len(last)))
+
+
+def test_layout_names_only_topics_the_stack_publishes():
+    layout = json.loads(LAYOUT.read_text())
+    known = {'/' + getattr(topics, n).lstrip('/') for n in dir(topics) if n.isupper()
+             and isinstance(getattr(topics, n), str)} | {'/uav_view/scene'}
+    named = set()
+    for panel in layout['configById'].values():
+        named |= set(panel.get('topics', {}))
+        if 'topicPath' in panel:
+            named.add(panel['topicPath'])
+        named |= {p['value'].split('.')[0] for p in panel.get('paths', [])}
+    assert named and named <= known, named - known
+    panels = set()
+
+    def walk(node):
+        if isinstance(node, str):
+            panels.add(node)
+        else:
+            walk(node['first'])
+            walk(node['second'])
+
+    walk(layout['layout'])
+    assert panels == set(layout['configById'])
+
+
+def test_bad_arguments_are_one_line(start_node, tmp_path):
+    import subprocess
+    import sys
+
+    exe = Path(sys.executable).parent / 'uav-view'
+    for args, what in ((['--port', '70000'], 'port'), (['--safety-radius', '-1'], 'safety'),
+                       (['--bogus'], 'unrecognized')):
+        out = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=60)
+        assert out.returncode == 2 and what in out.stderr and 'Traceback' not in out.stderr

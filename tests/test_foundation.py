@@ -133,10 +133,18 @@ def test_a_process_started_by_hand_defaults_to_loopback():
     assert default_to_loopback(env) == 'SUBNET'   # an explicit choice is respected
 
 
-@pytest.mark.parametrize('script', ['ph_planner_node', 'vo_avoider_node',
-                                    'backstep_tracker_node', 'uav_sim_node', 'ph-plan',
-                                    'uav-mission', 'uav-bag', 'uav-topic', 'uav-eval',
-                                    'uav-param', 'uav-node'])
+ALL_SCRIPTS = [s for pkg in PACKAGES if (ROOT / 'src' / pkg / 'setup.py').exists() and
+               "'console_scripts'" in (ROOT / 'src' / pkg / 'setup.py').read_text()
+               for s in _console_scripts(pkg)]
+
+
+def test_the_command_list_is_complete():
+    assert {'ph_planner_node', 'vo_avoider_node', 'backstep_tracker_node', 'uav_sim_node',
+            'ph-plan', 'uav-mission', 'uav-bag', 'uav-topic', 'uav-eval', 'uav-param',
+            'uav-node', 'uav-view'} <= set(ALL_SCRIPTS)
+
+
+@pytest.mark.parametrize('script', ALL_SCRIPTS)
 def test_every_command_has_help(script):
     run = subprocess.run([str(BIN / script), '--help'], capture_output=True, text=True,
                          timeout=60)

@@ -11,7 +11,8 @@ import socket
 import struct
 
 from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Odometry, Path as PathMsg
+from nav_msgs.msg import Odometry
+from nav_msgs.msg import Path as PathMsg
 import pytest
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 

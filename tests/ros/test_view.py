@@ -1,6 +1,7 @@
 """
-uav-view over real DDS, read by a WebSocket client written from Foxglove's protocol
-specification (github.com/foxglove/ws-protocol docs/spec.md), not from the bridge's code.
+uav-view over real DDS, read by a client written from Foxglove's protocol specification.
+
+The client follows github.com/foxglove/ws-protocol docs/spec.md, not the bridge's code.
 """
 
 import asyncio

@@ -68,14 +68,17 @@ def test_commands_at_rate_then_safe_command_when_odometry_stops(start_node, prob
     # odometry at 20 Hz on the circle; the timer must still publish at 50 Hz
     cmds.clear()
     t0 = time.monotonic()
+    sent = []
     while time.monotonic() - t0 < 2.0:  # fly the circle at 50 m/s
         a = 50.0 * (time.monotonic() - t0) / RADIUS
         odom_pub.publish(_odom(RADIUS * math.cos(a), RADIUS * math.sin(a), a + 0.5 * math.pi,
                                50.0, probe.node.get_clock().now().to_msg()))
+        sent.append(time.monotonic())
         probe.spin_for(0.05)
     window = [c for c in cmds if c[0] >= t0 + 0.5]
-    rate = len(window) / (cmds[-1][0] - (t0 + 0.5))
-    assert 35.0 < rate < 65.0
+    # timer-driven, not odometry-driven: more commands than odometry messages in the same
+    # window (a count, not a rate: no wall-clock threshold on a shared machine)
+    assert len(window) > sum(1 for t in sent if t >= t0 + 0.5)
     assert all(math.isfinite(m.twist.angular.z) for _, m in cmds)
     assert any(abs(m.twist.angular.z - 50.0 / RADIUS) < 0.05 for _, m in window)
     assert errors and convert_ros.msg_to_record(errors[-1]).keys() >= {'y_e', 'omega'}

@@ -61,3 +61,44 @@ def test_g2_off_and_no_flown_curvature():
     assert r.ok and r.flown_curvature_jump is None
     assert replan(START, 0.0, [(math.nan, 0, 0)], GOAL, PlanningConfig()).refusal \
         is Refusal.NOT_FINITE
+
+
+# ---- constraint 3: known obstacles planned around ------------------------------------------
+
+def _dense_clearance(path, centre, required):
+    """min distance to the centre by dense sampling of the path, minus R_obstacle + R_s."""
+    s = np.linspace(0.0, path.length, 200001)
+    x, y, _, _ = path.evaluate(s)
+    return float(np.min(np.hypot(np.asarray(x) - centre[0], np.asarray(y) - centre[1]))) \
+        - required
+
+
+@pytest.mark.parametrize('centre', [(300.0, 0.0), (300.0, 6.0), (250.0, -15.0)])
+def test_a_known_obstacle_on_the_way_is_planned_around(centre):
+    obstacle = (*centre, 30.0)
+    cfg = PlanningConfig(kappa_max=0.01, safety_radius=5.0, obstacles=(obstacle,))
+    straight = replan((0.0, 0.0, 0.0), None, [], (700.0, 0.0, 0.0), PlanningConfig())
+    assert _dense_clearance(straight.path, centre, 35.0) < 0      # the direct path hits it
+    r = replan((0.0, 0.0, 0.0), None, [], (700.0, 0.0, 0.0), cfg)
+    assert r.ok, r.message
+    assert len(r.poses) == 3                                       # one via pose added
+    dense = _dense_clearance(r.path, centre, 35.0)
+    assert dense >= -1e-6                                          # clear, independently
+    assert r.path.max_abs_curvature() <= 0.01 * (1 + 1e-9)
+    assert r.path.length < 1.5 * 700.0
+
+
+def test_two_known_obstacles_in_a_row():
+    obstacles = ((250.0, 0.0, 25.0), (500.0, 10.0, 25.0))
+    cfg = PlanningConfig(kappa_max=0.01, safety_radius=5.0, obstacles=obstacles)
+    r = replan((0.0, 0.0, 0.0), None, [], (800.0, 0.0, 0.0), cfg)
+    assert r.ok, r.message
+    for x, y, rad in obstacles:
+        assert _dense_clearance(r.path, (x, y), rad + 5.0) >= -1e-6
+
+
+def test_an_obstacle_on_the_goal_is_refused_with_the_reason():
+    cfg = PlanningConfig(kappa_max=0.01, safety_radius=5.0, obstacles=((700.0, 0.0, 20.0),))
+    r = replan((0.0, 0.0, 0.0), None, [], (700.0, 0.0, 0.0), cfg)
+    assert r.refusal is Refusal.KNOWN_OBSTACLE
+    assert 'no detour' in r.message and '(700.0, 0.0)' in r.message

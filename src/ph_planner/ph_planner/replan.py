@@ -13,7 +13,8 @@ The rules that live here and nowhere else:
   detection point when ``g2_replan`` is on and that curvature is finite and strictly inside the
   bound (|kappa| < kappa_max); otherwise the join is G1 and the jump is reported;
 - constraint (3) of section 2.1: a path that passes a known static obstacle closer than
-  R_obstacle + R_s is refused (planning around it is the fleet issue's work).
+  R_obstacle + R_s gets via poses around it (:func:`_around_obstacles`), and is refused only
+  when no detour is flyable within kappa_max.
 """
 
 import dataclasses
@@ -212,6 +213,14 @@ def _plan_cached(data, n, config, kappa_start):
     if not np.all(np.isfinite(poses)):
         return PlanResult(poses, None, Refusal.NOT_FINITE,
                           f'poses {poses.round(3).tolist()} are not finite', kappa_start)
+    result = _design(poses, config, kappa_start)
+    if not result.ok or not config.obstacles:
+        return result
+    return _around_obstacles(poses, config, kappa_start, result)
+
+
+def _design(poses, config, kappa_start):
+    """Design the tangent lengths through ``poses`` (no obstacle check)."""
     try:
         plan = plan_path(poses, config.kappa_max, objective=config.objective,
                          kappa_start=kappa_start, eps_ratio=config.eps_ratio)
@@ -220,14 +229,85 @@ def _plan_cached(data, n, config, kappa_start):
                           err.best_curvature)
     except ValueError as err:          # coincident poses and other degenerate geometry
         return PlanResult(poses, None, Refusal.DEGENERATE, str(err), kappa_start)
-    for x, y, r in config.obstacles:
-        c = min_distance_to_circle(plan.path, (x, y), r, config.safety_radius)
-        if c.violated:
-            return PlanResult(
-                poses, None, Refusal.KNOWN_OBSTACLE,
-                f'the path passes {c.distance:.2f} m from the obstacle at {c.other}, inside '
-                f'R_obstacle + R_s = {c.required:.2f} m (at s = {c.s:.1f} m)', kappa_start)
     return PlanResult(poses, plan, Refusal.NONE, '', kappa_start)
+
+
+def _worst_obstacle(path, config):
+    """Return the Clearance of the known obstacle the path passes closest to (by margin)."""
+    return min((min_distance_to_circle(path, (x, y), r, config.safety_radius)
+                for x, y, r in config.obstacles), key=lambda c: c.margin)
+
+
+#: Detours around a known obstacle: the via pose's distance from its centre as multiples of
+#: R_obstacle + R_s (plus :data:`DETOUR_EXTRA` metres), tried nearest first.
+DETOUR_SCALES = (1.0, 1.25, 1.6, 2.2, 3.0)
+DETOUR_EXTRA = 2.0
+#: Known obstacles a route may detour around (one via pose each).
+MAX_DETOURS = 4
+
+
+def _around_obstacles(poses, config, kappa_start, result):
+    """
+    Constraint 3 of section 2.1, planned around instead of refused (ours; the paper states it).
+
+    While the path passes a known obstacle closer than R_obstacle + R_s, a via pose is added
+    in the segment that passes it: beside the obstacle at a distance from its centre of
+    ``scale (R_obstacle + R_s) + DETOUR_EXTRA`` on the side the path already passes (then the
+    other), heading along the path there. The shortest route that clears every known obstacle
+    by the exact distance (:func:`ph_planner.safety.min_distance_to_circle`) is kept; none
+    within ``MAX_DETOURS`` via poses and kappa_max: a KNOWN_OBSTACLE refusal that says so.
+    """
+    c = _worst_obstacle(result.path, config)
+    if not c.violated:
+        return result
+    first = c
+    routes = [(poses, result)]
+    for _ in range(MAX_DETOURS):
+        best = None
+        for route, res in routes:
+            if not _worst_obstacle(res.path, config).violated and \
+                    (best is None or res.path.length < best[1].path.length):
+                best = (route, res)
+        if best is not None:
+            return PlanResult(best[0].copy(), best[1].plan, Refusal.NONE, '', kappa_start)
+        grown = []
+        for route, res in routes:
+            c = _worst_obstacle(res.path, config)
+            path = res.path
+            k = int(np.clip(np.searchsorted(path.breaks, c.s, side='right') - 1, 0,
+                            len(route) - 2))
+            px, py = c.point
+            ox, oy = c.other
+            away = np.array([px - ox, py - oy])
+            norm = float(np.hypot(*away))
+            if norm < 1e-9:          # the path crosses the centre: go to its left
+                _, _, h, _ = path.evaluate(np.array([c.s]))
+                away, norm = np.array([-math.sin(h[0]), math.cos(h[0])]), 1.0
+            away /= norm
+            _, _, heading, _ = path.evaluate(np.array([c.s]))
+            for side in (1.0, -1.0):
+                for scale in DETOUR_SCALES:
+                    d = scale * c.required + DETOUR_EXTRA
+                    via = (ox + side * d * away[0], oy + side * d * away[1], float(heading[0]))
+                    cand = np.vstack([route[:k + 1], via, route[k + 1:]])
+                    r = _design(cand, config, kappa_start)
+                    if r.ok:
+                        grown.append((cand, r))
+                        break            # the nearest flyable detour on this side
+        if not grown:
+            break
+        grown.sort(key=lambda cr: (_worst_obstacle(cr[1].path, config).margin < 0,
+                                   cr[1].path.length))
+        routes = grown[:4]
+    for route, res in routes:
+        if not _worst_obstacle(res.path, config).violated:
+            return PlanResult(route.copy(), res.plan, Refusal.NONE, '', kappa_start)
+    return PlanResult(
+        poses, None, Refusal.KNOWN_OBSTACLE,
+        f'the path passes {first.distance:.2f} m from the obstacle at {first.other}, inside '
+        f'R_obstacle + R_s = {first.required:.2f} m (at s = {first.s:.1f} m), and no detour '
+        f'of up to {MAX_DETOURS} via poses around the known obstacles is flyable within '
+        f'kappa_max = {config.kappa_max:g} 1/m', kappa_start)
 
 
 def replan(start_pose, kappa_flown, via, goal, config):

@@ -66,7 +66,7 @@ def test_g2_off_and_no_flown_curvature():
 # ---- constraint 3: known obstacles planned around ------------------------------------------
 
 def _dense_clearance(path, centre, required):
-    """min distance to the centre by dense sampling of the path, minus R_obstacle + R_s."""
+    """Min distance to the centre by dense sampling of the path, minus R_obstacle + R_s."""
     s = np.linspace(0.0, path.length, 200001)
     x, y, _, _ = path.evaluate(s)
     return float(np.min(np.hypot(np.asarray(x) - centre[0], np.asarray(y) - centre[1]))) \

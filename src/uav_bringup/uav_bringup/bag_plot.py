@@ -294,6 +294,12 @@ def build_figures(data):
         d = data[name]
         ax.plot(d['t'], d[key], '-', color='tab:blue', lw=1.2, label=key)
         ax.axhline(0.0, color='k', lw=0.6)
+        if key == 'omega' and len(d['t']) > 1:   # the largest command step (issue 18)
+            steps = np.abs(np.diff(np.asarray(d[key], dtype=float)))
+            k = int(np.nanargmax(steps))
+            ax.annotate(f'largest step {steps[k]:.3f} rad/s', (d['t'][k + 1], d[key][k + 1]),
+                        textcoords='offset points', xytext=(10, 10), fontsize=8,
+                        arrowprops={'arrowstyle': '->', 'color': 'tab:red'})
         ax.set_xlabel('time t [s]')
         ax.set_ylabel(ylabel)
         ax.set_title(title)

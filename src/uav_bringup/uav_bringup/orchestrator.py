@@ -238,7 +238,7 @@ class Watcher:
         self.odom = []            # (t, x, y, yaw, speed, yaw_rate)
         self.odom_wall = []
         self.by_stamp = {}        # stamp ns -> [odom row or None, obstacle rows or None]
-        self.errors = []          # (t, y_e)
+        self.errors = []          # (t, y_e, omega)
         self.interrupts = []      # (stamp ns, x, y, yaw, wall)
         self.paths = []           # (stamp ns, wall, n poses, first xy, last xy)
         self.planner_status = []
@@ -378,7 +378,8 @@ class Watcher:
         from uav_common.convert_ros import msg_to_record
         try:
             rec = msg_to_record(msg)
-            self.errors.append((float(rec['t']), float(rec['y_e'])))
+            self.errors.append((float(rec['t']), float(rec['y_e']),
+                                float(rec.get('omega', math.nan))))
         except (KeyError, ValueError, IndexError):
             pass
 
@@ -452,6 +453,7 @@ class Watcher:
             'cross_track_rms_m': (math.sqrt(sum(v * v for v in ye) / len(ye)) if ye else None),
             'cross_track_max_m': max((abs(v) for v in ye), default=None),
             'max_curvature_planned': max(planned, default=None),
+            'max_command_step': _max_step([e[2] for e in sorted(self.errors)]),
             'max_start_curvature_jump': max(
                 (abs(float(v['start_curvature_jump'])) for v in self.planner_status
                  if 'start_curvature_jump' in v), default=None),
@@ -486,6 +488,12 @@ def _count(text):
         return int(text)
     except (TypeError, ValueError):
         return text
+
+
+def _max_step(values):
+    """Largest |change| between consecutive finite values (None for fewer than two)."""
+    v = [x for x in values if math.isfinite(x)]
+    return max((abs(b - a) for a, b in zip(v, v[1:])), default=None)
 
 
 def _fmt(v, unit='', digits=3):

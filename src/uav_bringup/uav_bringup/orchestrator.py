@@ -493,7 +493,7 @@ def _count(text):
 def _max_step(values):
     """Largest |change| between consecutive finite values (None for fewer than two)."""
     v = [x for x in values if math.isfinite(x)]
-    return max((abs(b - a) for a, b in zip(v, v[1:])), default=None)
+    return max((abs(b - a) for a, b in zip(v, v[1:], strict=False)), default=None)
 
 
 def _fmt(v, unit='', digits=3):

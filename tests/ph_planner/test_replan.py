@@ -102,3 +102,14 @@ def test_an_obstacle_on_the_goal_is_refused_with_the_reason():
     r = replan((0.0, 0.0, 0.0), None, [], (700.0, 0.0, 0.0), cfg)
     assert r.refusal is Refusal.KNOWN_OBSTACLE
     assert 'no detour' in r.message and '(700.0, 0.0)' in r.message
+
+
+def test_a_route_beyond_the_work_bound_is_refused_before_any_design():
+    from ph_planner.replan import MAX_ROUTE_LENGTH_M
+
+    # a via pose that is plannable (a long straight-ish route) but beyond the bound
+    far = (0.8 * MAX_ROUTE_LENGTH_M, 0.0, 0.0)
+    ok = replan(START, 0.0, [(0.3 * MAX_ROUTE_LENGTH_M, 0.0, 0.0)], GOAL, PlanningConfig())
+    assert ok.ok
+    r = replan(START, 0.0, [far], GOAL, PlanningConfig())
+    assert r.refusal is Refusal.TOO_FAR and 'more than' in r.message and r.plan is None

@@ -34,6 +34,9 @@ class PlannerConfig:
                             choices=('length', 'bending_energy'))
     g2_replan: bool = _param(True, doc='match the current curvature when replanning (G2)')
     sample_spacing: float = _param(2.0, 0.01, 1000.0, 'arc-length spacing of planned_path [m]')
+    max_path_poses: int = _param(20000, 100, 1000000,
+                                 'most poses in planned_path: a longer path is sampled more '
+                                 'coarsely (the exact segments go on planned_path/ph)')
     frame_id: str = _param('map', doc='frame of the published path')
     obstacles_x: list = _param(None, doc='known static obstacle centres x [m]')
     obstacles_y: list = _param(None, doc='known static obstacle centres y [m]')
@@ -51,6 +54,10 @@ class PlannerConfig:
                 if not (math.isfinite(value) and lo <= value <= hi):
                     raise ValueError(f'{f.name}={value!r} is outside [{lo}, {hi}]')
                 object.__setattr__(self, f.name, float(value))
+            elif f.type is int or f.type == 'int':
+                if isinstance(value, bool) or not isinstance(value, int) or \
+                        not (lo <= value <= hi):
+                    raise ValueError(f'{f.name}={value!r} must be an integer in [{lo}, {hi}]')
             elif f.type is bool or f.type == 'bool':
                 if not isinstance(value, bool):
                     raise ValueError(f'{f.name}={value!r} must be true or false')

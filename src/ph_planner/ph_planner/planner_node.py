@@ -145,7 +145,7 @@ class PlannerNode(Node):
             return False
         cfg = self._config
         path = result.path
-        samples = path.samples(cfg.sample_spacing)
+        samples = path.samples(max(cfg.sample_spacing, path.length / cfg.max_path_poses))
         stamp = stamp if stamp is not None else self.get_clock().now().to_msg()
         self._path_pub.publish(path_message(samples[:, 1:4], stamp, cfg.frame_id))
         self._ph_pub.publish(segments_to_msg(path.control_points))

@@ -40,6 +40,13 @@ class Refusal(enum.Enum):
     DEGENERATE = 'degenerate'
     INFEASIBLE_CURVATURE = 'infeasible_curvature'
     KNOWN_OBSTACLE = 'known_obstacle'
+    TOO_FAR = 'too_far'
+
+
+#: [m] longest route (sum of the straight distances between its poses) planned at all: a
+#: bound on the work one request can cause (a goal or interrupt point 1000 km away would take
+#: seconds and hundreds of MB), far above any mission of a fixed-wing UAV of this class.
+MAX_ROUTE_LENGTH_M = 200_000.0
 
 
 @dataclass(frozen=True)
@@ -213,6 +220,12 @@ def _plan_cached(data, n, config, kappa_start):
     if not np.all(np.isfinite(poses)):
         return PlanResult(poses, None, Refusal.NOT_FINITE,
                           f'poses {poses.round(3).tolist()} are not finite', kappa_start)
+    route = float(np.sum(np.hypot(*np.diff(poses[:, :2], axis=0).T)))
+    if route > MAX_ROUTE_LENGTH_M:
+        return PlanResult(poses, None, Refusal.TOO_FAR,
+                          f'the route through {poses[:, :2].round(1).tolist()} is {route:.0f} m '
+                          f'in straight lines, more than the {MAX_ROUTE_LENGTH_M:.0f} m planned '
+                          'at most', kappa_start)
     result = _design(poses, config, kappa_start)
     if not result.ok or not config.obstacles:
         return result

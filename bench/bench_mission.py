@@ -1,7 +1,8 @@
 """
 System benchmark of the paper mission: real-time factor, replan latency, CPU and memory per node.
 
-Run by hand (not a test): ``.venv/bin/python bench/bench_mission.py [--runs 5] [--realtime]``.
+Run by hand (not a test): ``.venv/bin/python bench/bench_mission.py [--runs 5] [--realtime]
+[--view PORT]``.
 Each run is ``uav-mission --no-record`` (lockstep by default); the child processes are sampled
 with psutil every 50 ms for their resident memory and CPU time. Prints Markdown tables.
 """
@@ -20,10 +21,12 @@ import psutil
 BIN = Path(sys.executable).parent
 
 
-def _one_run(mode, workdir):
+def _one_run(mode, workdir, view=None):
     result = Path(workdir) / 'result.json'
     cmd = [str(BIN / 'uav-mission'), '--no-record', '--no-progress', '--quiet',
            '--result', str(result), '--log-dir', str(Path(workdir) / 'run'), f'--{mode}']
+    if view is not None:
+        cmd += ['--view', str(view)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     parent = psutil.Process(proc.pid)
     peak, cpu, names = {}, {}, {}
@@ -33,7 +36,7 @@ def _one_run(mode, workdir):
                 try:
                     cmdline = child.cmdline()
                     name = next((Path(a).name for a in cmdline if a.endswith('_node')
-                                 or a.endswith('uav-bag')), None)
+                                 or a.endswith('uav-bag') or a.endswith('uav-view')), None)
                     if name is None:
                         continue
                     names[child.pid] = name
@@ -53,6 +56,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--runs', type=int, default=5)
     ap.add_argument('--realtime', action='store_true', help='real-time mode instead of lockstep')
+    ap.add_argument('--view', type=int, default=None, metavar='PORT',
+                    help='run the Foxglove bridge too (uav-mission --view PORT)')
     args = ap.parse_args()
     mode = 'realtime' if args.realtime else 'lockstep'
     rtf, latency, outcomes = [], [], []
@@ -60,7 +65,7 @@ def main():
     for k in range(args.runs):
         print(f'\rrun {k + 1}/{args.runs}', end='', file=sys.stderr)
         with tempfile.TemporaryDirectory() as d:
-            data, peak, cpu = _one_run(mode, d)
+            data, peak, cpu = _one_run(mode, d, args.view)
         outcomes.append(data.get('outcome'))
         if data.get('real_time_factor'):
             rtf.append(data['real_time_factor'])
@@ -71,7 +76,8 @@ def main():
         for n, v in cpu.items():
             cpus.setdefault(n, []).append(v)
     print('', file=sys.stderr)
-    print(f'Mode {mode}, {args.runs} runs, outcomes {outcomes}\n')
+    view = f', with uav-view on port {args.view}' if args.view is not None else ''
+    print(f'Mode {mode}{view}, {args.runs} runs, outcomes {outcomes}\n')
     print('| measure | median | min | max |')
     print('|---|---|---|---|')
     if rtf:

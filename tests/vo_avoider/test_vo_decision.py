@@ -176,3 +176,30 @@ def test_paper_scenario_printed_path_does_not_clear_but_verified_one_does():
                         sc.config, kappa_start=k)
     assert not v.printed.flyable and v.printed.clearance < 0.0
     assert v.cleared and v.best.clearance >= 0.0
+
+
+def test_the_exact_section5_fit_reproduces_the_printed_q_and_alpha():
+    # The published example itself: with the nominal path's tangent lengths and the obstacle
+    # start of the exact fit (bench/section5_fit.py, config/mission_paper_exact.yaml: R_s 5 m,
+    # the printed obstacle heading 6.6 deg at 40 m/s), the printed method gives the paper's
+    # Q = (215, 200) and alpha = 76.4 deg anticlockwise, to the fit's residual.
+    import dataclasses
+
+    from ph_planner.path import PHPath
+    from ph_planner.quintic import ph_hermite
+
+    sc = paper_scenario()
+    path = PHPath([ph_hermite(sc.start, sc.goal, 320.0, 725.28069537)])
+    assert path.max_abs_curvature() <= sc.config.kappa_max
+    o0 = np.array([-30.59399793, 171.58380494])
+    vo = np.array([39.73491062, 4.59748602])
+    assert math.degrees(math.atan2(vo[1], vo[0])) == pytest.approx(6.6, abs=1e-6)
+    assert np.hypot(*vo) == pytest.approx(40.0, abs=1e-6)
+    cfg = dataclasses.replace(sc.config, safety_radius=5.0)
+    radius = sc.obstacle_radius + 5.0
+    td = first_detection(path, sc.speed, o0, vo, radius, cfg.detection_range)
+    x, y, h, _ = (float(v) for v in path.evaluate(td * sc.speed))
+    d = decide((x, y), h, sc.speed, [o0 + vo * td], [vo], [radius], cfg)
+    assert d.needed and d.side == ANTICLOCKWISE
+    assert np.allclose(d.q, (215.0, 200.0), atol=0.01)
+    assert math.degrees(d.alpha) == pytest.approx(76.4, abs=0.01)

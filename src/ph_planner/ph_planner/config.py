@@ -26,6 +26,12 @@ class PlannerConfig:
     goal_y: float = _param(500.0, -1e7, 1e7, 'goal y [m]')
     goal_yaw: float = _param(17 * math.pi / 18, -10.0, 10.0, 'goal heading [rad]')
     plan_on_start: bool = _param(True, doc='plan start -> goal as soon as the node is up')
+    nominal_eps_start: float = _param(0.0, 0.0, 1e6,
+                                      'fixed start tangent length of the first plan [m] '
+                                      '(0: searched; give both)')
+    nominal_eps_goal: float = _param(0.0, 0.0, 1e6,
+                                     'fixed goal tangent length of the first plan [m] '
+                                     '(0: searched)')
     kappa_max: float = _param(0.01, 1e-5, 10.0, 'curvature bound [1/m] (turn radius 1/kappa)')
     cruise_speed: float = _param(50.0, 0.1, 500.0, 'UAV speed along the path [m/s]')
     eps_min_ratio: float = _param(0.1, 0.01, 10.0, 'smallest tangent length / chord [-]')
@@ -74,6 +80,9 @@ class PlannerConfig:
                 if not all(math.isfinite(v) for v in vals):
                     raise ValueError(f'{f.name}={value!r} must be finite')
                 object.__setattr__(self, f.name, tuple(vals))
+        if (self.nominal_eps_start > 0) != (self.nominal_eps_goal > 0):
+            raise ValueError('give both nominal_eps_start and nominal_eps_goal (> 0), or '
+                             f'neither; got {self.nominal_eps_start} and {self.nominal_eps_goal}')
         if self.eps_min_ratio >= self.eps_max_ratio:
             raise ValueError(f'eps_min_ratio={self.eps_min_ratio} must be < eps_max_ratio='
                              f'{self.eps_max_ratio}')

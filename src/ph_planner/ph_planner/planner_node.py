@@ -41,7 +41,10 @@ class PlannerNode(Node):
         self._config = PlannerConfig(**declare_from_schema(self, PlannerConfig))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
-        self._planner = Planner(self._config.planning(), self._config.goal)
+        cfg = self._config
+        nominal = (cfg.nominal_eps_start, cfg.nominal_eps_goal) \
+            if cfg.nominal_eps_start > 0 else None
+        self._planner = Planner(cfg.planning(), cfg.goal, nominal_eps=nominal)
         self._pose = None             # latest odometry pose (x, y, course)
         self._last_error = ''
         self._path_pub = self.create_publisher(Path, topics.PLANNED_PATH, LATCHED_QOS)

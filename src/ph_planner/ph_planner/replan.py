@@ -323,6 +323,42 @@ def _around_obstacles(poses, config, kappa_start, result):
         f'kappa_max = {config.kappa_max:g} 1/m', kappa_start)
 
 
+def plan_fixed(start, goal, eps, config):
+    """
+    One PH quintic start -> goal with the given tangent lengths (eps_s, eps_g) [m], checked.
+
+    The Hermite interpolant of section 2.2 (``quintic.ph_hermite``) with no search; refused as
+    INFEASIBLE_CURVATURE when its exact max|kappa| exceeds kappa_max, as KNOWN_OBSTACLE when it
+    passes a known obstacle (no detour: the tangent lengths were asked for).
+    """
+    from ph_planner.path import PathPlan, PHPath
+    from ph_planner.quintic import ph_hermite
+
+    poses = np.array([start, goal], dtype=float).reshape(2, 3)
+    if not np.all(np.isfinite(poses)):
+        return PlanResult(poses, None, Refusal.NOT_FINITE,
+                          f'poses {poses.round(3).tolist()} are not finite')
+    try:
+        curve = ph_hermite(poses[0], poses[1], float(eps[0]), float(eps[1]))
+    except ValueError as err:
+        return PlanResult(poses, None, Refusal.DEGENERATE, str(err))
+    km = float(curve.max_abs_curvature()[0])
+    if km > config.kappa_max:
+        return PlanResult(poses, None, Refusal.INFEASIBLE_CURVATURE,
+                          f'the tangent lengths {tuple(eps)} give max|kappa| {km:.6g} 1/m > '
+                          f'kappa_max {config.kappa_max:g}', None, km)
+    path = PHPath([curve])
+    for x, y, r in config.obstacles:
+        c = min_distance_to_circle(path, (x, y), r, config.safety_radius)
+        if c.violated:
+            return PlanResult(poses, None, Refusal.KNOWN_OBSTACLE,
+                              f'the path passes {c.distance:.2f} m from the obstacle at '
+                              f'{c.other}, inside R_obstacle + R_s = {c.required:.2f} m')
+    plan = PathPlan(path, np.array([[float(eps[0]), float(eps[1])]]), np.array([km]),
+                    path.curvature_jumps(), False, None)
+    return PlanResult(poses, plan, Refusal.NONE, '')
+
+
 def replan(start_pose, kappa_flown, via, goal, config):
     """
     Replan from the detection pose through the via poses (Q, ...) to the goal.
@@ -373,14 +409,23 @@ class Planner:
     config : PlanningConfig
     goal : array_like, shape (3,)
         Mission goal (x, y, heading) [m, m, rad].
+    nominal_eps : (float, float), optional
+        Fixed tangent lengths (eps_s, eps_g) [m] of the first plan start -> goal instead of the
+        search (the paper does not print its nominal path's; a mission can fix them). Replans
+        always search.
 
     """
 
-    def __init__(self, config, goal):
+    def __init__(self, config, goal, nominal_eps=None):
         self.config = config
         self.goal = np.array(goal, dtype=float).reshape(3)
         self.last = None        # last good PlanResult
         self.plans = 0
+        self.nominal_eps = None if nominal_eps is None else tuple(float(e) for e in nominal_eps)
+        if self.nominal_eps is not None and not (
+                len(self.nominal_eps) == 2 and all(math.isfinite(e) and e > 0
+                                                   for e in self.nominal_eps)):
+            raise ValueError(f'nominal_eps={nominal_eps!r} must be two tangent lengths > 0 [m]')
 
     @property
     def path(self):
@@ -396,6 +441,8 @@ class Planner:
 
     def plan(self, start, goal):
         """Plan start -> goal (first plan, or a new goal); the goal becomes the mission's."""
+        if self.nominal_eps is not None and self.plans == 0:
+            return self._keep(plan_fixed(start, goal, self.nominal_eps, self.config), goal)
         return self._keep(plan_route([start, goal], self.config), goal)
 
     def replan(self, start, kappa_flown, via):

@@ -6,7 +6,6 @@ The client follows github.com/foxglove/ws-protocol docs/spec.md, not the bridge'
 
 import asyncio
 import json
-import math
 from pathlib import Path
 import socket
 import struct
@@ -23,6 +22,8 @@ pytestmark = pytest.mark.ros
 
 ROOT = Path(__file__).resolve().parents[2]
 LAYOUT = ROOT / 'config' / 'foxglove' / 'paper_mission.json'
+#: protobuf bytes of SceneEntity.id = 'uav' (field 3, length-delimited, 3 bytes)
+UAV_ENTITY = b'\x1a\x03uav'
 
 
 def _free_port():
@@ -98,7 +99,8 @@ def test_bridge_forwards_raw_cdr_with_ros2msg_schemas_and_a_scene(start_node, pr
             k += 1
             probe.spin_for(0.02)
             return all(len(got.get(t, [])) >= 3 for t in
-                       ('/uav/odom', '/planned_path', '/uav_view/scene'))
+                       ('/uav/odom', '/planned_path', '/uav_view/scene')) and \
+                any(UAV_ENTITY in m for m in got['/uav_view/scene'])
 
         results[subprotocol] = asyncio.run(_session(port, subprotocol, want))
     for subprotocol, (channels, got) in results.items():
@@ -127,10 +129,13 @@ def test_bridge_forwards_raw_cdr_with_ros2msg_schemas_and_a_scene(start_node, pr
             [(10.0 * i, 2.0 * i) for i in range(5)]
         scene = by_topic['/uav_view/scene']
         assert (scene['encoding'], scene['schemaName']) == ('protobuf', 'foxglove.SceneUpdate')
-    # the scene drew the path and the UAV: the entity ids are in the protobuf payload
-    last = results['foxglove.sdk.v1'][1]['/uav_view/scene'][-1]
-    assert b'planned_path' in last and b'uav' in last and b'map' in last
-    assert not math.isnan(float(len(last)))
+    # the scene drew the UAV once the bridge had decoded its odometry (the entity is there only
+    # then), and the path with its five points: that scene is larger than an empty one
+    for _, got in results.values():
+        scenes = got['/uav_view/scene']
+        drawn = [m for m in scenes if UAV_ENTITY in m]
+        assert drawn and b'planned_path' in drawn[-1] and b'map' in drawn[-1]
+        assert len(drawn[-1]) > min(len(m) for m in scenes) + 5 * 3 * 8
 
 
 def test_layout_names_only_topics_the_stack_publishes():

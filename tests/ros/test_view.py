@@ -130,12 +130,10 @@ def test_bridge_forwards_raw_cdr_with_ros2msg_schemas_and_a_scene(start_node, pr
         scene = by_topic['/uav_view/scene']
         assert (scene['encoding'], scene['schemaName']) == ('protobuf', 'foxglove.SceneUpdate')
     # the scene drew the UAV once the bridge had decoded its odometry (the entity is there only
-    # then), and the path with its five points: that scene is larger than an empty one
+    # then), and the planned path entity carries a line (SceneEntity.lines is field 11: tag 'Z')
     for _, got in results.values():
-        scenes = got['/uav_view/scene']
-        drawn = [m for m in scenes if UAV_ENTITY in m]
-        assert drawn and b'planned_path' in drawn[-1] and b'map' in drawn[-1]
-        assert len(drawn[-1]) > min(len(m) for m in scenes) + 5 * 3 * 8
+        drawn = [m for m in got['/uav_view/scene'] if UAV_ENTITY in m]
+        assert drawn and b'\x1a\x0cplanned_pathZ' in drawn[-1] and b'\x12\x03map' in drawn[-1]
 
 
 def test_layout_names_only_topics_the_stack_publishes():

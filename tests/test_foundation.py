@@ -168,3 +168,23 @@ def test_the_session_environment_keeps_the_callers_and_the_ci_profile_loads():
     assert active.derandomize == expected.derandomize
     if want == 'ci':
         assert active.max_examples == 300 and active.derandomize
+
+
+def test_orphan_shared_memory_is_removed_and_held_segments_stay(tmp_path):
+    import fcntl
+    import os
+    import time
+
+    from uav_common.procs import clean_orphan_shm
+
+    old = time.time() - 60.0
+    for name in ('fastrtps_port7000', 'fastrtps_port7000_el', 'sem.fastrtps_port7000_mutex',
+                 'fastrtps_abc', 'fastrtps_abc_el', 'fastrtps_port7001', 'fastrtps_port7001_el',
+                 'sem.fastrtps_port7001_mutex'):
+        (tmp_path / name).write_bytes(b'x')
+        os.utime(tmp_path / name, (old, old))
+    with open(tmp_path / 'fastrtps_port7001_el', 'rb') as held:      # a live owner's lock
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        assert clean_orphan_shm(tmp_path) == 5
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        'fastrtps_port7001', 'fastrtps_port7001_el', 'sem.fastrtps_port7001_mutex']

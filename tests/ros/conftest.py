@@ -15,7 +15,7 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from uav_common.procs import Child
+from uav_common.procs import Child, clean_orphan_shm
 
 BIN = Path(sys.executable).parent
 ROOT = Path(__file__).resolve().parents[2]
@@ -44,6 +44,7 @@ def start_node(tmp_path):
         for child in children:
             child.stop()
             print(f'--- {child.name} (pid {child.pid}) ---\n{child.output()}')
+        clean_orphan_shm()          # segments of children that had to be killed
 
 
 class Probe:

@@ -159,7 +159,9 @@ def clean_orphan_shm(shm_dir=SHM_DIR, min_age=1.0):
             with open(lock, 'rb') as fh:
                 fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
                 segment = lock.with_name(lock.name[:-3])
-                for path in (segment, lock):
+                # a port segment also has its named semaphore (sem.fastrtps_portN_mutex)
+                mutex = lock.with_name(f'sem.{segment.name}_mutex')
+                for path in (segment, mutex, lock):
                     try:
                         os.unlink(path)
                         removed += 1

@@ -180,11 +180,14 @@ def test_orphan_shared_memory_is_removed_and_held_segments_stay(tmp_path):
     old = time.time() - 60.0
     for name in ('fastrtps_port7000', 'fastrtps_port7000_el', 'sem.fastrtps_port7000_mutex',
                  'fastrtps_abc', 'fastrtps_abc_el', 'fastrtps_port7001', 'fastrtps_port7001_el',
-                 'sem.fastrtps_port7001_mutex'):
+                 'sem.fastrtps_port7001_mutex',
+                 'fastrtps_port7009', 'sem.fastrtps_port7009_mutex'):     # lock file gone too
         (tmp_path / name).write_bytes(b'x')
         os.utime(tmp_path / name, (old, old))
+    (tmp_path / 'fastrtps_port7010').write_bytes(b'x')      # just created: may be starting
     with open(tmp_path / 'fastrtps_port7001_el', 'rb') as held:      # a live owner's lock
         fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        assert clean_orphan_shm(tmp_path) == 5
+        assert clean_orphan_shm(tmp_path) == 7
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        'fastrtps_port7001', 'fastrtps_port7001_el', 'sem.fastrtps_port7001_mutex']
+        'fastrtps_port7001', 'fastrtps_port7001_el', 'fastrtps_port7010',
+        'sem.fastrtps_port7001_mutex']

@@ -169,4 +169,47 @@ def clean_orphan_shm(shm_dir=SHM_DIR, min_age=1.0):
                         pass
         except OSError:
             continue
+    return removed + _clean_unmapped(Path(shm_dir), now, min_age)
+
+
+def _mapped_shm_files():
+    """Names of the /dev/shm files some live process has mapped (from /proc/*/maps)."""
+    names = set()
+    for maps in Path('/proc').glob('[0-9]*/maps'):
+        try:
+            text = maps.read_text()
+        except OSError:            # the process ended, or it is not ours to read
+            continue
+        for line in text.splitlines():
+            i = line.find('/dev/shm/')
+            if i >= 0:
+                names.add(line[i + len('/dev/shm/'):].split(' ')[0])
+    return names
+
+
+def _clean_unmapped(shm_dir, now, min_age):
+    """
+    Remove Fast DDS files left without a lock file (a SIGKILLed port owner's) and unmapped.
+
+    A live user of a port segment or of its named semaphore maps it, so a ``fastrtps_*`` or
+    ``sem.fastrtps_*`` file older than ``min_age`` that has no ``_el`` lock file and that no
+    process maps is an orphan.
+    """
+    candidates = [p for p in list(shm_dir.glob('fastrtps_*')) + list(shm_dir.glob(
+        'sem.fastrtps_*')) if not p.name.endswith('_el')]
+    if not candidates:
+        return 0
+    mapped = _mapped_shm_files() if shm_dir == Path(SHM_DIR) else set()
+    removed = 0
+    for path in candidates:
+        base = path.name[4:] if path.name.startswith('sem.') else path.name
+        base = base[:-len('_mutex')] if base.endswith('_mutex') else base
+        try:
+            if now - path.stat().st_mtime < min_age or path.name in mapped or \
+                    (shm_dir / f'{base}_el').exists():
+                continue
+            os.unlink(path)
+            removed += 1
+        except OSError:
+            continue
     return removed

@@ -9,22 +9,11 @@ separation (distance - 2 R_s) and via poses added.
 """
 
 import argparse
-import math
 import statistics
 import time
 
-from ph_planner.fleet import Vehicle, plan_fleet
+from ph_planner.fleet import circle_swap, plan_fleet
 from ph_planner.replan import clear_plan_cache
-
-
-def circle_swap(n, radius, speed):
-    out = []
-    for i in range(n):
-        a = 2 * math.pi * i / n
-        c, s = math.cos(a), math.sin(a)
-        out.append(Vehicle(f'uav{i + 1}', (radius * c, radius * s, a + math.pi),
-                           (-radius * c, -radius * s, a + math.pi), speed))
-    return out
 
 
 def main(argv=None):

@@ -9,20 +9,14 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
+from ph_planner import fleet
 from ph_planner.fleet import FleetPlanningError, Vehicle, fleet_report, plan_fleet
 
 KMAX, RS = 0.01, 5.0
 
 
-def circle_swap(n, radius=400.0, speed=40.0):
-    """N vehicles on a circle flying to the antipodal point: all meet at the centre at once."""
-    out = []
-    for i in range(n):
-        a = 2 * math.pi * i / n
-        c, s = math.cos(a), math.sin(a)
-        out.append(Vehicle(f'uav{i + 1}', (radius * c, radius * s, a + math.pi),
-                           (-radius * c, -radius * s, a + math.pi), speed))
-    return out
+def circle_swap(n):
+    return fleet.circle_swap(n, radius=400.0)
 
 
 def bezier(cp, t):

@@ -39,6 +39,19 @@ def _odom(t, x, y, yaw):
     return msg
 
 
+def _fly(probe, cloud_pub, odom_pub, obstacles, t0, steps, dt):
+    """Publish the obstacles moved to each step's time, then the UAV flying east at SPEED."""
+    for k in range(steps):
+        t = t0 + dt * k
+        moved = obstacles.copy()
+        moved['x'] += moved['vx'] * (t - t0)
+        moved['y'] += moved['vy'] * (t - t0)
+        cloud_pub.publish(obstacles_to_cloud(moved, seconds_to_stamp(t), 'map'))
+        probe.spin_for(0.02)
+        odom_pub.publish(_odom(t, SPEED * (t - t0), 0.0, 0.0))
+        probe.spin_for(0.05)
+
+
 def test_one_verified_interrupt_per_threat_and_bad_rows_dropped(start_node, probe):
     node = probe.node
     got, status = [], []
@@ -71,15 +84,7 @@ def test_one_verified_interrupt_per_threat_and_bad_rows_dropped(start_node, prob
     vel = np.array([[0.0, -25.0], [0.0, 0.0], [0.0, 0.0]])
     rad = np.array([30.0, 5.0, -1.0])
     obstacles = make_obstacles([7, 9, 11], pos, vel, rad)
-    for k in range(30):
-        t = t0 + 0.05 * k
-        moved = obstacles.copy()
-        moved['x'] += moved['vx'] * (t - t0)
-        moved['y'] += moved['vy'] * (t - t0)
-        cloud_pub.publish(obstacles_to_cloud(moved, seconds_to_stamp(t), 'map'))
-        probe.spin_for(0.02)
-        odom_pub.publish(_odom(t, SPEED * (t - t0), 0.0, 0.0))
-        probe.spin_for(0.05)
+    _fly(probe, cloud_pub, odom_pub, obstacles, t0, steps=30, dt=0.05)
     assert probe.spin_until(lambda: len(got) >= 1, timeout=20.0)
     probe.spin_for(1.0)
     assert len(got) == 1, [interrupt_from_message(m) for m in got]
@@ -129,15 +134,7 @@ def test_no_free_heading_publishes_a_flyable_recovery_and_says_so(start_node, pr
     vel = -25.0 * np.column_stack([np.cos(ang), np.sin(ang)])
     obstacles = make_obstacles(list(range(12)), pos, vel, np.full(12, 20.0))
     t0 = 50.0
-    for k in range(6):
-        t = t0 + 0.02 * k
-        moved = obstacles.copy()
-        moved['x'] += moved['vx'] * (t - t0)
-        moved['y'] += moved['vy'] * (t - t0)
-        cloud_pub.publish(obstacles_to_cloud(moved, seconds_to_stamp(t), 'map'))
-        probe.spin_for(0.02)
-        odom_pub.publish(_odom(t, SPEED * (t - t0), 0.0, 0.0))
-        probe.spin_for(0.05)
+    _fly(probe, cloud_pub, odom_pub, obstacles, t0, steps=6, dt=0.02)
     assert probe.spin_until(lambda: got and any(
         st.message.startswith('RECOVERY') for m in status for st in m.status), timeout=30.0)
     _, start, kappa, via = interrupt_from_message(got[0])

@@ -243,6 +243,22 @@ def plan_fleet(vehicles, kappa_max, safety_radius, margin=1.0, max_rounds=None, 
     return plan
 
 
+def circle_swap(n, radius=500.0, speed=40.0):
+    """
+    Return ``n`` vehicles on a circle of ``radius`` [m] flying to the antipodal points.
+
+    All at ``speed`` [m/s], so the direct paths meet at the centre at the same instant: the
+    hardest symmetric case, used by the tests, the benchmark and ``config/fleet_swap4.yaml``.
+    """
+    out = []
+    for i in range(n):
+        a = 2 * math.pi * i / n
+        c, s = math.cos(a), math.sin(a)
+        out.append(Vehicle(f'uav{i + 1}', (radius * c, radius * s, a + math.pi),
+                           (-radius * c, -radius * s, a + math.pi), speed))
+    return out
+
+
 def fleet_report(plan, kappa_max, safety_radius):
     """Return the ``ph-plan --fleet --json`` dictionary of a :class:`FleetPlan`."""
     w = plan.worst

@@ -270,51 +270,42 @@ def _around_obstacles(poses, config, kappa_start, result):
     by the exact distance (:func:`ph_planner.safety.min_distance_to_circle`) is kept; none
     within ``MAX_DETOURS`` via poses and kappa_max: a KNOWN_OBSTACLE refusal that says so.
     """
-    c = _worst_obstacle(result.path, config)
-    if not c.violated:
+    first = _worst_obstacle(result.path, config)
+    if not first.violated:
         return result
-    first = c
-    routes = [(poses, result)]
-    for _ in range(MAX_DETOURS):
-        best = None
-        for route, res in routes:
-            if not _worst_obstacle(res.path, config).violated and \
-                    (best is None or res.path.length < best[1].path.length):
-                best = (route, res)
-        if best is not None:
-            return PlanResult(best[0].copy(), best[1].plan, Refusal.NONE, '', kappa_start)
+    routes = [(poses, result, first)]       # (poses, PlanResult, its closest obstacle)
+    for depth in range(MAX_DETOURS + 1):
+        clear = [r for r in routes if not r[2].violated]
+        if clear:
+            route, res, _ = min(clear, key=lambda r: r[1].path.length)
+            return PlanResult(route.copy(), res.plan, Refusal.NONE, '', kappa_start)
+        if depth == MAX_DETOURS:
+            break
         grown = []
-        for route, res in routes:
-            c = _worst_obstacle(res.path, config)
+        for route, res, c in routes:
             path = res.path
             k = int(np.clip(np.searchsorted(path.breaks, c.s, side='right') - 1, 0,
                             len(route) - 2))
-            px, py = c.point
-            ox, oy = c.other
-            away = np.array([px - ox, py - oy])
-            norm = float(np.hypot(*away))
-            if norm < 1e-9:          # the path crosses the centre: go to its left
-                _, _, h, _ = path.evaluate(np.array([c.s]))
-                away, norm = np.array([-math.sin(h[0]), math.cos(h[0])]), 1.0
-            away /= norm
             _, _, heading, _ = path.evaluate(np.array([c.s]))
+            h = float(heading[0])
+            ox, oy = c.other
+            away = np.array([c.point[0] - ox, c.point[1] - oy])
+            norm = float(np.hypot(*away))
+            # the path crosses the centre: go to its left
+            away = away / norm if norm >= 1e-9 else np.array([-math.sin(h), math.cos(h)])
             for side in (1.0, -1.0):
                 for scale in DETOUR_SCALES:
                     d = scale * c.required + DETOUR_EXTRA
-                    via = (ox + side * d * away[0], oy + side * d * away[1], float(heading[0]))
+                    via = (ox + side * d * away[0], oy + side * d * away[1], h)
                     cand = np.vstack([route[:k + 1], via, route[k + 1:]])
                     r = _design(cand, config, kappa_start)
                     if r.ok:
-                        grown.append((cand, r))
+                        grown.append((cand, r, _worst_obstacle(r.path, config)))
                         break            # the nearest flyable detour on this side
         if not grown:
             break
-        grown.sort(key=lambda cr: (_worst_obstacle(cr[1].path, config).margin < 0,
-                                   cr[1].path.length))
+        grown.sort(key=lambda r: (r[2].violated, r[1].path.length))
         routes = grown[:4]
-    for route, res in routes:
-        if not _worst_obstacle(res.path, config).violated:
-            return PlanResult(route.copy(), res.plan, Refusal.NONE, '', kappa_start)
     return PlanResult(
         poses, None, Refusal.KNOWN_OBSTACLE,
         f'the path passes {first.distance:.2f} m from the obstacle at {first.other}, inside '

@@ -66,6 +66,26 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.05)
         return bool(predicate())
 
+    def call(self, client, request, timeout=60.0, attempt=5.0):
+        """
+        Call a service and return its response, resending the request until one comes.
+
+        ``service_is_ready`` is true once the server's request reader matched ours, but the
+        server's response writer may not yet have matched our response reader; Fast DDS then
+        waits 100 ms and drops the response ("failed to send response (timeout): client will
+        not receive response", ros2/rmw_fastrtps#467 and #704). On a loaded 2-core machine
+        discovery can take longer than that, so one unanswered request is resent after
+        ``attempt`` seconds, until ``timeout``. Only idempotent requests may use this.
+
+        """
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            future = client.call_async(request)
+            if self.spin_until(future.done, min(attempt, deadline - time.monotonic())):
+                return future.result()
+            client.remove_pending_request(future)
+        raise AssertionError(f'no response from {client.service_name} within {timeout} s')
+
     def spin_for(self, seconds):
         """Spin for a while (used only to let messages that should NOT come, not come)."""
         deadline = time.monotonic() + seconds

@@ -201,9 +201,7 @@ def test_a_bad_runtime_parameter_is_refused_with_its_reason(planner, probe):
         req = SetParameters.Request(parameters=[ParameterMsg(
             name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
                                             double_value=value))])
-        future = client.call_async(req)
-        assert probe.spin_until(future.done, 30.0)
-        return future.result().results[0]
+        return probe.call(client, req).results[0]
 
     bad = set_double('kappa_max', -0.5)            # outside the descriptor's range
     assert not bad.successful and 'kappa_max' in bad.reason

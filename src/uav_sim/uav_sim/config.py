@@ -19,6 +19,7 @@ Obstacle encoding (flat double arrays, n obstacles, obstacle i has id i):
 
 from dataclasses import dataclass, field, fields, replace
 import math
+import re
 
 import numpy as np
 
@@ -89,6 +90,17 @@ class SimConfig:
     obstacles_radius: tuple = _other((), 'obstacle radius [m], > 0')
     obstacles_waypoints: tuple = _other((), 'flat triples i, x, y [-, m, m] of scripted '
                                             'obstacles')
+    # A fleet (uav_sim.fleet): one entry per vehicle; empty = the single UAV above.
+    fleet_names: tuple = _strings((), 'fleet: vehicle names = their namespaces (topics '
+                                      '<name>/uav/odom, <name>/uav/cmd, <name>/<ack topic>); '
+                                      'empty = one UAV on the topics without a prefix',
+                                  read_only=True)
+    fleet_x0: tuple = _other((), 'fleet: initial x of each vehicle [m]', read_only=True)
+    fleet_y0: tuple = _other((), 'fleet: initial y [m]', read_only=True)
+    fleet_yaw0: tuple = _other((), 'fleet: initial course [rad]', read_only=True)
+    fleet_speed: tuple = _other((), 'fleet: air speed of each vehicle [m/s]', read_only=True)
+    fleet_goal_x: tuple = _other((), 'fleet: goal x of each vehicle [m]', read_only=True)
+    fleet_goal_y: tuple = _other((), 'fleet: goal y of each vehicle [m]', read_only=True)
     feed_position_std: float = _param(0.0, 0.0, 100.0, 'feed position noise std [m]')
     feed_velocity_std: float = _param(0.0, 0.0, 100.0, 'feed velocity noise std [m/s]')
     feed_dropout: float = _param(0.0, 0.0, 1.0, 'probability an obstacle is missing from a feed '
@@ -156,6 +168,21 @@ class SimConfig:
                                  f'obstacles.x has {n}')
         if any(not r > 0.0 for r in self.obstacles_radius):
             raise ValueError(f'obstacles.radius={list(self.obstacles_radius)} must all be > 0')
+        nv = len(self.fleet_names)
+        if len(set(self.fleet_names)) != nv:
+            raise ValueError(f'fleet.names={list(self.fleet_names)} must be unique')
+        for name in self.fleet_names:
+            if not _VEHICLE_NAME.match(name):
+                raise ValueError(f'fleet.names: {name!r} must be letters, digits and _, '
+                                 'starting with a letter (it becomes a namespace)')
+        for name in FLEET_ARRAYS:
+            if len(getattr(self, name)) != nv:
+                raise ValueError(f'{ros_name(name)} has {len(getattr(self, name))} values; '
+                                 f'fleet.names has {nv}')
+        for v in self.fleet_speed:
+            if not self.speed_min <= v <= self.speed_max:
+                raise ValueError(f'fleet.speed {v} is outside [speed_min, speed_max] = '
+                                 f'[{self.speed_min}, {self.speed_max}]')
         wp = self.obstacles_waypoints
         if len(wp) % 3:
             raise ValueError(f'obstacles.waypoints has {len(wp)} values, not a multiple of 3 '
@@ -192,6 +219,21 @@ class SimConfig:
         return MissionSpec((self.goal_x, self.goal_y), self.goal_tolerance, self.safety_radius,
                            self.timeout)
 
+    def vehicles(self):
+        """
+        Return [(name, (x0, y0, yaw0), speed, MissionSpec)] of every simulated vehicle.
+
+        Without a fleet: one vehicle named '' (topics without a prefix) from x0, y0, yaw0,
+        speed and goal_x, goal_y.
+        """
+        if not self.fleet_names:
+            return [('', (self.x0, self.y0, self.yaw0), self.speed, self.mission_spec())]
+        return [(name, (self.fleet_x0[i], self.fleet_y0[i], self.fleet_yaw0[i]),
+                 self.fleet_speed[i],
+                 MissionSpec((self.fleet_goal_x[i], self.fleet_goal_y[i]), self.goal_tolerance,
+                             self.safety_radius, self.timeout))
+                for i, name in enumerate(self.fleet_names)]
+
     def obstacle_tracks(self):
         """Return the obstacle tracks, id i for the i-th obstacle (module docstring)."""
         wp = np.asarray(self.obstacles_waypoints, dtype=float).reshape(-1, 3)
@@ -223,8 +265,15 @@ def _coerce(f, value):
         else value
 
 
+#: Per-vehicle arrays of a fleet, one value per fleet.names entry.
+FLEET_ARRAYS = ('fleet_x0', 'fleet_y0', 'fleet_yaw0', 'fleet_speed', 'fleet_goal_x',
+                'fleet_goal_y')
+_VEHICLE_NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
+
 #: Field name -> ROS parameter name, where they differ.
-ROS_NAMES = {'obstacles_x': 'obstacles.x', 'obstacles_y': 'obstacles.y',
+ROS_NAMES = {'fleet_names': 'fleet.names', **{n: n.replace('fleet_', 'fleet.', 1)
+                                               for n in FLEET_ARRAYS},
+             'obstacles_x': 'obstacles.x', 'obstacles_y': 'obstacles.y',
              'obstacles_vx': 'obstacles.vx', 'obstacles_vy': 'obstacles.vy',
              'obstacles_radius': 'obstacles.radius',
              'obstacles_waypoints': 'obstacles.waypoints'}

@@ -29,6 +29,14 @@ subscriber (and, in lockstep, ``uav/cmd`` a publisher, every wait topic a publis
 once it sees every node in the graph). The run stops stepping when the mission
 ends (goal reached, collision, timeout) and keeps re-publishing the final status once a second.
 
+Fleet: with ``fleet.names`` the node simulates one vehicle per name (``uav_sim.fleet``): its
+odometry on ``<name>/uav/odom``, its command on ``<name>/uav/cmd``, its acknowledgements on
+``<name>/<wait topic>``; ``/clock``, ``obstacles``, the markers and the mission status stay
+global. A step waits for every vehicle still flying. A vehicle that reached its goal lands (it
+leaves the world); the mission ends with goal_reached when every vehicle has, with collision
+when one hits an obstacle or two safety circles meet (``collision_pair``), and reports
+``min_pair_separation`` (minimum over pairs and time of centre distance - 2 R_s).
+
 Command: ``uav/cmd`` angular.z is the yaw-rate command [rad/s]; linear.x is the speed command
 [m/s] when ``speed_from_cmd`` is true and is ignored otherwise (the paper flies at constant
 speed). Both are held over the step (zero-order hold). Before the first command the yaw rate
@@ -57,7 +65,17 @@ from uav_common.obstacles_ros import obstacles_to_cloud
 from uav_common.params_ros import check_parameters, declare_from_schema
 from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, STATE_QOS
 from uav_sim.config import SimConfig, ros_name
-from uav_sim.obstacles import COLLISION, RUNNING, TIMEOUT, MissionMonitor, measure, obstacle_states
+from uav_sim.fleet import SeparationMonitor
+from uav_sim.obstacles import (
+    COLLISION,
+    GOAL_REACHED,
+    RUNNING,
+    TIMEOUT,
+    MissionMonitor,
+    MissionStatus,
+    measure,
+    obstacle_states,
+)
 from uav_sim.stepper import Vehicle
 
 #: /clock is reliable (a best-effort subscriber, as rclpy's TimeSource, still matches).
@@ -84,6 +102,29 @@ def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
+class _Slot:
+    """One simulated vehicle of the node: stepper, monitor, topics and lockstep handshake."""
+
+    def __init__(self, name, vehicle, monitor):
+        self.name, self.vehicle, self.monitor = name, vehicle, monitor
+        self.prefix = f'{name}/' if name else ''
+        self.odom_pub = None
+        self.have_path = False
+        self.reset()
+
+    def topic(self, base):
+        return self.prefix + base
+
+    def reset(self):
+        self.cmd_ok = self.interrupted = self.path_ok = False
+        self.acked = set()
+
+    @property
+    def active(self):
+        """Still flying: not landed at its goal, and the mission not ended."""
+        return not self.monitor.status.finished
+
+
 class SimNode(Node):
 
     def __init__(self):
@@ -100,19 +141,23 @@ class SimNode(Node):
         gust_seq, feed_seq = np.random.SeedSequence(c.seed).spawn(2)
         self._gust_rng = np.random.default_rng(gust_seq)
         self._feed_rng = np.random.default_rng(feed_seq)
-        self._vehicle = Vehicle(self._model, (c.x0, c.y0, c.yaw0), c.speed, c.dt,
-                                (c.wind_x, c.wind_y), c.gust_std, c.gust_tau, self._gust_rng)
+        self._k = 0
         self._truth = obstacle_states(self._tracks, 0.0)
-        self._monitor = MissionMonitor(c.mission_spec(), 0.0, self._vehicle.state[:2],
-                                       self._truth)
+        self._slots = []
+        for name, pose, speed, spec in c.vehicles():
+            vehicle = Vehicle(self._model, pose, speed, c.dt, (c.wind_x, c.wind_y), c.gust_std,
+                              c.gust_tau, self._gust_rng)
+            slot = _Slot(name, vehicle, MissionMonitor(spec, 0.0, vehicle.state[:2],
+                                                       self._truth))
+            slot.have_path = not c.lockstep_path_topic
+            self._slots.append(slot)
+        self._fleet = bool(c.fleet_names)
+        self._separation = SeparationMonitor(
+            [s.name for s in self._slots], c.safety_radius, 0.0,
+            [s.vehicle.state[:2] for s in self._slots]) if self._fleet else None
+        self._status = self._aggregate()
         self._counts = {'lockstep_matched': 0, 'lockstep_fallbacks': 0, 'stale_commands': 0,
                         'commands': 0, 'acks': 0, 'stale_acks': 0, 'interrupt_steps': 0}
-        # lockstep handshake of the current step k (reset in _advance)
-        self._cmd_ok = False
-        self._acked = set()
-        self._interrupted = False
-        self._path_ok = False
-        self._have_path = not c.lockstep_path_topic
         self._go = not c.start_topic
         self._started = False
         self._wall_start = None
@@ -121,27 +166,33 @@ class SimNode(Node):
         self._final_timer = None
 
         self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, CLOCK_QOS)
-        self._odom_pub = self.create_publisher(Odometry, topics.ODOM, STATE_QOS)
         self._obst_pub = self.create_publisher(PointCloud2, topics.OBSTACLES, SENSOR_QOS)
         self._marker_pub = self.create_publisher(MarkerArray, topics.MARKERS, STATE_QOS)
         self._status_pub = self.create_publisher(DiagnosticArray, topics.MISSION_STATUS,
                                                  MISSION_STATUS_QOS)
-        self.create_subscription(TwistStamped, topics.CMD, self._on_cmd, COMMAND_QOS)
         ack_topics = list(dict.fromkeys(c.lockstep_wait_topics))
         if c.lockstep_path_topic and c.lockstep_path_topic not in ack_topics:
             ack_topics.append(c.lockstep_path_topic)
-        if c.mode == 'lockstep':
-            for topic in ack_topics:
-                qos = PATH_ACK_QOS if topic == c.lockstep_path_topic else ACK_QOS
-                self.create_subscription(Header, topic,
-                                         lambda msg, topic=topic: self._on_ack(topic, msg), qos)
+        for slot in self._slots:
+            slot.odom_pub = self.create_publisher(Odometry, slot.topic(topics.ODOM), STATE_QOS)
+            self.create_subscription(TwistStamped, slot.topic(topics.CMD),
+                                     lambda msg, slot=slot: self._on_cmd(slot, msg),
+                                     COMMAND_QOS)
+            if c.mode == 'lockstep':
+                for topic in ack_topics:
+                    qos = PATH_ACK_QOS if topic == c.lockstep_path_topic else ACK_QOS
+                    self.create_subscription(
+                        Header, slot.topic(topic),
+                        lambda msg, slot=slot, topic=topic: self._on_ack(slot, topic, msg), qos)
         if c.start_topic:
             self.create_subscription(Empty, c.start_topic, self._on_go, LATCHED_QOS)
         self._start_timer = self.create_timer(START_POLL_PERIOD, self._on_start_poll,
                                               clock=self._wall)
+        where = (f'{len(self._slots)} vehicles ({", ".join(c.fleet_names)})' if self._fleet
+                 else f'goal ({c.goal_x}, {c.goal_y})')
         self.get_logger().info(
-            f'mode {c.mode}, dt {c.dt} s, {len(self._tracks)} obstacle(s), goal '
-            f'({c.goal_x}, {c.goal_y}), timeout {c.timeout} s; waiting for subscribers'
+            f'mode {c.mode}, dt {c.dt} s, {len(self._tracks)} obstacle(s), {where}, timeout '
+            f'{c.timeout} s; waiting for subscribers'
             if c.start_when_subscribed else f'mode {c.mode}, dt {c.dt} s')
 
     # -- parameters ---------------------------------------------------------------------------
@@ -152,11 +203,13 @@ class SimNode(Node):
     def _apply_parameters(self, params):
         self._config = self._config.updated({p.name: p.value for p in params})
         self._model = self._config.vehicle_model()
-        c, v = self._config, self._vehicle
-        v.model, v.wind[:] = self._model, (c.wind_x, c.wind_y)
-        v.gust_std, v.gust_tau = c.gust_std, c.gust_tau
+        c = self._config
+        for slot, (_name, _pose, _speed, spec) in zip(self._slots, c.vehicles(), strict=True):
+            v = slot.vehicle
+            v.model, v.wind[:] = self._model, (c.wind_x, c.wind_y)
+            v.gust_std, v.gust_tau = c.gust_std, c.gust_tau
+            slot.monitor.spec = spec
         self._tracks = self._config.obstacle_tracks()
-        self._monitor.spec = self._config.mission_spec()
 
     # -- start, step, stop --------------------------------------------------------------------
 
@@ -169,10 +222,12 @@ class SimNode(Node):
                 self._publish_clock()
                 return
             if c.start_when_subscribed:
-                ready = self.count_subscribers(topics.ODOM) > 0 and (
+                ready = all(self.count_subscribers(s.topic(topics.ODOM)) > 0 and (
                     c.mode != 'lockstep' or (
-                        self.count_publishers(topics.CMD) > 0 and self._have_path and all(
-                            self.count_publishers(t) > 0 for t in c.lockstep_wait_topics)))
+                        self.count_publishers(s.topic(topics.CMD)) > 0 and s.have_path and all(
+                            self.count_publishers(s.topic(t)) > 0
+                            for t in c.lockstep_wait_topics)))
+                    for s in self._slots)
                 if not (ready and self._go):
                     self._publish_clock()
                     return
@@ -180,8 +235,8 @@ class SimNode(Node):
             self._started = True
             self._wall_start = time.monotonic()
             self.get_logger().info('starting the clock')
-            self._publish_step()
-            if self._monitor.status.finished:
+            self._publish_step(self._slots)
+            if self._status.finished:
                 self._finish()
             elif c.mode == 'realtime':
                 self._step_timer = self.create_timer(c.dt, self._on_realtime_tick,
@@ -202,12 +257,12 @@ class SimNode(Node):
 
     def _on_lockstep_watchdog(self):
         try:
-            if self._monitor.status.finished or self._waiting_since is None:
+            if self._status.finished or self._waiting_since is None:
                 return
             if time.monotonic() - self._waiting_since >= self._config.lockstep_timeout:
                 self._counts['lockstep_fallbacks'] += 1
                 self.get_logger().warn(
-                    f'no command for step {self._vehicle.k} within '
+                    f'no command for step {self._k} within '
                     f'{self._config.lockstep_timeout} s: '
                     f'holding the last one ({self._counts["lockstep_fallbacks"]} fallbacks)',
                     throttle_duration_sec=2.0)
@@ -215,7 +270,7 @@ class SimNode(Node):
         except Exception as err:  # noqa: BLE001
             self.get_logger().error(f'step failed: {err!r}', throttle_duration_sec=1.0)
 
-    def _on_cmd(self, msg):
+    def _on_cmd(self, slot, msg):
         try:
             omega = float(msg.twist.angular.z)
             speed = float(msg.twist.linear.x)
@@ -225,18 +280,18 @@ class SimNode(Node):
             self._counts['commands'] += 1
             c = self._config
             if c.mode == 'lockstep':
-                if not self._started or self._monitor.status.finished or \
+                if not self._started or not slot.active or \
                         _ns(msg.header.stamp) != self._stamp_ns():
                     self._counts['stale_commands'] += 1
                     return
-                if self._cmd_ok:
+                if slot.cmd_ok:
                     return  # a duplicate answer to the same step
-                self._hold(omega, speed)
-                self._cmd_ok = True
+                self._hold(slot, omega, speed)
+                slot.cmd_ok = True
                 self._counts['lockstep_matched'] += 1
                 self._advance_if_complete()
             else:
-                self._hold(omega, speed)
+                self._hold(slot, omega, speed)
         except Exception as err:  # noqa: BLE001
             self.get_logger().error(f'command failed: {err!r}', throttle_duration_sec=1.0)
 
@@ -245,60 +300,72 @@ class SimNode(Node):
             self._go = True
             self.get_logger().info(f'start signal on {self._config.start_topic}')
 
-    def _on_ack(self, topic, msg):
+    def _on_ack(self, slot, topic, msg):
         try:
             c = self._config
             if msg.frame_id == PATH_FRAME and topic == c.lockstep_path_topic:
                 if not self._started:
-                    self._have_path = True
+                    slot.have_path = True
                     return
                 if self._started and _ns(msg.stamp) == self._stamp_ns():
-                    self._path_ok = True
+                    slot.path_ok = True
                     self._advance_if_complete()
                 return
-            if not self._started or self._monitor.status.finished or \
-                    _ns(msg.stamp) != self._stamp_ns():
+            if not self._started or not slot.active or _ns(msg.stamp) != self._stamp_ns():
                 self._counts['stale_acks'] += 1
                 return
             self._counts['acks'] += 1
-            if msg.frame_id == INTERRUPT_FRAME and not self._interrupted:
-                self._interrupted = True
+            if msg.frame_id == INTERRUPT_FRAME and not slot.interrupted:
+                slot.interrupted = True
                 self._counts['interrupt_steps'] += 1
-            self._acked.add(topic)
+            slot.acked.add(topic)
             self._advance_if_complete()
         except Exception as err:  # noqa: BLE001 - a callback must never raise
             self.get_logger().error(f'ack failed: {err!r}', throttle_duration_sec=1.0)
 
     def _complete(self):
         c = self._config
-        if not self._cmd_ok or not self._acked.issuperset(c.lockstep_wait_topics):
-            return False
-        return self._path_ok or not (self._interrupted and c.lockstep_path_topic)
+        for s in self._slots:
+            if not s.active:
+                continue
+            if not s.cmd_ok or not s.acked.issuperset(c.lockstep_wait_topics):
+                return False
+            if s.interrupted and c.lockstep_path_topic and not s.path_ok:
+                return False
+        return True
 
     def _advance_if_complete(self):
         if self._complete():
             self._advance()
 
-    def _hold(self, omega, speed):
-        self._vehicle.hold(omega, speed if self._config.speed_from_cmd else None)
+    def _hold(self, slot, omega, speed):
+        slot.vehicle.hold(omega, speed if self._config.speed_from_cmd else None)
 
     def _time(self):
-        return self._vehicle.t
+        return self._k * self._config.dt
 
     def _stamp_ns(self):
         return _ns(seconds_to_stamp(self._time()))
 
     def _advance(self):
         """Integrate step k -> k+1 with the held command, then publish step k+1."""
-        if self._monitor.status.finished:
+        if self._status.finished:
             return
-        self._vehicle.advance()
-        self._cmd_ok = self._interrupted = self._path_ok = False
-        self._acked.clear()
-        self._truth = obstacle_states(self._tracks, self._time())
-        self._monitor.update(self._time(), self._vehicle.state[:2], self._truth)
-        self._publish_step()
-        if self._monitor.status.finished:
+        flying = [s for s in self._slots if s.active]
+        for s in flying:
+            s.vehicle.advance()
+            s.reset()
+        self._k += 1
+        t = self._time()
+        self._truth = obstacle_states(self._tracks, t)
+        for s in flying:
+            s.monitor.update(t, s.vehicle.state[:2], self._truth)
+        if self._separation is not None:
+            self._separation.update(t, [s.vehicle.state[:2] for s in self._slots],
+                                    [s in flying for s in self._slots])
+        self._status = self._aggregate()
+        self._publish_step(flying)
+        if self._status.finished:
             self._finish()
         else:
             self._waiting_since = time.monotonic()
@@ -307,7 +374,7 @@ class SimNode(Node):
         if self._step_timer is not None:
             self._step_timer.cancel()
         self._waiting_since = None
-        s = self._monitor.status
+        s = self._status
         self.get_logger().info(
             f'mission ended: {s.outcome} at t = {s.t:.3f} s, min centre distance '
             f'{s.min_center_distance:.3f} m, min clearance {s.min_clearance:.3f} m, '
@@ -332,14 +399,50 @@ class SimNode(Node):
 
     # -- publishing ---------------------------------------------------------------------------
 
+    def _aggregate(self):
+        """
+        Return the mission status of the whole world (without a fleet: the one vehicle's).
+
+        Fleet: a separation loss or an obstacle collision ends it as collision (the earlier),
+        goal_reached once every vehicle has landed at its goal (at the last one's time),
+        timeout when the vehicles still flying time out; the distances are the minima over
+        the vehicles, the goal distance the largest.
+        """
+        if not self._fleet:
+            return self._slots[0].monitor.status
+        st = [s.monitor.status for s in self._slots]
+        best = min(range(len(st)), key=lambda i: st[i].min_clearance)
+        base = dict(t=max(x.t for x in st), goal_distance=max(x.goal_distance for x in st),
+                    min_center_distance=min(x.min_center_distance for x in st),
+                    min_clearance=st[best].min_clearance,
+                    closest_obstacle_id=st[best].closest_obstacle_id)
+        hits = [x for x in st if x.outcome == COLLISION]
+        loss = self._separation.loss
+        first = min(hits, key=lambda x: x.collision_t, default=None)
+        if loss is not None and (first is None or loss.t <= first.collision_t):
+            return MissionStatus(COLLISION, **{**base, 't': loss.t}, collision_t=loss.t,
+                                 collision_xy=tuple(float(v) for v in loss.xy[0]),
+                                 collision_obstacle_xy=tuple(float(v) for v in loss.xy[1]))
+        if first is not None:
+            return MissionStatus(COLLISION, **{**base, 't': first.t},
+                                 collision_t=first.collision_t, collision_xy=first.collision_xy,
+                                 collision_obstacle_xy=first.collision_obstacle_xy,
+                                 collision_obstacle_id=first.collision_obstacle_id)
+        if all(x.outcome == GOAL_REACHED for x in st):
+            return MissionStatus(GOAL_REACHED, **base)
+        if all(x.outcome in (GOAL_REACHED, TIMEOUT) for x in st):
+            return MissionStatus(TIMEOUT, **base)
+        return MissionStatus(RUNNING, **base)
+
     def _every(self, period):
         n = max(1, int(round(period / self._config.dt)))
-        return self._vehicle.k % n == 0
+        return self._k % n == 0
 
-    def _publish_step(self):
+    def _publish_step(self, flying):
         stamp = seconds_to_stamp(self._time())
         self._publish_clock(stamp)
-        self._odom_pub.publish(self._odometry(stamp))
+        for slot in flying:
+            slot.odom_pub.publish(self._odometry(slot.vehicle, stamp))
         c = self._config
         feed = measure(self._truth, self._feed_rng, c.feed_position_std, c.feed_velocity_std,
                        c.feed_dropout)
@@ -354,8 +457,8 @@ class SimNode(Node):
         msg.clock = stamp if stamp is not None else seconds_to_stamp(self._time())
         self._clock_pub.publish(msg)
 
-    def _odometry(self, stamp):
-        o = self._vehicle.odometry()
+    def _odometry(self, vehicle, stamp):
+        o = vehicle.odometry()
         ch, sh = math.cos(o.yaw), math.sin(o.yaw)
         msg = Odometry()
         msg.header.stamp = stamp
@@ -401,18 +504,22 @@ class SimNode(Node):
             out.markers.append(self._circle(i, 'obstacle_safety', row['x'], row['y'],
                                             float(row['radius']) + rs, (1.0, 0.5, 0.0, 0.9),
                                             stamp))
-        x, y = float(self._vehicle.state[0]), float(self._vehicle.state[1])
-        out.markers.append(self._circle(0, 'uav_safety', x, y, rs, (0.0, 0.4, 1.0, 0.9), stamp))
+        for i, slot in enumerate(self._slots):
+            if slot.active or i == 0:
+                x, y = float(slot.vehicle.state[0]), float(slot.vehicle.state[1])
+                out.markers.append(self._circle(i, 'uav_safety', x, y, rs, (0.0, 0.4, 1.0, 0.9),
+                                                stamp))
         return out
 
     def _publish_status(self, stamp=None):
-        s = self._monitor.status
+        s = self._status
         stamp = stamp if stamp is not None else seconds_to_stamp(self._time())
+        first = self._slots[0].vehicle
         level = {RUNNING: DiagnosticStatus.OK, COLLISION: DiagnosticStatus.ERROR,
                  TIMEOUT: DiagnosticStatus.WARN}.get(s.outcome, DiagnosticStatus.OK)
         values = {
             'outcome': s.outcome, 'sim_time': repr(self._time()), 'event_time': repr(s.t),
-            'step': str(self._vehicle.k), 'goal_distance': repr(s.goal_distance),
+            'step': str(self._k), 'goal_distance': repr(s.goal_distance),
             'min_center_distance': repr(s.min_center_distance),
             'min_clearance': repr(s.min_clearance),
             'closest_obstacle_id': str(s.closest_obstacle_id),
@@ -424,9 +531,23 @@ class SimNode(Node):
                                      if s.collision_obstacle_xy else ''),
             'collision_obstacle_y': (repr(s.collision_obstacle_xy[1])
                                      if s.collision_obstacle_xy else ''),
-            'x': repr(float(self._vehicle.state[0])), 'y': repr(float(self._vehicle.state[1])),
+            'x': repr(float(first.state[0])), 'y': repr(float(first.state[1])),
             'mode': self._config.mode, 'real_time_factor': f'{self._real_time_factor():.3f}',
         }
+        if self._fleet:
+            sep = self._separation
+            values['vehicles'] = ','.join(slot.name for slot in self._slots)
+            values['min_pair_separation'] = repr(sep.min_separation)
+            values['closest_pair'] = ','.join(sep.closest_pair)
+            values['collision_pair'] = ','.join(sep.loss.pair) if sep.loss else ''
+            for slot in self._slots:
+                v, m = slot.vehicle, slot.monitor.status
+                values.update({f'{slot.name}.outcome': m.outcome,
+                               f'{slot.name}.event_time': repr(m.t),
+                               f'{slot.name}.goal_distance': repr(m.goal_distance),
+                               f'{slot.name}.min_clearance': repr(m.min_clearance),
+                               f'{slot.name}.x': repr(float(v.state[0])),
+                               f'{slot.name}.y': repr(float(v.state[1]))})
         values.update({k: str(v) for k, v in self._counts.items()})
         msg = DiagnosticArray()
         msg.header.stamp = stamp

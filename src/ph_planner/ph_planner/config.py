@@ -32,6 +32,10 @@ class PlannerConfig:
     nominal_eps_goal: float = _param(0.0, 0.0, 1e6,
                                      'fixed goal tangent length of the first plan [m] '
                                      '(0: searched)')
+    via_x: list = _param(None, doc="via poses of the first plan, x [m] (a fleet plan's, "
+                                   'ph-plan --fleet); empty = start -> goal')
+    via_y: list = _param(None, doc='via poses of the first plan, y [m]')
+    via_yaw: list = _param(None, doc='via poses of the first plan, heading [rad]')
     kappa_max: float = _param(0.01, 1e-5, 10.0, 'curvature bound [1/m] (turn radius 1/kappa)')
     cruise_speed: float = _param(50.0, 0.1, 500.0, 'UAV speed along the path [m/s]')
     eps_min_ratio: float = _param(0.1, 0.01, 10.0, 'smallest tangent length / chord [-]')
@@ -83,6 +87,12 @@ class PlannerConfig:
         if (self.nominal_eps_start > 0) != (self.nominal_eps_goal > 0):
             raise ValueError('give both nominal_eps_start and nominal_eps_goal (> 0), or '
                              f'neither; got {self.nominal_eps_start} and {self.nominal_eps_goal}')
+        if not len(self.via_x) == len(self.via_y) == len(self.via_yaw):
+            raise ValueError('via_x, via_y and via_yaw must have one length, got '
+                             f'{len(self.via_x)}, {len(self.via_y)}, {len(self.via_yaw)}')
+        if self.via_x and self.nominal_eps_start > 0:
+            raise ValueError('nominal_eps_start/goal fix the tangent lengths of a path start -> '
+                             f'goal; they cannot be combined with {len(self.via_x)} via pose(s)')
         if self.eps_min_ratio >= self.eps_max_ratio:
             raise ValueError(f'eps_min_ratio={self.eps_min_ratio} must be < eps_max_ratio='
                              f'{self.eps_max_ratio}')
@@ -101,6 +111,11 @@ class PlannerConfig:
     @property
     def goal(self):
         return (self.goal_x, self.goal_y, self.goal_yaw)
+
+    @property
+    def via(self):
+        """Via poses (x, y, heading) of the first plan [m, m, rad]."""
+        return [tuple(p) for p in zip(self.via_x, self.via_y, self.via_yaw, strict=True)]
 
     def eps_bounds(self, chord):
         """Tangent-length search box [m] for a segment of this chord length [m]."""

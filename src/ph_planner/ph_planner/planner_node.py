@@ -44,7 +44,8 @@ class PlannerNode(Node):
         cfg = self._config
         nominal = (cfg.nominal_eps_start, cfg.nominal_eps_goal) \
             if cfg.nominal_eps_start > 0 else None
-        self._planner = Planner(cfg.planning(), cfg.goal, nominal_eps=nominal)
+        self._planner = Planner(cfg.planning(), cfg.goal, nominal_eps=nominal,
+                                nominal_via=cfg.via)
         self._pose = None             # latest odometry pose (x, y, course)
         self._last_error = ''
         self._path_pub = self.create_publisher(Path, topics.PLANNED_PATH, LATCHED_QOS)

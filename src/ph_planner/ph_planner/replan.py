@@ -404,10 +404,14 @@ class Planner:
         Fixed tangent lengths (eps_s, eps_g) [m] of the first plan start -> goal instead of the
         search (the paper does not print its nominal path's; a mission can fix them). Replans
         always search.
+    nominal_via : sequence of (x, y, heading), optional
+        Via poses of the first plan start -> via ... -> goal (a fleet plan's,
+        :func:`ph_planner.fleet.plan_fleet`, so that the planner builds the path the fleet
+        plan separated: the same :func:`plan_route` with the same config).
 
     """
 
-    def __init__(self, config, goal, nominal_eps=None):
+    def __init__(self, config, goal, nominal_eps=None, nominal_via=()):
         self.config = config
         self.goal = np.array(goal, dtype=float).reshape(3)
         self.last = None        # last good PlanResult
@@ -417,6 +421,9 @@ class Planner:
                 len(self.nominal_eps) == 2 and all(math.isfinite(e) and e > 0
                                                    for e in self.nominal_eps)):
             raise ValueError(f'nominal_eps={nominal_eps!r} must be two tangent lengths > 0 [m]')
+        self.nominal_via = [tuple(float(v) for v in p) for p in nominal_via]
+        if self.nominal_via and self.nominal_eps is not None:
+            raise ValueError('nominal_eps and nominal_via cannot be combined')
 
     @property
     def path(self):
@@ -434,7 +441,8 @@ class Planner:
         """Plan start -> goal (first plan, or a new goal); the goal becomes the mission's."""
         if self.nominal_eps is not None and self.plans == 0:
             return self._keep(plan_fixed(start, goal, self.nominal_eps, self.config), goal)
-        return self._keep(plan_route([start, goal], self.config), goal)
+        via = self.nominal_via if self.plans == 0 else []
+        return self._keep(plan_route([start, *via, goal], self.config), goal)
 
     def replan(self, start, kappa_flown, via):
         """Replan start -> via ... -> the mission goal (:func:`replan`)."""

@@ -19,6 +19,15 @@ value. The format is documented in docs/uav_bringup.md (uav-mission); in short::
     scenario: {mode: lockstep, timeout: 60.0, seed: 0, obstacles: {x: [...], ...}}
     recording: {enabled: true, dir: null, topics: [], exclude: null}
     result: null
+    vehicles:                     # optional: a fleet (docs/uav_bringup.md, fleet missions)
+      - {name: uav1, start: [x, y, yaw], goal: [x, y, yaw], speed: 40,
+         parameters: {ph_planner: {...}}}
+
+A fleet mission runs the simulator node once (it simulates every vehicle) and every other node
+once per vehicle, under the vehicle's namespace ``/<name>``, with its start, goal and speed set
+and the global ``/obstacles`` feed remapped in. With ``scenario.fleet_plan`` (the default) the
+vehicles' first paths come from :func:`ph_planner.fleet.plan_fleet` (constraint 2 at planning
+time): its via poses go to each planner, which builds the same path with the same config.
 """
 
 from dataclasses import dataclass, field, fields
@@ -37,11 +46,14 @@ MODES = ('lockstep', 'realtime')
 NODE_KEYS = {'package', 'executable', 'params', 'parameters', 'remaps', 'namespace', 'respawn',
              'respawn_max', 'args', 'enabled'}
 SCENARIO_KEYS = {'mode', 'timeout', 'wall_timeout', 'startup_timeout', 'seed', 'obstacles',
-                 'sim_node', 'lockstep_timeout', 'paper_scenario'}
+                 'sim_node', 'lockstep_timeout', 'paper_scenario', 'fleet_plan'}
+VEHICLE_KEYS = {'name', 'start', 'goal', 'speed', 'parameters'}
+#: Margin [m] beyond 2 R_s that the fleet plan of a mission aims at (ph_planner.fleet).
+FLEET_PLAN_MARGIN = 1.0
 #: Packages whose ``safety_radius`` R_s the paper scenario sets (one R_s for the whole stack).
 SAFETY_RADIUS_PACKAGES = ('uav_sim', 'ph_planner', 'vo_avoider')
 RECORDING_KEYS = {'enabled', 'dir', 'topics', 'exclude'}
-TOP_KEYS = {'name', 'description', 'nodes', 'scenario', 'recording', 'result'}
+TOP_KEYS = {'name', 'description', 'nodes', 'scenario', 'recording', 'result', 'vehicles'}
 OBSTACLE_KEYS = ('x', 'y', 'vx', 'vy', 'radius', 'waypoints')
 #: package -> (module, class) of its pure parameter schema; used to check values before start.
 SCHEMAS = {'uav_sim': ('uav_sim.config', 'SimConfig'),
@@ -100,6 +112,12 @@ class NodeSpec:
     respawn: bool = False
     respawn_max: int = 3
     args: tuple = ()
+    vehicle: str = ''
+
+    @property
+    def label(self):
+        """Unique label of the node in a mission: its name, prefixed ``vehicle.`` in a fleet."""
+        return f'{self.vehicle}.{self.name}' if self.vehicle else self.name
 
     @property
     def fqn(self):
@@ -157,6 +175,7 @@ class Scenario:
     sim_node: str = 'uav_sim'
     lockstep_timeout: float = None
     paper_scenario: bool = False
+    fleet_plan: bool = True
 
     def sim_parameters(self, mode=None):
         """Return the simulator parameters this scenario sets (ROS names)."""
@@ -228,12 +247,20 @@ class Mission:
     recording: Recording
     result: str = None
     description: str = ''
+    vehicles: tuple = ()
+    fleet: object = None
 
-    def node(self, name):
+    def node(self, label):
+        """Return the node spec of this label (:attr:`NodeSpec.label`)."""
         for spec in self.nodes:
-            if spec.name == name:
+            if spec.label == label:
                 return spec
-        raise KeyError(name)
+        raise KeyError(label)
+
+    @property
+    def namespaces(self):
+        """Vehicle namespaces ('/uav1', ...), or ('',) for a single-vehicle mission."""
+        return tuple(f'/{v.name}' for v in self.vehicles) or ('',)
 
 
 def _err(path, key, value, why):
@@ -468,6 +495,7 @@ def _scenario(data, path, nodes):
             'must be a list of finite numbers')
         out_obst[key] = tuple(float(v) for v in values)
     paper = _bool(data.get('paper_scenario', False), path, 'scenario.paper_scenario')
+    fleet_plan = _bool(data.get('fleet_plan', True), path, 'scenario.fleet_plan')
     sim_node = data.get('sim_node', 'uav_sim')
     _expect(isinstance(sim_node, str), path, 'scenario.sim_node', sim_node,
             'must be the name of a node of the mission')
@@ -480,7 +508,7 @@ def _scenario(data, path, nodes):
         startup_timeout=_number(data.get('startup_timeout', 60.0), path,
                                 'scenario.startup_timeout', 1.0, 3600.0),
         seed=seed, obstacles=out_obst, sim_node=sim_node, lockstep_timeout=lockstep_timeout,
-        paper_scenario=paper)
+        paper_scenario=paper, fleet_plan=fleet_plan)
 
 
 def _recording(data, path):
@@ -548,11 +576,153 @@ def parse_mission(data, path, known=None):
             'must be a file name or null')
     name = data.get('name', path.stem)
     _expect(isinstance(name, str) and name, path, 'name', name, 'must be a non-empty string')
+    vehicles = _vehicles(data.get('vehicles'), path, by_name, scenario.sim_node)
+    fleet = None
+    if vehicles:
+        nodes, fleet = _fleet_nodes(nodes, vehicles, scenario, path)
     mission = Mission(path=path, name=name, nodes=tuple(nodes), scenario=scenario,
                       recording=recording, result=result,
-                      description=str(data.get('description', '')))
+                      description=str(data.get('description', '')), vehicles=vehicles,
+                      fleet=fleet)
     check_mission_parameters(mission)
     return mission
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """One vehicle of a fleet mission: name (= namespace), poses [m, m, rad], speed [m/s]."""
+
+    name: str
+    start: tuple
+    goal: tuple
+    speed: float
+    parameters: dict = field(default_factory=dict)
+
+
+def _pose(value, path, key):
+    _expect(isinstance(value, list) and len(value) == 3 and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        for v in value), path, key, value, 'must be [x, y, yaw] (three finite numbers, m, m, '
+                                           'rad)')
+    return tuple(float(v) for v in value)
+
+
+def _vehicles(data, path, nodes, sim_node):
+    if data is None:
+        return ()
+    _expect(isinstance(data, list) and data, path, 'vehicles', data,
+            'must be a non-empty list of {name, start, goal, speed}')
+    out = []
+    for i, v in enumerate(data):
+        where = f'vehicles[{i}]'
+        _expect(isinstance(v, dict), path, where, v, 'must be a mapping')
+        _unknown_keys(v, VEHICLE_KEYS, path, where + '.')
+        name = v.get('name')
+        _expect(isinstance(name, str) and _NAME.match(name), path, f'{where}.name', name,
+                'required: letters, digits and _, starting with a letter (the namespace)')
+        _expect(name not in {o.name for o in out}, path, f'{where}.name', name,
+                'two vehicles share one name')
+        start = _pose(v.get('start'), path, f'{where}.start')
+        goal = _pose(v.get('goal'), path, f'{where}.goal')
+        speed = _number(v.get('speed'), path, f'{where}.speed', 0.1, 500.0)
+        params = v.get('parameters') or {}
+        _expect(isinstance(params, dict) and all(
+            isinstance(k, str) and isinstance(p, dict) for k, p in params.items()), path,
+            f'{where}.parameters', params, 'must map node names to {parameter: value}')
+        for node in params:
+            _expect(node in nodes and node != sim_node, path, f'{where}.parameters.{node}',
+                    params[node], f'must name a per-vehicle node of the mission (one of '
+                                  f'{sorted(n for n in nodes if n != sim_node)})')
+        out.append(VehicleSpec(name, start, goal, speed,
+                               {k: dict(_flatten(p)) for k, p in params.items()}))
+    return tuple(out)
+
+
+def vehicle_parameters(package, vehicle):
+    """Return what a fleet mission sets on a vehicle's node of ``package`` (ROS names)."""
+    if package == 'ph_planner':
+        return {'start_x': vehicle.start[0], 'start_y': vehicle.start[1],
+                'start_yaw': vehicle.start[2], 'goal_x': vehicle.goal[0],
+                'goal_y': vehicle.goal[1], 'goal_yaw': vehicle.goal[2],
+                'cruise_speed': vehicle.speed, 'start_from_odom': False}
+    if package in ('vo_avoider', 'backstep_tracker'):
+        return {'speed': vehicle.speed}
+    return {}
+
+
+def fleet_sim_parameters(vehicles):
+    """Return the simulator parameters of a fleet (``uav_sim.config`` fleet.*)."""
+    return {'fleet.names': [v.name for v in vehicles],
+            'fleet.x0': [v.start[0] for v in vehicles],
+            'fleet.y0': [v.start[1] for v in vehicles],
+            'fleet.yaw0': [v.start[2] for v in vehicles],
+            'fleet.speed': [v.speed for v in vehicles],
+            'fleet.goal_x': [v.goal[0] for v in vehicles],
+            'fleet.goal_y': [v.goal[1] for v in vehicles]}
+
+
+def _fleet_nodes(nodes, vehicles, scenario, path):
+    """Replicate every node but the simulator per vehicle; plan the fleet if asked."""
+    for spec in nodes:
+        if spec.name != scenario.sim_node:
+            _expect(not spec.namespace, path, f'nodes.{spec.name}.namespace', spec.namespace,
+                    "a fleet mission puts each per-vehicle node in its vehicle's namespace; "
+                    'leave namespace empty')
+    out, planned = [], None
+    for spec in nodes:
+        if spec.name == scenario.sim_node:
+            out.append(spec)
+    for v in vehicles:
+        for spec in nodes:
+            if spec.name == scenario.sim_node:
+                continue
+            params = {**vehicle_parameters(spec.package, v), **spec.parameters,
+                      **v.parameters.get(spec.name, {})}
+            remaps = dict(spec.remaps)
+            remaps.setdefault('obstacles', '/obstacles')       # the world's feed stays global
+            out.append(NodeSpec(spec.name, spec.package, spec.executable, spec.params, params,
+                                tuple(remaps.items()), f'/{v.name}', spec.respawn,
+                                spec.respawn_max, spec.args, vehicle=v.name))
+    if scenario.fleet_plan:
+        planned = _plan_fleet(out, vehicles, path)
+        vias = {v.name: via for v, via in zip(vehicles, planned.via, strict=True)}
+        out = [NodeSpec(**{**{f.name: getattr(s, f.name) for f in fields(s)}, 'parameters': {
+                   **s.parameters, 'via_x': [p[0] for p in vias[s.vehicle]],
+                   'via_y': [p[1] for p in vias[s.vehicle]],
+                   'via_yaw': [p[2] for p in vias[s.vehicle]]}})
+               if s.package == 'ph_planner' and s.vehicle else s for s in out]
+    return out, planned
+
+
+def _plan_fleet(specs, vehicles, path):
+    """Plan the fleet with the config of the mission's planners; a MissionError says why not."""
+    try:
+        from ph_planner.config import PlannerConfig
+        from ph_planner.fleet import FleetPlanningError, Vehicle, plan_fleet
+    except ImportError as err:
+        raise MissionError(f'{path}: scenario.fleet_plan needs ph_planner: {err}') from None
+    planners = [s for s in specs if s.package == 'ph_planner' and s.vehicle]
+    if not planners:
+        raise MissionError(f'{path}: scenario.fleet_plan is true but the mission has no '
+                           'ph_planner node')
+    merged = {}
+    for p in planners[0].params:
+        merged.update(read_params_file(p, planners[0].fqn))
+    merged.update(planners[0].parameters)
+    try:
+        cfg = PlannerConfig().updated({k: v for k, v in merged.items()
+                                       if k not in COMMON_PARAMETERS})
+        fleet = [Vehicle(v.name, v.start, v.goal, v.speed) for v in vehicles]
+        plan = plan_fleet(fleet, cfg.kappa_max, cfg.safety_radius, margin=FLEET_PLAN_MARGIN,
+                          config=cfg.planning())
+    except (FleetPlanningError, ValueError, TypeError) as err:
+        raise MissionError(f'{path}: vehicles: the fleet plan failed: {err}') from None
+    if not plan.separated:
+        i, j, c = plan.worst
+        raise MissionError(f'{path}: vehicles: the fleet plan cannot separate '
+                           f'{vehicles[i].name} and {vehicles[j].name}: their safety circles '
+                           f'overlap by {-c.margin:.2f} m at t = {c.time:.2f} s')
+    return plan
 
 
 def node_overrides(mission, spec, mode=None):
@@ -567,7 +737,9 @@ def node_overrides(mission, spec, mode=None):
     if mission.scenario.paper_scenario:
         out.update(paper_overrides(spec.package))
     out.update(spec.parameters)
-    if spec.name == mission.scenario.sim_node:
+    if spec.name == mission.scenario.sim_node and not spec.vehicle:
+        if mission.vehicles:
+            out.update(fleet_sim_parameters(mission.vehicles))
         out.update(mission.scenario.sim_parameters(mode))
     return out
 
@@ -601,14 +773,15 @@ def check_mission_parameters(mission, mode=None):
     for spec in mission.nodes:
         for p in spec.params:
             check_parameters(spec.package, read_params_file(p, spec.fqn),
-                             f'{p} (node {spec.name})')
+                             f'{p} (node {spec.label})')
         if spec.parameters:
             check_parameters(spec.package, spec.parameters,
-                             f'{mission.path}: nodes.{spec.name}.parameters')
+                             f'{mission.path}: nodes.{spec.name}.parameters'
+                             + (f' (vehicle {spec.vehicle})' if spec.vehicle else ''))
         check_parameters(spec.package, node_parameters(mission, spec, mode),
-                         f'{mission.path}: node {spec.name} (params files '
+                         f'{mission.path}: node {spec.label} (params files '
                          f'{[str(p) for p in spec.params]} with the scenario)')
-    radii = {spec.name: node_parameters(mission, spec, mode).get(
+    radii = {spec.label: node_parameters(mission, spec, mode).get(
         'safety_radius', _schema_default(spec.package, 'safety_radius'))
         for spec in mission.nodes if spec.package in SAFETY_RADIUS_PACKAGES}
     given = {k: float(v) for k, v in radii.items() if v is not None}
@@ -618,7 +791,7 @@ def check_mission_parameters(mission, mode=None):
     # the avoider verifies the path the planner will build: they must plan alike
     shaping = [s for s in mission.nodes if s.package in ('ph_planner', 'vo_avoider')]
     for name in SHARED_PLANNING:
-        values = {s.name: node_parameters(mission, s, mode).get(
+        values = {s.label: node_parameters(mission, s, mode).get(
             name, _schema_default(s.package, name)) for s in shaping}
         same = {repr(float(v)) if isinstance(v, (int, float)) and not isinstance(v, bool)
                 else repr(v) for v in values.values()}

@@ -209,7 +209,7 @@ class Watcher:
 
     """
 
-    def __init__(self, goal, detection, avoider_config):
+    def __init__(self, goal, detection, avoider_config, namespaces=('',)):
         from diagnostic_msgs.msg import DiagnosticArray
         from nav_msgs.msg import Odometry
         from nav_msgs.msg import Path as PathMsg
@@ -248,30 +248,41 @@ class Watcher:
         self.min_center_own = math.inf
         self.paper = None
         self.first_wall = None
+        # a fleet: each vehicle's topics under its namespace; the first one is the main vehicle
+        self.namespaces = tuple(namespaces)
+        self.fleet = {ns: {'odom': [], 'errors': []} for ns in self.namespaces}
+        self.stamps = set()       # odometry stamps seen, every vehicle
         n = self.node
-        n.create_subscription(Odometry, topics.ODOM, self._on_odom, deep)
+
+        def mine(ns, topic):
+            return f'{ns}/{topic}' if ns else topic
+
+        for ns in self.namespaces:
+            n.create_subscription(Odometry, mine(ns, topics.ODOM),
+                                  lambda m, ns=ns: self._on_odom(m, ns), deep)
+            n.create_subscription(Float64MultiArray, mine(ns, topics.TRACKING_ERROR),
+                                  lambda m, ns=ns: self._on_error(m, ns),
+                                  QoSProfile(depth=100000, reliability=STATUS_QOS.reliability,
+                                             durability=STATUS_QOS.durability))
+            n.create_subscription(PathMsg, mine(ns, topics.INTERRUPT_POINT), self._on_interrupt,
+                                  QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
+                                             durability=LATCHED_QOS.durability))
+            n.create_subscription(PathMsg, mine(ns, topics.PLANNED_PATH), self._on_path,
+                                  QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
+                                             durability=LATCHED_QOS.durability))
+            n.create_subscription(DiagnosticArray, mine(ns, topics.PLANNER_STATUS),
+                                  lambda m: self.planner_status.append(self._values(m)),
+                                  QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
+                                             durability=LATCHED_QOS.durability))
+            n.create_subscription(DiagnosticArray, mine(ns, topics.AVOIDER_STATUS),
+                                  lambda m: self.avoider_status.append(self._values(m)),
+                                  QoSProfile(depth=1000, reliability=STATUS_QOS.reliability,
+                                             durability=STATUS_QOS.durability))
         n.create_subscription(PointCloud2, topics.OBSTACLES, self._on_obstacles,
                               QoSProfile(depth=100000, reliability=SENSOR_QOS.reliability,
                                          durability=SENSOR_QOS.durability))
         n.create_subscription(DiagnosticArray, topics.MISSION_STATUS, self._on_status,
                               LATCHED_QOS)
-        n.create_subscription(Float64MultiArray, topics.TRACKING_ERROR, self._on_error,
-                              QoSProfile(depth=100000, reliability=STATUS_QOS.reliability,
-                                         durability=STATUS_QOS.durability))
-        n.create_subscription(PathMsg, topics.INTERRUPT_POINT, self._on_interrupt,
-                              QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
-                                         durability=LATCHED_QOS.durability))
-        n.create_subscription(PathMsg, topics.PLANNED_PATH, self._on_path,
-                              QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
-                                         durability=LATCHED_QOS.durability))
-        n.create_subscription(DiagnosticArray, topics.PLANNER_STATUS,
-                              lambda m: self.planner_status.append(self._values(m)),
-                              QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
-                                         durability=LATCHED_QOS.durability))
-        n.create_subscription(DiagnosticArray, topics.AVOIDER_STATUS,
-                              lambda m: self.avoider_status.append(self._values(m)),
-                              QoSProfile(depth=1000, reliability=STATUS_QOS.reliability,
-                                         durability=STATUS_QOS.durability))
         self._start_pub = n.create_publisher(Empty, START_TOPIC, LATCHED_QOS)
         self._empty = Empty
 
@@ -308,9 +319,13 @@ class Watcher:
             out.setdefault('message', st.message)
         return out
 
-    def _on_odom(self, msg):
+    def _on_odom(self, msg, ns=''):
         from uav_common.convert_ros import odometry_to_state
         row = tuple(float(v) for v in odometry_to_state(msg))
+        self.stamps.add(_ns(msg.header.stamp))
+        self.fleet[ns]['odom'].append(row)
+        if ns != self.namespaces[0]:
+            return
         if self.first_wall is None:
             self.first_wall = time.monotonic()
         self.odom.append(row)
@@ -374,14 +389,16 @@ class Watcher:
     def _on_status(self, msg):
         self.status = self._values(msg)
 
-    def _on_error(self, msg):
+    def _on_error(self, msg, ns=''):
         from uav_common.convert_ros import msg_to_record
         try:
             rec = msg_to_record(msg)
-            self.errors.append((float(rec['t']), float(rec['y_e']),
-                                float(rec.get('omega', math.nan))))
+            row = (float(rec['t']), float(rec['y_e']), float(rec.get('omega', math.nan)))
         except (KeyError, ValueError, IndexError):
-            pass
+            return
+        self.fleet[ns]['errors'].append(row)
+        if ns == self.namespaces[0]:
+            self.errors.append(row)
 
     def _on_interrupt(self, msg):
         from uav_common.convert_ros import interrupt_q
@@ -436,8 +453,9 @@ class Watcher:
         for stamp, _x, _y, _yaw, wall in self.interrupts:
             seen = [p[1] for p in self.paths if p[0] == stamp]
             latencies.append((seen[0] - wall) * 1e3 if seen else None)
-        ye = [e[1] for e in self.errors]
-        kappa_flown = [abs(r[5] / r[4]) for r in self.odom if r[4] > 1e-6]
+        ye = [e[1] for ns in self.namespaces for e in self.fleet[ns]['errors']]
+        kappa_flown = [abs(r[5] / r[4]) for ns in self.namespaces
+                       for r in self.fleet[ns]['odom'] if r[4] > 1e-6]
         planned = [float(v['max_curvature']) for v in self.planner_status
                    if 'max_curvature' in v]
         ok_lat = [v for v in latencies if v is not None]
@@ -479,7 +497,34 @@ class Watcher:
                 None),
             'avoider_status_last': self.avoider_status[-1] if self.avoider_status else None,
             'trajectory': [[r[0], r[1], r[2], r[3]] for r in self.odom],
+            **self._fleet_result(num),
         }
+
+    def _fleet_result(self, num):
+        """Return the fleet's figures (none for one vehicle): per vehicle, the closest pair."""
+        if self.namespaces == ('',):
+            return {}
+        s = self.status or {}
+        out = {}
+        for ns in self.namespaces:
+            name, data = ns.strip('/'), self.fleet[ns]
+            ye = [e[1] for e in data['errors']]
+            out[name] = {
+                'outcome': s.get(f'{name}.outcome', 'running'),
+                'event_time_s': num(f'{name}.event_time'),
+                'min_clearance_m': num(f'{name}.min_clearance'),
+                'goal_distance_m': num(f'{name}.goal_distance'),
+                'cross_track_rms_m': (math.sqrt(sum(v * v for v in ye) / len(ye))
+                                      if ye else None),
+                'max_command_step': _max_step([e[2] for e in sorted(data['errors'])]),
+                'steps': len(data['odom']),
+                'trajectory': [[r[0], r[1], r[2], r[3]] for r in data['odom']],
+            }
+        pair = s.get('closest_pair', '')
+        return {'vehicles': out, 'min_pair_separation_m': num('min_pair_separation'),
+                'closest_pair': pair.split(',') if pair else [],
+                'collision_pair': (s.get('collision_pair') or '').split(',')
+                if s.get('collision_pair') else None}
 
 
 def _count(text):
@@ -528,6 +573,12 @@ def result_table(res):
         ('sim time / steps', f'{_fmt(res["sim_time_s"], " s", 2)} / {res["steps"]}'),
         ('lockstep', ', '.join(f'{k} {v}' for k, v in res['lockstep'].items()) or '-'),
     ]
+    if res.get('vehicles'):
+        rows.insert(1, ('vehicles', ', '.join(f'{k} {v["outcome"]}'
+                                              for k, v in res['vehicles'].items())))
+        rows.insert(2, ('min pair separation (- 2 R_s)',
+                        f'{_fmt(res.get("min_pair_separation_m"), " m", 2)} '
+                        f'({" / ".join(res.get("closest_pair") or [])})'))
     if res.get('failed_node'):
         rows.insert(1, ('failed node', f'{res["failed_node"]["name"]} (exit '
                                        f'{res["failed_node"]["exit_code"]})'))
@@ -577,17 +628,17 @@ class Orchestrator:
         extra = []
         values = node_overrides(self.mission, spec, self.mode)
         if values:
-            f = self.run_dir / 'params' / f'{spec.name}_mission.yaml'
+            f = self.run_dir / 'params' / f'{spec.label}_mission.yaml'
             f.write_text(overrides_yaml(values))
             extra.append(f)
         return [str(exe), *spec.ros_arguments(extra)]
 
     def _start(self, spec):
         argv = self._argv(spec)
-        child = Child(spec.name, argv, env=self.env, echo=self.term.echo,
-                      log_path=self.run_dir / 'logs' / f'{spec.name}.log')
-        self.children[spec.name] = child
-        self.term.say(f'[uav-mission] started {spec.name} (pid {child.pid}): {" ".join(argv)}')
+        child = Child(spec.label, argv, env=self.env, echo=self.term.echo,
+                      log_path=self.run_dir / 'logs' / f'{spec.label}.log')
+        self.children[spec.label] = child
+        self.term.say(f'[uav-mission] started {spec.label} (pid {child.pid}): {" ".join(argv)}')
         return child
 
     def _start_recorder(self):
@@ -686,7 +737,7 @@ class Orchestrator:
         self.term.say(f'[uav-mission] mission {m.name} ({m.path}), mode {self.mode}, '
                       f'ROS_DOMAIN_ID={self.domain_id}, discovery {self.args.discovery_range}, '
                       f'run folder {self.run_dir}')
-        watcher = Watcher(goal3, detection, avoider_cfg)
+        watcher = Watcher(goal3, detection, avoider_cfg, m.namespaces)
         t0 = time.monotonic()
         outcome, reason = None, ''
         try:
@@ -777,7 +828,7 @@ class Orchestrator:
                 except ValueError:
                     final = 0
                 drain = time.monotonic() + DRAIN_S
-                while len(watcher.odom) < final and time.monotonic() < drain:
+                while len(watcher.stamps) < final and time.monotonic() < drain:
                     watcher.spin_once(0.01)
                 for _ in range(10):
                     watcher.spin_once(0.005)
@@ -897,7 +948,7 @@ def main(argv=None):
         return EXIT_CODES['usage']
     if args.check:
         print(f'{path}: valid mission {mission.name!r}, nodes: '
-              f'{", ".join(n.name for n in mission.nodes)}')
+              f'{", ".join(n.label for n in mission.nodes)}')
         return 0
     # SIGTERM behaves like Ctrl-C: a KeyboardInterrupt in the main loop, then a clean stop.
     signal.signal(signal.SIGTERM, signal.default_int_handler)

@@ -1,0 +1,91 @@
+"""
+A fleet over DDS: two UAVs whose straight paths cross, in lockstep (uav-mission).
+
+Each UAV has its planner, avoider and tracker under its own namespace; one simulator for both.
+
+The fleet plan separates them (constraint 2); the test checks that each vehicle flew its own
+path to its own goal and that the separation the simulator reports is the one an independent
+computation finds in the recorded trajectories.
+"""
+
+import json
+import math
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.ros
+
+BIN = Path(sys.executable).parent
+ROOT = Path(__file__).resolve().parents[2]
+RUN_TIMEOUT_S = 200.0       # [s] wall: generous bound for one run of seven processes
+GOAL_TOLERANCE = 10.0       # [m] uav_sim goal_tolerance of config/paper/uav_sim.yaml
+R_S = 5.0
+VEHICLES = {'uav1': ((250.0, 0.0, math.pi), (-250.0, 0.0, math.pi)),
+            'uav2': ((0.0, 250.0, -math.pi / 2), (0.0, -250.0, -math.pi / 2))}
+
+
+@pytest.fixture(scope='session')
+def fleet_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp('fleet2')
+    paper = ROOT / 'config' / 'paper'
+    rows = '\n'.join(f'  - {{name: {n}, start: {list(s)}, goal: {list(g)}, speed: 40.0}}'
+                     for n, (s, g) in VEHICLES.items())
+    (d / 'fleet2.yaml').write_text(f"""
+name: fleet2_cross
+nodes:
+  uav_sim: {{package: uav_sim, executable: uav_sim_node, params: [{paper}/uav_sim.yaml],
+            parameters: {{speed: 40.0}}}}
+  ph_planner: {{package: ph_planner, executable: ph_planner_node,
+               params: [{paper}/ph_planner.yaml]}}
+  vo_avoider: {{package: vo_avoider, executable: vo_avoider_node,
+               params: [{paper}/vo_avoider.yaml]}}
+  backstep_tracker: {{package: backstep_tracker, executable: backstep_tracker_node,
+                     params: [{paper}/backstep_tracker.yaml]}}
+vehicles:
+{rows}
+scenario: {{mode: lockstep, timeout: 30.0, startup_timeout: 120.0, seed: 0,
+           obstacles: {{x: [], y: [], vx: [], vy: [], radius: []}}}}
+""")
+    out = subprocess.run([str(BIN / 'uav-mission'), str(d / 'fleet2.yaml'), '--no-record',
+                          '--log-dir', str(d / 'run'), '--no-progress'],
+                         env=dict(os.environ), capture_output=True, text=True,
+                         timeout=RUN_TIMEOUT_S)
+    path = d / 'run' / 'result.json'
+    assert path.is_file(), out.stdout[-3000:] + out.stderr[-3000:]
+    return out, json.loads(path.read_text())
+
+
+def test_every_vehicle_reaches_its_own_goal(fleet_run):
+    out, res = fleet_run
+    assert res['outcome'] == 'goal_reached' and out.returncode == 0, out.stdout[-3000:]
+    assert set(res['vehicles']) == set(VEHICLES)
+    for name, (_start, goal) in VEHICLES.items():
+        v = res['vehicles'][name]
+        assert v['outcome'] == 'goal_reached'
+        x, y = v['trajectory'][-1][1:3]
+        # 40 m/s x 0.02 s past the tolerance circle at most
+        assert math.hypot(x - goal[0], y - goal[1]) <= GOAL_TOLERANCE + 0.8 + 1e-6
+        # each tracker followed its own planner's path (the other's is > 100 m away)
+        assert v['cross_track_rms_m'] is not None and v['cross_track_rms_m'] < 0.5
+
+
+def test_the_reported_separation_is_the_one_the_trajectories_show(fleet_run):
+    _out, res = fleet_run
+    tracks = {n: {round(r[0] * 1e3): r[1:3] for r in v['trajectory']}
+              for n, v in res['vehicles'].items()}
+    common = sorted(set(tracks['uav1']) & set(tracks['uav2']))
+    assert len(common) > 100
+    a = np.array([tracks['uav1'][k] for k in common])
+    b = np.array([tracks['uav2'][k] for k in common])
+    sampled = float(np.min(np.hypot(*(a - b).T))) - 2 * R_S
+    assert res['min_pair_separation_m'] >= 0.0
+    # the monitor's minimum is over the linear interpolation between samples: never above the
+    # sampled one, and below it by at most what 20 ms of closing at <= 80 m/s can hide
+    assert res['min_pair_separation_m'] <= sampled + 1e-9
+    assert res['min_pair_separation_m'] >= sampled - 0.1
+    assert res['closest_pair'] == ['uav1', 'uav2']

@@ -25,6 +25,7 @@ setup(
             'uav-param = uav_bringup.node_tools:param_main',
             'uav-node = uav_bringup.node_tools:node_main',
             'uav-view = uav_bringup.view:main',
+            'uav-container = uav_bringup.container:main',
 
         ],
     },

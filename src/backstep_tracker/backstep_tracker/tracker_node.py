@@ -83,8 +83,10 @@ def _ns(stamp):
 
 class TrackerNode(Node):
 
-    def __init__(self):
-        super().__init__('backstep_tracker')
+    def __init__(self, **node_options):
+        # node_options (cli_args, context, ...) let uav-container compose several nodes in one
+        # process, each with its own ROS arguments
+        super().__init__('backstep_tracker', **node_options)
         self._config = TrackerConfig(**declare_from_schema(self, TrackerConfig))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
@@ -286,6 +288,10 @@ class TrackerNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [st]
         self._status_pub.publish(msg)
+
+
+#: The node class, for uav-container (several nodes in one process).
+NODE_CLASS = TrackerNode
 
 
 def main(args=None):

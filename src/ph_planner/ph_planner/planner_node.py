@@ -36,8 +36,10 @@ from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS
 
 class PlannerNode(Node):
 
-    def __init__(self):
-        super().__init__('ph_planner')
+    def __init__(self, **node_options):
+        # node_options (cli_args, context, ...) let uav-container compose several nodes in one
+        # process, each with its own ROS arguments
+        super().__init__('ph_planner', **node_options)
         self._config = PlannerConfig(**declare_from_schema(self, PlannerConfig))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
@@ -201,6 +203,10 @@ class PlannerNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [status]
         self._status_pub.publish(msg)
+
+
+#: The node class, for uav-container (several nodes in one process).
+NODE_CLASS = PlannerNode
 
 
 def main(args=None):

@@ -53,7 +53,11 @@ FLEET_PLAN_MARGIN = 1.0
 #: Packages whose ``safety_radius`` R_s the paper scenario sets (one R_s for the whole stack).
 SAFETY_RADIUS_PACKAGES = ('uav_sim', 'ph_planner', 'vo_avoider')
 RECORDING_KEYS = {'enabled', 'dir', 'topics', 'exclude'}
-TOP_KEYS = {'name', 'description', 'nodes', 'scenario', 'recording', 'result', 'vehicles'}
+TOP_KEYS = {'name', 'description', 'nodes', 'scenario', 'recording', 'result', 'vehicles',
+            'process'}
+#: How nodes map to processes: one each (default), the simulator alone and one per vehicle,
+#: or all in one (uav-container).
+PROCESS_MODES = ('per_node', 'per_vehicle', 'single')
 OBSTACLE_KEYS = ('x', 'y', 'vx', 'vy', 'radius', 'waypoints')
 #: package -> (module, class) of its pure parameter schema; used to check values before start.
 SCHEMAS = {'uav_sim': ('uav_sim.config', 'SimConfig'),
@@ -249,6 +253,27 @@ class Mission:
     description: str = ''
     vehicles: tuple = ()
     fleet: object = None
+    process: str = 'per_node'
+
+    def process_groups(self, process=None):
+        """
+        Return [(label, [NodeSpec, ...])]: the processes of this mission and their nodes.
+
+        ``per_node``: one process per node, labelled like the node. ``single``: one process
+        ``container``. ``per_vehicle``: the simulator alone, then one process per vehicle
+        (labelled with its name; ``vehicle`` for a single-vehicle mission).
+        """
+        process = process or self.process
+        if process == 'per_node':
+            return [(n.label, [n]) for n in self.nodes]
+        if process == 'single':
+            return [('container', list(self.nodes))]
+        groups = {}
+        for n in self.nodes:
+            key = n.label if n.name == self.scenario.sim_node and not n.vehicle else (
+                n.vehicle or 'vehicle')
+            groups.setdefault(key, []).append(n)
+        return list(groups.items())
 
     def node(self, label):
         """Return the node spec of this label (:attr:`NodeSpec.label`)."""
@@ -577,13 +602,16 @@ def parse_mission(data, path, known=None):
     name = data.get('name', path.stem)
     _expect(isinstance(name, str) and name, path, 'name', name, 'must be a non-empty string')
     vehicles = _vehicles(data.get('vehicles'), path, by_name, scenario.sim_node)
+    process = data.get('process', 'per_node')
+    _expect(process in PROCESS_MODES, path, 'process', process,
+            f'must be one of {PROCESS_MODES}')
     fleet = None
     if vehicles:
         nodes, fleet = _fleet_nodes(nodes, vehicles, scenario, path)
     mission = Mission(path=path, name=name, nodes=tuple(nodes), scenario=scenario,
                       recording=recording, result=result,
                       description=str(data.get('description', '')), vehicles=vehicles,
-                      fleet=fleet)
+                      fleet=fleet, process=process)
     check_mission_parameters(mission)
     return mission
 

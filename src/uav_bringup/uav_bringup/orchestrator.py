@@ -106,6 +106,13 @@ def build_parser():
     p.add_argument('--view', nargs='?', type=int, const=8765, default=None, metavar='PORT',
                    help='also run the Foxglove bridge uav-view on 127.0.0.1:PORT (default '
                         '8765): open Foxglove, Open connection, Foxglove WebSocket')
+    proc = p.add_mutually_exclusive_group()
+    proc.add_argument('--process', choices=mission_mod.PROCESS_MODES, default=None,
+                      help="nodes per process (default: the mission file's process, else "
+                           'per_node): per_node, per_vehicle (the simulator alone, one '
+                           'process per vehicle) or single (all in one uav-container)')
+    proc.add_argument('--compose', action='store_const', const='single', dest='process',
+                      help='all nodes in one process on one executor (= --process single)')
     p.add_argument('--quiet', action='store_true', help='do not echo node log lines')
     p.add_argument('--no-progress', action='store_true', help='no progress line')
     p.add_argument('--check', action='store_true',
@@ -602,6 +609,8 @@ class Orchestrator:
         self.env = ros_environment(domain_id=self.domain_id,
                                    discovery_range=args.discovery_range,
                                    log_dir=self.run_dir / 'ros_log')
+        self.process = args.process or mission.process
+        self.groups = dict(mission.process_groups(self.process))
         self.children = {}
         self.respawns = {}
         self.recorder = None
@@ -614,31 +623,49 @@ class Orchestrator:
 
     # -- processes ------------------------------------------------------------------------
 
-    def _argv(self, spec):
-        exe = self.bin / spec.executable
+    def _exe(self, package, executable):
+        exe = self.bin / executable
         if not exe.exists():
             # a colcon/ament install: <prefix>/lib/<package>/<executable> on AMENT_PREFIX_PATH
             prefixes = [Path(sys.prefix)] + [Path(p) for p in os.environ.get(
                 'AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
             for prefix in prefixes:
-                alt = prefix / 'lib' / spec.package / spec.executable
+                alt = prefix / 'lib' / package / executable
                 if alt.exists():
                     exe = alt
                     break
+        return exe
+
+    def _node_args(self, spec):
+        """Return the ROS arguments of a node: its own, then the mission's overrides file."""
         extra = []
         values = node_overrides(self.mission, spec, self.mode)
         if values:
             f = self.run_dir / 'params' / f'{spec.label}_mission.yaml'
             f.write_text(overrides_yaml(values))
             extra.append(f)
-        return [str(exe), *spec.ros_arguments(extra)]
+        return spec.ros_arguments(extra)
 
-    def _start(self, spec):
-        argv = self._argv(spec)
-        child = Child(spec.label, argv, env=self.env, echo=self.term.echo,
-                      log_path=self.run_dir / 'logs' / f'{spec.label}.log')
-        self.children[spec.label] = child
-        self.term.say(f'[uav-mission] started {spec.label} (pid {child.pid}): {" ".join(argv)}')
+    def _argv(self, label):
+        """Return the command line of a process: a node's, or uav-container with its spec."""
+        specs = self.groups[label]
+        if self.process == 'per_node':
+            spec = specs[0]
+            return [str(self._exe(spec.package, spec.executable)), *self._node_args(spec)]
+        f = self.run_dir / 'params' / f'container_{label}.json'
+        f.write_text(json.dumps({'name': label, 'nodes': [
+            {'label': n.label, 'package': n.package, 'executable': n.executable,
+             'args': self._node_args(n)} for n in specs]}, indent=1))
+        return [str(self._exe('uav_bringup', 'uav-container')), str(f)]
+
+    def _start(self, label):
+        argv = self._argv(label)
+        child = Child(label, argv, env=self.env, echo=self.term.echo,
+                      log_path=self.run_dir / 'logs' / f'{label}.log')
+        self.children[label] = child
+        what = '' if self.process == 'per_node' else \
+            f' ({", ".join(n.label for n in self.groups[label])})'
+        self.term.say(f'[uav-mission] started {label}{what} (pid {child.pid}): {" ".join(argv)}')
         return child
 
     def _start_recorder(self):
@@ -697,16 +724,19 @@ class Orchestrator:
             if code is None:
                 continue
             child.wait_for_line(lambda _line: False, 0.5)   # drain its last lines
-            spec = self.mission.node(name)
+            specs = self.groups[name]
+            spec = specs[0]
             tail = child.tail(CRASH_TAIL)
-            if spec.respawn and self.respawns.get(name, 0) < spec.respawn_max:
+            if len(specs) == 1 and spec.respawn and \
+                    self.respawns.get(name, 0) < spec.respawn_max:
                 self.respawns[name] = self.respawns.get(name, 0) + 1
                 self.term.say(f'[uav-mission] node {name} exited with {code}; respawning '
                               f'({self.respawns[name]}/{spec.respawn_max})')
                 child.stop()
-                self._start(spec)
+                self._start(name)
                 continue
             return {'name': name, 'exit_code': code, 'last_lines': tail,
+                    'nodes': [n.label for n in specs],
                     'log': str(self.run_dir / 'logs' / f'{name}.log')}
         return None
 
@@ -743,8 +773,8 @@ class Orchestrator:
         try:
             self._start_recorder()
             self._start_viewer()
-            for spec in m.nodes:
-                self._start(spec)
+            for label in self.groups:
+                self._start(label)
             outcome, reason = self._startup(watcher, t0)
             if outcome is None:
                 outcome, reason = self._supervise(watcher)
@@ -855,6 +885,9 @@ class Orchestrator:
         res['respawns'] = dict(self.respawns)
         res['mission'] = str(self.mission.path)
         res['mode'] = self.mode
+        res['process'] = self.process
+        res['processes'] = {label: [n.label for n in specs]
+                            for label, specs in self.groups.items()}
         res['domain_id'] = self.domain_id
         res['run_dir'] = str(self.run_dir)
         res['logs'] = {n: str(self.run_dir / 'logs' / f'{n}.log') for n in self.children}

@@ -107,6 +107,73 @@ def run_node(factory, args=None, name='node', description='', schema=None):
     if problem:
         print(f'[{name}] cannot start: {problem}', file=sys.stderr, flush=True)
         return 2
+    return _spin(lambda: [factory()], args, name)
+
+
+def run_nodes(specs, name='uav_container'):
+    """
+    Create several nodes in this process and spin them on one executor until SIGINT/SIGTERM.
+
+    The composition of a ROS 2 component container, for rclpy: each node gets its own ROS
+    arguments (``cli_args``: name, namespace, params files, remaps) and they share one context,
+    one executor and one thread. Messages between them still go through the middleware.
+
+    Parameters
+    ----------
+    specs : sequence of (label, factory, ros_args)
+        ``factory(cli_args=ros_args)`` creates the node; ``ros_args`` is the argument list a
+        node process would get (``--ros-args -r __node:=... --params-file ...``).
+    name : str
+        Label of the process in its log lines.
+
+    Returns
+    -------
+    int
+        0 on a clean stop, 2 when a node refused to start (its label and reason are printed).
+
+    """
+    for label, _factory, ros_args in specs:
+        problem = _check_params_files(ros_args)
+        if problem:
+            print(f'[{name}] cannot start {label}: {problem}', file=sys.stderr, flush=True)
+            return 2
+
+    def make():
+        nodes = []
+        for label, factory, ros_args in specs:
+            try:
+                nodes.append(factory(cli_args=list(ros_args)))
+            except Exception as err:
+                for node in nodes:
+                    node.destroy_node()
+                raise NodeStartError(f'{label}: {err}') from err
+        return nodes
+
+    return _spin(make, [], name)
+
+
+def _loop(executor, running):
+    """
+    Spin ``executor`` while ``running()``, waking at least every SIGNAL_POLL_S.
+
+    The events executor runs every event of the period in C++ (``spin_until_future_complete``
+    on a future that never completes, with the period as timeout): one Python call per period
+    instead of one per callback. The standard executor takes one callback per ``spin_once``.
+    """
+    from rclpy.task import Future
+
+    never = Future()
+    until = getattr(executor, 'spin_until_future_complete', None)
+    if until is not None and type(executor).__module__.startswith('rclpy._rclpy'):
+        while running():
+            until(never, timeout_sec=SIGNAL_POLL_S)
+        return
+    while running():
+        executor.spin_once(timeout_sec=SIGNAL_POLL_S)
+
+
+def _spin(make, args, name):
+    """rclpy.init, ``make()`` the nodes, spin them on one executor, clean up; exit status."""
     default_to_loopback()
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGINT)
@@ -118,25 +185,25 @@ def run_node(factory, args=None, name='node', description='', schema=None):
     # the handler would land inside whatever callback runs, and the events executor logs that
     # as a fatal callback error.
     signal.signal(signal.SIGTERM, lambda signum, frame: stop.append(signum))
-    node = None
+    nodes = []
     try:
-        node = factory()
+        nodes = make()
         executor = _make_executor()
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         # spin_once with a timeout, not spin(): a node with no timer would otherwise block in
         # the middleware wait forever and never see the SIGTERM flag.
-        while rclpy.ok() and not stop:
-            executor.spin_once(timeout_sec=SIGNAL_POLL_S)
+        _loop(executor, lambda: rclpy.ok() and not stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (NodeStartError, ParameterException, ValueError, TypeError,
             NameValidationException, RCLError) as err:
         # rclpy raises these for parameters out of range or of the wrong type.
-        name = node.get_name() if node is not None else name
+        name = nodes[0].get_name() if len(nodes) == 1 else name
         print(f'[{name}] cannot start: {err}', file=sys.stderr, flush=True)
         return 2
     finally:
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

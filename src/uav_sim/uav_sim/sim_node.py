@@ -127,8 +127,10 @@ class _Slot:
 
 class SimNode(Node):
 
-    def __init__(self):
-        super().__init__('uav_sim')
+    def __init__(self, **node_options):
+        # node_options (cli_args, context, ...) let uav-container compose several nodes in one
+        # process, each with its own ROS arguments
+        super().__init__('uav_sim', **node_options)
         self._config = SimConfig(**declare_from_schema(self, SimConfig, ros_name=ros_name))
         if self.get_parameter('use_sim_time').value:
             self.get_logger().warn('use_sim_time is true: ignored, uav_sim drives /clock itself')
@@ -555,6 +557,10 @@ class SimNode(Node):
             level=level, name='uav_sim: mission', message=s.outcome, hardware_id='uav_sim',
             values=[KeyValue(key=k, value=v) for k, v in values.items()])]
         self._status_pub.publish(msg)
+
+
+#: The node class, for uav-container (several nodes in one process).
+NODE_CLASS = SimNode
 
 
 def main(args=None):

@@ -62,8 +62,10 @@ def _kv(key, value):
 
 class AvoiderNode(Node):
 
-    def __init__(self):
-        super().__init__('vo_avoider')
+    def __init__(self, **node_options):
+        # node_options (cli_args, context, ...) let uav-container compose several nodes in one
+        # process, each with its own ROS arguments
+        super().__init__('vo_avoider', **node_options)
         self._config = AvoiderConfig(**declare_from_schema(self, AvoiderConfig))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
@@ -271,6 +273,10 @@ class AvoiderNode(Node):
 
 def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+#: The node class, for uav-container (several nodes in one process).
+NODE_CLASS = AvoiderNode
 
 
 def main(args=None):

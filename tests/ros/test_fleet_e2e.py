@@ -51,11 +51,15 @@ vehicles:
 scenario: {{mode: lockstep, timeout: 30.0, startup_timeout: 120.0, seed: 0,
            obstacles: {{x: [], y: [], vx: [], vy: [], radius: []}}}}
 """)
+    return _run(d, 'per_node')
+
+
+def _run(d, process):
     out = subprocess.run([str(BIN / 'uav-mission'), str(d / 'fleet2.yaml'), '--no-record',
-                          '--log-dir', str(d / 'run'), '--no-progress'],
+                          '--log-dir', str(d / process), '--no-progress', '--process', process],
                          env=dict(os.environ), capture_output=True, text=True,
                          timeout=RUN_TIMEOUT_S)
-    path = d / 'run' / 'result.json'
+    path = d / process / 'result.json'
     assert path.is_file(), out.stdout[-3000:] + out.stderr[-3000:]
     return out, json.loads(path.read_text())
 
@@ -89,3 +93,20 @@ def test_the_reported_separation_is_the_one_the_trajectories_show(fleet_run):
     assert res['min_pair_separation_m'] <= sampled + 1e-9
     assert res['min_pair_separation_m'] >= sampled - 0.1
     assert res['closest_pair'] == ['uav1', 'uav2']
+
+
+def test_one_process_per_vehicle_flies_the_same_odometry(fleet_run, tmp_path):
+    """The simulator alone and each vehicle's three nodes in one process: identical odometry."""
+    _out, first = fleet_run
+    (tmp_path / 'fleet2.yaml').write_text(Path(first['mission']).read_text())
+    out, res = _run(tmp_path, 'per_vehicle')
+    assert res['outcome'] == 'goal_reached', out.stdout[-3000:]
+    assert set(res['processes']) == {'uav_sim', 'uav1', 'uav2'}
+    assert res['processes']['uav1'] == ['uav1.ph_planner', 'uav1.vo_avoider',
+                                        'uav1.backstep_tracker']
+    for name in VEHICLES:
+        a = np.array(first['vehicles'][name]['trajectory'])
+        b = np.array(res['vehicles'][name]['trajectory'])
+        assert a.shape == b.shape and len(a) > 100
+        assert float(np.max(np.abs(a - b))) <= 1e-9
+    assert res['min_pair_separation_m'] == first['min_pair_separation_m']

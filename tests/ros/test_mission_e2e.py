@@ -257,18 +257,26 @@ def test_no_child_outlives_a_sigkilled_orchestrator(tmp_path):
     assert _orphans() <= before
 
 
-def test_a_closed_output_pipe_is_no_error_and_lockstep_repeats(paper_run, tmp_path):
-    """A second run of the paper mission, its output cut by ``head -1``: same trajectory."""
+def test_a_closed_output_pipe_is_no_error_and_lockstep_repeats_composed(paper_run, tmp_path):
+    """
+    A second run of the paper mission, composed in one process, its output cut by ``head -1``.
+
+    It flies the same trajectory as the run with one process per node: lockstep makes the
+    result independent of the process layout (and of a closed terminal).
+    """
     before = _orphans()
     cmd = (f'set -o pipefail; "{BIN / "uav-mission"}" --no-record --log-dir "{tmp_path}/run" '
-           f'--no-progress --lockstep | head -1')
+           f'--no-progress --lockstep --compose | head -1')
     run = subprocess.run(['bash', '-c', cmd], env=dict(os.environ), capture_output=True,
                          text=True, timeout=RUN_TIMEOUT_S)
     res = json.loads((tmp_path / 'run' / 'result.json').read_text())
     assert run.returncode == 0 and res['outcome'] == 'goal_reached', run.stderr[-2000:]
     assert 'Traceback' not in run.stderr and 'BrokenPipe' not in run.stderr
+    assert res['process'] == 'single'
+    assert res['processes'] == {'container': ['uav_sim', 'ph_planner', 'vo_avoider',
+                                              'backstep_tracker']}
     pids = list(res['pids'].values())
-    assert len(pids) == 4 and _wait_gone(pids, 30.0), [p for p in pids if _alive(p)]
+    assert len(pids) == 1 and _wait_gone(pids, 30.0), [p for p in pids if _alive(p)]
     clean_orphan_shm()
     assert _orphans() <= before
     # two lockstep runs of one mission fly the same trajectory (determinism)

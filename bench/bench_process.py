@@ -61,8 +61,13 @@ def main():
                     rtf[mode].append(res['real_time_factor'])
                     wall[mode].append(res['wall_time_s'])
                     tr = trajectories(res)
-                    ref = ref or tr
-                    same = same and all(np.array_equal(ref[k], tr[k]) for k in ref)
+                    ref = ref if ref is not None else tr
+                    diff = [k for k in ref if ref[k].shape != tr[k].shape
+                            or not np.array_equal(ref[k], tr[k])]
+                    if diff:
+                        print(f'{label} {mode} run {r}: odometry differs for {diff}',
+                              file=sys.stderr)
+                    same = same and not diff
                     print(f'{label} {mode} run {r}: {res["real_time_factor"]:.2f}x, wall '
                           f'{res["wall_time_s"]:.1f} s', file=sys.stderr, flush=True)
             for mode in MODES:

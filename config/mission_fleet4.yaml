@@ -1,9 +1,12 @@
 # Four UAVs swap antipodal points of a 500 m-radius circle at 40 m/s (the circle swap): their
 # straight paths all meet at the centre at t = 12.5 s. The fleet plan (ph_planner.fleet, the
-# same rule as `ph-plan --fleet config/fleet_swap4.yaml`) gives three of them a via pose to
-# their right, so that no two safety circles (R_s = 5 m) ever meet; each vehicle's planner
-# builds that path. One uav_sim simulates the four; each vehicle's planner, avoider and
-# tracker run under its namespace (/uav1, ...). Run it with `uav-mission mission_fleet4.yaml`.
+# same rule as `ph-plan --fleet config/fleet_swap4.yaml`, here with the avoiders' clearance
+# margin added) gives three of them a via pose to their right, so that no two safety circles
+# (R_s = 5 m) ever meet; each vehicle's planner builds that path. Each avoider also sees the
+# other three as traffic (scenario.traffic) and would give way to the right if they came
+# closer than planned. One uav_sim simulates the four; each vehicle's planner, avoider and
+# tracker run under its namespace (/uav1, ...). Run it with `uav-mission mission_fleet4.yaml`;
+# config/mission_fleet4_traffic.yaml flies the same swap without the fleet plan.
 # Format: docs/uav_bringup.md (fleet missions). Params files are relative to this file.
 name: fleet4_circle_swap
 description: Circle swap of four UAVs (paper section 2.1, constraint 2), lockstep over DDS.
@@ -21,6 +24,7 @@ nodes:
     package: vo_avoider
     executable: vo_avoider_node
     params: [paper/vo_avoider.yaml]
+    parameters: {detection_range: 600.0}   # traffic reports (ADS-B) reach farther than 100 m
   backstep_tracker:
     package: backstep_tracker
     executable: backstep_tracker_node
@@ -38,6 +42,7 @@ scenario:
   seed: 0
   sim_node: uav_sim
   fleet_plan: true       # the vehicles' first paths from ph_planner.fleet.plan_fleet
+  traffic: true          # each vehicle's feed /<name>/obstacles holds the other vehicles
   obstacles: {x: [], y: [], vx: [], vy: [], radius: []}   # no intruders
 recording:
   enabled: true

@@ -8,7 +8,7 @@ import pytest
 from ph_planner.config import PlannerConfig
 from ph_planner.fleet import Vehicle, plan_fleet
 from ph_planner.replan import Planner
-from uav_bringup.mission import MissionError, load_mission, node_parameters
+from uav_bringup.mission import FLEET_PLAN_MARGIN, MissionError, load_mission, node_parameters
 
 ROOT = Path(__file__).resolve().parents[2]
 FLEET4 = ROOT / 'config' / 'mission_fleet4.yaml'
@@ -27,11 +27,13 @@ def test_every_vehicle_gets_its_namespaced_planner_avoider_and_tracker(fleet4):
         for node in ('ph_planner', 'vo_avoider', 'backstep_tracker'):
             spec = fleet4.node(f'{v}.{node}')
             assert spec.fqn == f'/{v}/{node}'
-            assert ('obstacles', '/obstacles') in spec.remaps     # the world's feed
+            # with traffic each vehicle reads its own feed /<v>/obstacles (not remapped)
+            assert ('obstacles', '/obstacles') not in spec.remaps
     assert fleet4.namespaces == ('/uav1', '/uav2', '/uav3', '/uav4')
     sim = node_parameters(fleet4, fleet4.node('uav_sim'))
     assert sim['fleet.names'] == ['uav1', 'uav2', 'uav3', 'uav4']
     assert sim['fleet.x0'] == [500.0, 0.0, -500.0, 0.0]
+    assert sim['fleet_traffic'] is True
     p3 = node_parameters(fleet4, fleet4.node('uav3.ph_planner'))
     assert (p3['start_x'], p3['goal_x'], p3['cruise_speed']) == (-500.0, 500.0, 40.0)
     assert node_parameters(fleet4, fleet4.node('uav3.backstep_tracker'))['speed'] == 40.0
@@ -51,8 +53,11 @@ def _dense_separation(paths, speeds, n=20001):
 
 
 def test_each_planner_builds_the_fleet_plans_path_and_the_circles_stay_disjoint(fleet4):
+    # with traffic the plan aims at 1 m + the avoiders' clearance margin (5 m)
     vehicles = [Vehicle(v.name, v.start, v.goal, v.speed) for v in fleet4.vehicles]
-    plan = plan_fleet(vehicles, 0.01, R_S, margin=1.0)
+    plan = plan_fleet(vehicles, 0.01, R_S, margin=FLEET_PLAN_MARGIN + 5.0)
+    assert fleet4.fleet.via == plan.via
+    assert plan.min_pair_separation >= FLEET_PLAN_MARGIN + 5.0
     paths = []
     for v, want in zip(fleet4.vehicles, plan.paths, strict=True):
         values = node_parameters(fleet4, fleet4.node(f'{v.name}.ph_planner'))
@@ -120,3 +125,11 @@ def test_per_vehicle_parameters_win_and_are_checked(tmp_path):
     bad = vehicles.replace('4.0', '-4.0')
     with pytest.raises(MissionError, match='sample_spacing'):
         load_mission(_fleet_mission(tmp_path, bad), known=None)
+
+
+def test_without_traffic_the_vehicles_read_the_global_feed(tmp_path):
+    vehicles = ('  - {name: a, start: [0, 0, 0], goal: [300, 0, 0], speed: 40}\n'
+                '  - {name: b, start: [0, 200, 0], goal: [300, 200, 0], speed: 40}')
+    m = load_mission(_fleet_mission(tmp_path, vehicles), known=None)
+    assert ('obstacles', '/obstacles') in m.node('a.ph_planner').remaps
+    assert node_parameters(m, m.node('uav_sim'))['fleet_traffic'] is False

@@ -29,12 +29,10 @@ VEHICLES = {'uav1': ((250.0, 0.0, math.pi), (-250.0, 0.0, math.pi)),
             'uav2': ((0.0, 250.0, -math.pi / 2), (0.0, -250.0, -math.pi / 2))}
 
 
-@pytest.fixture(scope='session')
-def fleet_run(tmp_path_factory):
-    d = tmp_path_factory.mktemp('fleet2')
+def _write_mission(d, vehicles, scenario=''):
     paper = ROOT / 'config' / 'paper'
     rows = '\n'.join(f'  - {{name: {n}, start: {list(s)}, goal: {list(g)}, speed: 40.0}}'
-                     for n, (s, g) in VEHICLES.items())
+                     for n, (s, g) in vehicles.items())
     (d / 'fleet2.yaml').write_text(f"""
 name: fleet2_cross
 nodes:
@@ -43,19 +41,26 @@ nodes:
   ph_planner: {{package: ph_planner, executable: ph_planner_node,
                params: [{paper}/ph_planner.yaml]}}
   vo_avoider: {{package: vo_avoider, executable: vo_avoider_node,
-               params: [{paper}/vo_avoider.yaml]}}
+               params: [{paper}/vo_avoider.yaml], parameters: {{detection_range: 400.0}}}}
   backstep_tracker: {{package: backstep_tracker, executable: backstep_tracker_node,
                      params: [{paper}/backstep_tracker.yaml]}}
 vehicles:
 {rows}
 scenario: {{mode: lockstep, timeout: 30.0, startup_timeout: 120.0, seed: 0,
-           obstacles: {{x: [], y: [], vx: [], vy: [], radius: []}}}}
+           obstacles: {{x: [], y: [], vx: [], vy: [], radius: []}}{scenario}}}
 """)
-    return _run(d, 'per_node')
 
 
-def _run(d, process):
-    out = subprocess.run([str(BIN / 'uav-mission'), str(d / 'fleet2.yaml'), '--no-record',
+@pytest.fixture(scope='session')
+def fleet_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp('fleet2')
+    _write_mission(d, VEHICLES)
+    return _run(d, 'per_node', record=True)
+
+
+def _run(d, process, record=False):
+    out = subprocess.run([str(BIN / 'uav-mission'), str(d / 'fleet2.yaml'),
+                          *(['--record', str(d / 'bag')] if record else ['--no-record']),
                           '--log-dir', str(d / process), '--no-progress', '--process', process],
                          env=dict(os.environ), capture_output=True, text=True,
                          timeout=RUN_TIMEOUT_S)
@@ -110,3 +115,48 @@ def test_one_process_per_vehicle_flies_the_same_odometry(fleet_run, tmp_path):
         assert a.shape == b.shape and len(a) > 100
         assert float(np.max(np.abs(a - b))) <= 1e-9
     assert res['min_pair_separation_m'] == first['min_pair_separation_m']
+
+
+def test_the_fleet_bag_plots_every_vehicle_and_the_separation(fleet_run, tmp_path):
+    from uav_bringup.bag_plot import FIGURE_NAMES, FLEET_FIGURES, fleet_namespaces, plot_bag
+
+    _out, res = fleet_run
+    bag = res['bag']
+    assert fleet_namespaces(bag) == ['/uav1', '/uav2']
+    files, data = plot_bag(bag, tmp_path / 'fig', safety_radius=R_S)
+    for name in FLEET_FIGURES:
+        assert files[name].stat().st_size > 10_000
+    for v in VEHICLES:
+        for name in FIGURE_NAMES:
+            assert files[f'{v}/{name}'].is_file()
+        # each vehicle's figures show its own track: the bag's odometry is the result's
+        flown = data[v]['fig3_planning']['flown']
+        want = np.array(res['vehicles'][v]['trajectory'])[:, 1:3]
+        assert flown.shape == want.shape and np.allclose(flown, want, atol=1e-9)
+    fleet = data['fleet']['fleet_tracks']
+    assert fleet['closest_pair'] == ('uav1', 'uav2')
+    # sampled at the steps: at or above the monitor's interpolated minimum, within 0.1 m
+    assert res['min_pair_separation_m'] - 1e-9 <= fleet['min_separation']
+    assert fleet['min_separation'] <= res['min_pair_separation_m'] + 0.1
+    assert set(fleet['circles']) == set(VEHICLES)
+
+
+def test_a_crossing_pair_without_a_fleet_plan_gives_way_to_the_right(tmp_path):
+    """
+    The mirror-symmetric crossing: each avoider sees the other vehicle as traffic.
+
+    Without a convention both turn towards the other's tail and collide (measured before the
+    traffic rule); with ``traffic_rule: right`` (the default) both turn right and the circles
+    stay apart.
+    """
+    crossing = {'uav1': ((-300.0, 0.0, 0.0), (300.0, 0.0, 0.0)),
+                'uav2': ((0.0, -300.0, math.pi / 2), (0.0, 300.0, math.pi / 2))}
+    _write_mission(tmp_path, crossing, ', fleet_plan: false, traffic: true')
+    out, res = _run(tmp_path, 'single')
+    assert res['outcome'] == 'goal_reached', out.stdout[-3000:]
+    assert res['min_pair_separation_m'] >= 0.0
+    first = {}
+    for name, angle in zip(res['interrupt_vehicles'], res['turn_angles_deg'], strict=True):
+        first.setdefault(name, angle)
+    assert set(first) == set(crossing)                # both avoided, ...
+    assert all(a is not None and a < 0.0 for a in first.values()), first   # ... to the right

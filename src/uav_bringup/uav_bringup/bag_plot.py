@@ -23,6 +23,12 @@ fig5 y_e(t); fig6 heading error psi_e(t); fig7 control input omega(t); fig8 path
 overlay, whole mission and zoomed on the replanning. The safety circle's radius is the
 obstacle's radius plus ``safety_radius`` (the avoider's R_s; the paper gives no value, ERRATA
 section 2.3).
+
+A fleet bag (topics ``/<vehicle>/uav/odom``, docs/uav_bringup.md, fleet missions) gets the six
+figures per vehicle in ``<out>/<vehicle>/`` and two fleet figures: ``fleet_tracks`` (every
+vehicle's planned path and track, and every safety circle at the closest pair approach) and
+``fleet_separation`` (centre distance - 2 R_s of every pair over time; below 0 two circles
+met).
 """
 
 from dataclasses import dataclass
@@ -40,6 +46,7 @@ from uav_common.obstacles_ros import cloud_to_obstacles
 DEFAULT_SAFETY_RADIUS = 5.0
 #: Default half width [m] of figure 8's zoomed panel.
 DEFAULT_ZOOM = 80.0
+FLEET_FIGURES = ('fleet_tracks', 'fleet_separation')
 FIGURE_NAMES = ('fig3_planning', 'fig4_x_error', 'fig5_y_error', 'fig6_heading_error',
                 'fig7_control_input', 'fig8_path_tracking')
 ERROR_COLUMNS = ('t', 'x_e', 'y_e', 'psi_e', 'omega')
@@ -81,9 +88,21 @@ def _name(topic):
     return topic if topic.startswith('/') else '/' + topic
 
 
-def load_mission(bag):
+def fleet_namespaces(bag):
+    """Return the vehicle namespaces of a fleet bag ('/uav1', ...), sorted; [] for one UAV."""
+    from uav_bringup.bag_info import check_bag
+    tail = _name(topics.ODOM)
+    with Reader(check_bag(bag)) as reader:
+        found = {c.topic[:-len(tail)] for c in reader.connections
+                 if c.topic.endswith(tail) and c.topic != tail}
+    return sorted(ns for ns in found if ns.count('/') == 1)
+
+
+def load_mission(bag, namespace=''):
     """
-    Read the mission topics of a bag with the rosbags typestore.
+    Read the mission topics of a bag (of one vehicle's ``namespace``) with rosbags.
+
+    The obstacle feed is the global ``/obstacles`` either way.
 
     Raises
     ------
@@ -94,8 +113,10 @@ def load_mission(bag):
     from uav_bringup.bag_info import check_bag
     bag = check_bag(bag)
     store = get_typestore(Stores.ROS2_JAZZY)
-    wanted = {_name(t) for t in (topics.PLANNED_PATH, topics.ODOM, topics.OBSTACLES,
-                                 topics.INTERRUPT_POINT, topics.TRACKING_ERROR)}
+    mine = {t: namespace + _name(t) for t in (topics.PLANNED_PATH, topics.ODOM,
+                                              topics.INTERRUPT_POINT, topics.TRACKING_ERROR)}
+    mine[topics.OBSTACLES] = _name(topics.OBSTACLES)
+    wanted = set(mine.values())
     paths, odom, obstacles, interrupts, rows = [], [], [], [], []
     names = None
     with Reader(bag) as reader:
@@ -103,19 +124,19 @@ def load_mission(bag):
         for conn, _, data in reader.messages(connections=conns):
             msg = store.deserialize_cdr(data, conn.msgtype)
             topic = conn.topic
-            if topic == _name(topics.PLANNED_PATH):
+            if topic == mine[topics.PLANNED_PATH]:
                 paths.append(np.array([[p.pose.position.x, p.pose.position.y,
                                         quaternion_to_yaw(p.pose.orientation)]
                                        for p in msg.poses]).reshape(-1, 3))
-            elif topic == _name(topics.ODOM):
+            elif topic == mine[topics.ODOM]:
                 p = msg.pose.pose
                 odom.append((_stamp(msg.header), p.position.x, p.position.y,
                              quaternion_to_yaw(p.orientation)))
-            elif topic == _name(topics.OBSTACLES):
+            elif topic == mine[topics.OBSTACLES]:
                 arr, _ = cloud_to_obstacles(msg)
                 t = _stamp(msg.header)
                 obstacles.extend((t, float(r['id']), r['x'], r['y'], r['radius']) for r in arr)
-            elif topic == _name(topics.INTERRUPT_POINT):
+            elif topic == mine[topics.INTERRUPT_POINT]:
                 rest = msg.poses[1:]
                 if rest:            # Q is the via pose marked z = 1 (else the last one)
                     marked = [p for p in rest if p.pose.position.z == 1.0]
@@ -320,26 +341,136 @@ def build_figures(data):
     return figs
 
 
+def fleet_figure_data(vehicles, safety_radius=DEFAULT_SAFETY_RADIUS):
+    """
+    Return what the fleet figures plot, from each vehicle's :class:`MissionData`.
+
+    Parameters
+    ----------
+    vehicles : dict of str to MissionData
+        Per vehicle name.
+    safety_radius : float
+        R_s of every vehicle [m].
+
+    Returns
+    -------
+    dict
+        ``fleet_tracks``: per vehicle ``planned`` (n, 2) and ``flown`` (m, 2) [m]; ``circles``
+        {name: (x, y, R_s)} at the time of the closest pair approach ``t_closest`` [s],
+        ``closest_pair`` (a, b) and ``min_separation`` [m] (centre distance - 2 R_s, sampled at
+        the odometry stamps both vehicles share). ``fleet_separation``: {(a, b): (t [s],
+        distance - 2 R_s [m])} for every pair.
+
+    """
+    names = sorted(vehicles)
+    tracks = {n: vehicles[n].odom for n in names}
+    pairs, best = {}, (np.inf, None, None)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            ta, tb = tracks[a], tracks[b]
+            common, ia, ib = np.intersect1d(np.round(ta[:, 0], 6), np.round(tb[:, 0], 6),
+                                            return_indices=True)
+            sep = np.hypot(*(ta[ia, 1:3] - tb[ib, 1:3]).T) - 2.0 * safety_radius
+            pairs[(a, b)] = (common, sep)
+            if sep.size and float(sep.min()) < best[0]:
+                k = int(np.argmin(sep))
+                best = (float(sep[k]), (a, b), float(common[k]))
+    circles = {}
+    if best[2] is not None:
+        for n in names:
+            xy = _uav_at(tracks[n], best[2]) if tracks[n].shape[0] and \
+                tracks[n][0, 0] <= best[2] <= tracks[n][-1, 0] + 1e-9 else None
+            if xy is not None:
+                circles[n] = (float(xy[0]), float(xy[1]), float(safety_radius))
+    return {'fleet_tracks': {'planned': {n: (vehicles[n].paths[0][:, :2] if vehicles[n].paths
+                                             else np.empty((0, 2))) for n in names},
+                             'flown': {n: tracks[n][:, 1:3] for n in names},
+                             'circles': circles, 'closest_pair': best[1],
+                             't_closest': best[2], 'min_separation': best[0]},
+            'fleet_separation': pairs}
+
+
+def build_fleet_figures(data):
+    """Draw the two fleet figures of :func:`fleet_figure_data`; {name: Figure}."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.patches as mpatches
+    import matplotlib.pyplot as plt
+
+    d = data['fleet_tracks']
+    colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    fig, ax = plt.subplots(figsize=(7.5, 7.0), constrained_layout=True)
+    for i, name in enumerate(sorted(d['flown'])):
+        c = colours[i % len(colours)]
+        if len(d['planned'][name]):
+            ax.plot(*d['planned'][name].T, '--', color=c, lw=0.8)
+        if len(d['flown'][name]):
+            ax.plot(*d['flown'][name].T, '-', color=c, lw=1.5, label=f'{name} flown')
+            ax.plot(*d['flown'][name][0], 'o', color=c, ms=5)
+        if name in d['circles']:
+            x, y, r = d['circles'][name]
+            ax.add_patch(mpatches.Circle((x, y), r, fill=False, color=c, lw=1.5,
+                                         gid=f'circle_{name}'))
+    if d['closest_pair']:
+        ax.set_title(f'Fleet: tracks (planned dashed) and safety circles at the closest pair '
+                     f'approach\n{d["closest_pair"][0]} / {d["closest_pair"][1]} at t = '
+                     f'{d["t_closest"]:.2f} s: distance - 2 R_s = {d["min_separation"]:.2f} m',
+                     fontsize=9)
+    ax.set_xlabel('x (east) [m]')
+    ax.set_ylabel('y (north) [m]')
+    ax.set_aspect('equal', adjustable='datalim')
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc='best', fontsize=8)
+    figs = {'fleet_tracks': fig}
+    fig, ax = plt.subplots(figsize=(7.5, 3.8), constrained_layout=True)
+    for (a, b), (t, sep) in sorted(data['fleet_separation'].items()):
+        ax.plot(t, sep, '-', lw=1.0, label=f'{a} / {b}')
+    ax.axhline(0.0, color='tab:red', lw=1.0, label='safety circles touch')
+    ax.set_xlabel('time t [s]')
+    ax.set_ylabel('centre distance - 2 R_s [m]')
+    ax.set_yscale('symlog', linthresh=10.0)
+    ax.set_title('Fleet: separation of every pair (constraint 2 of the paper)')
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc='best', fontsize=8)
+    figs['fleet_separation'] = fig
+    return figs
+
+
 def plot_bag(bag, out_dir, safety_radius=DEFAULT_SAFETY_RADIUS, zoom=DEFAULT_ZOOM, dpi=120):
     """
-    Write the six PNG files of a mission bag into ``out_dir``.
+    Write the six PNG files of a mission bag into ``out_dir`` (a fleet's: see the module).
 
     Returns
     -------
     files : dict of str to Path
-        The PNG written for each figure name.
+        The PNG written for each figure name (``<vehicle>/<figure>`` for a fleet's).
     data : dict
-        The plotted arrays (:func:`figure_data`).
+        The plotted arrays (:func:`figure_data`; a fleet's: ``fleet`` from
+        :func:`fleet_figure_data` and per vehicle name its figure data).
 
     """
     import matplotlib.pyplot as plt
 
-    data = figure_data(load_mission(bag), safety_radius, zoom)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     files = {}
-    for name, fig in build_figures(data).items():
-        files[name] = out_dir / f'{name}.png'
-        fig.savefig(files[name], dpi=dpi)
-        plt.close(fig)
+
+    def save(figs, folder, prefix=''):
+        folder.mkdir(parents=True, exist_ok=True)
+        for name, fig in figs.items():
+            files[prefix + name] = folder / f'{name}.png'
+            fig.savefig(files[prefix + name], dpi=dpi)
+            plt.close(fig)
+
+    namespaces = fleet_namespaces(bag)
+    if not namespaces:
+        data = figure_data(load_mission(bag), safety_radius, zoom)
+        save(build_figures(data), out_dir)
+        return files, data
+    missions = {ns.strip('/'): load_mission(bag, ns) for ns in namespaces}
+    data = {'fleet': fleet_figure_data(missions, safety_radius)}
+    save(build_fleet_figures(data['fleet']), out_dir)
+    for name, mission in missions.items():
+        data[name] = figure_data(mission, safety_radius, zoom)
+        save(build_figures(data[name]), out_dir / name, prefix=f'{name}/')
     return files, data

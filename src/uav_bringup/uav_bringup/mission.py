@@ -46,9 +46,11 @@ MODES = ('lockstep', 'realtime')
 NODE_KEYS = {'package', 'executable', 'params', 'parameters', 'remaps', 'namespace', 'respawn',
              'respawn_max', 'args', 'enabled'}
 SCENARIO_KEYS = {'mode', 'timeout', 'wall_timeout', 'startup_timeout', 'seed', 'obstacles',
-                 'sim_node', 'lockstep_timeout', 'paper_scenario', 'fleet_plan'}
+                 'sim_node', 'lockstep_timeout', 'paper_scenario', 'fleet_plan', 'traffic'}
 VEHICLE_KEYS = {'name', 'start', 'goal', 'speed', 'parameters'}
-#: Margin [m] beyond 2 R_s that the fleet plan of a mission aims at (ph_planner.fleet).
+#: Margin [m] beyond 2 R_s that the fleet plan of a mission aims at (ph_planner.fleet); with
+#: traffic the avoider's clearance_margin is added, so that a plan the avoiders fly does not
+#: look like a conflict to them.
 FLEET_PLAN_MARGIN = 1.0
 #: Packages whose ``safety_radius`` R_s the paper scenario sets (one R_s for the whole stack).
 SAFETY_RADIUS_PACKAGES = ('uav_sim', 'ph_planner', 'vo_avoider')
@@ -180,6 +182,7 @@ class Scenario:
     lockstep_timeout: float = None
     paper_scenario: bool = False
     fleet_plan: bool = True
+    traffic: bool = False
 
     def sim_parameters(self, mode=None):
         """Return the simulator parameters this scenario sets (ROS names)."""
@@ -521,6 +524,7 @@ def _scenario(data, path, nodes):
         out_obst[key] = tuple(float(v) for v in values)
     paper = _bool(data.get('paper_scenario', False), path, 'scenario.paper_scenario')
     fleet_plan = _bool(data.get('fleet_plan', True), path, 'scenario.fleet_plan')
+    traffic = _bool(data.get('traffic', False), path, 'scenario.traffic')
     sim_node = data.get('sim_node', 'uav_sim')
     _expect(isinstance(sim_node, str), path, 'scenario.sim_node', sim_node,
             'must be the name of a node of the mission')
@@ -533,7 +537,7 @@ def _scenario(data, path, nodes):
         startup_timeout=_number(data.get('startup_timeout', 60.0), path,
                                 'scenario.startup_timeout', 1.0, 3600.0),
         seed=seed, obstacles=out_obst, sim_node=sim_node, lockstep_timeout=lockstep_timeout,
-        paper_scenario=paper, fleet_plan=fleet_plan)
+        paper_scenario=paper, fleet_plan=fleet_plan, traffic=traffic)
 
 
 def _recording(data, path):
@@ -707,12 +711,13 @@ def _fleet_nodes(nodes, vehicles, scenario, path):
             params = {**vehicle_parameters(spec.package, v), **spec.parameters,
                       **v.parameters.get(spec.name, {})}
             remaps = dict(spec.remaps)
-            remaps.setdefault('obstacles', '/obstacles')       # the world's feed stays global
+            if not scenario.traffic:      # the world's feed; with traffic, the vehicle's own
+                remaps.setdefault('obstacles', '/obstacles')
             out.append(NodeSpec(spec.name, spec.package, spec.executable, spec.params, params,
                                 tuple(remaps.items()), f'/{v.name}', spec.respawn,
                                 spec.respawn_max, spec.args, vehicle=v.name))
     if scenario.fleet_plan:
-        planned = _plan_fleet(out, vehicles, path)
+        planned = _plan_fleet(out, vehicles, path, scenario.traffic)
         vias = {v.name: via for v, via in zip(vehicles, planned.via, strict=True)}
         out = [NodeSpec(**{**{f.name: getattr(s, f.name) for f in fields(s)}, 'parameters': {
                    **s.parameters, 'via_x': [p[0] for p in vias[s.vehicle]],
@@ -722,7 +727,7 @@ def _fleet_nodes(nodes, vehicles, scenario, path):
     return out, planned
 
 
-def _plan_fleet(specs, vehicles, path):
+def _plan_fleet(specs, vehicles, path, traffic=False):
     """Plan the fleet with the config of the mission's planners; a MissionError says why not."""
     try:
         from ph_planner.config import PlannerConfig
@@ -737,11 +742,20 @@ def _plan_fleet(specs, vehicles, path):
     for p in planners[0].params:
         merged.update(read_params_file(p, planners[0].fqn))
     merged.update(planners[0].parameters)
+    margin = FLEET_PLAN_MARGIN
+    avoiders = [s for s in specs if s.package == 'vo_avoider' and s.vehicle]
+    if traffic and avoiders:
+        values = {}
+        for p in avoiders[0].params:
+            values.update(read_params_file(p, avoiders[0].fqn))
+        values.update(avoiders[0].parameters)
+        margin += float(values.get('clearance_margin',
+                                   _schema_default('vo_avoider', 'clearance_margin') or 0.0))
     try:
         cfg = PlannerConfig().updated({k: v for k, v in merged.items()
                                        if k not in COMMON_PARAMETERS})
         fleet = [Vehicle(v.name, v.start, v.goal, v.speed) for v in vehicles]
-        plan = plan_fleet(fleet, cfg.kappa_max, cfg.safety_radius, margin=FLEET_PLAN_MARGIN,
+        plan = plan_fleet(fleet, cfg.kappa_max, cfg.safety_radius, margin=margin,
                           config=cfg.planning())
     except (FleetPlanningError, ValueError, TypeError) as err:
         raise MissionError(f'{path}: vehicles: the fleet plan failed: {err}') from None
@@ -768,6 +782,7 @@ def node_overrides(mission, spec, mode=None):
     if spec.name == mission.scenario.sim_node and not spec.vehicle:
         if mission.vehicles:
             out.update(fleet_sim_parameters(mission.vehicles))
+            out['fleet_traffic'] = mission.scenario.traffic
         out.update(mission.scenario.sim_parameters(mode))
     return out
 

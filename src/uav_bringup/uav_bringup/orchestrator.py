@@ -246,8 +246,8 @@ class Watcher:
         self.odom_wall = []
         self.by_stamp = {}        # stamp ns -> [odom row or None, obstacle rows or None]
         self.errors = []          # (t, y_e, omega)
-        self.interrupts = []      # (stamp ns, x, y, yaw, wall)
-        self.paths = []           # (stamp ns, wall, n poses, first xy, last xy)
+        self.interrupts = []      # (stamp ns, x, y, yaw, wall, vehicle namespace)
+        self.paths = []           # (stamp ns, wall, n poses, first xy, last xy, namespace)
         self.planner_status = []
         self.avoider_status = []
         self.status = None        # latest mission status values
@@ -271,10 +271,12 @@ class Watcher:
                                   lambda m, ns=ns: self._on_error(m, ns),
                                   QoSProfile(depth=100000, reliability=STATUS_QOS.reliability,
                                              durability=STATUS_QOS.durability))
-            n.create_subscription(PathMsg, mine(ns, topics.INTERRUPT_POINT), self._on_interrupt,
+            n.create_subscription(PathMsg, mine(ns, topics.INTERRUPT_POINT),
+                                  lambda m, ns=ns: self._on_interrupt(m, ns),
                                   QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
                                              durability=LATCHED_QOS.durability))
-            n.create_subscription(PathMsg, mine(ns, topics.PLANNED_PATH), self._on_path,
+            n.create_subscription(PathMsg, mine(ns, topics.PLANNED_PATH),
+                                  lambda m, ns=ns: self._on_path(m, ns),
                                   QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
                                              durability=LATCHED_QOS.durability))
             n.create_subscription(DiagnosticArray, mine(ns, topics.PLANNER_STATUS),
@@ -407,7 +409,7 @@ class Watcher:
         if ns == self.namespaces[0]:
             self.errors.append(row)
 
-    def _on_interrupt(self, msg):
+    def _on_interrupt(self, msg, ns=''):
         from uav_common.convert_ros import interrupt_q
         q = interrupt_q(msg)     # a back-to-the-route interrupt has only the detection pose
         if q is None:
@@ -415,13 +417,14 @@ class Watcher:
         x, y, yaw = (float(v) for v in q)
         key = (_ns(msg.header.stamp), x, y)
         if not any(i[:3] == key for i in self.interrupts):
-            self.interrupts.append((*key, yaw, time.monotonic()))
+            self.interrupts.append((*key, yaw, time.monotonic(), ns))
 
-    def _on_path(self, msg):
+    def _on_path(self, msg, ns=''):
         poses = msg.poses
         first = [poses[0].pose.position.x, poses[0].pose.position.y] if poses else None
         last = [poses[-1].pose.position.x, poses[-1].pose.position.y] if poses else None
-        self.paths.append((_ns(msg.header.stamp), time.monotonic(), len(poses), first, last))
+        self.paths.append((_ns(msg.header.stamp), time.monotonic(), len(poses), first, last,
+                           ns))
 
     # -- figures --------------------------------------------------------------------------
 
@@ -451,14 +454,15 @@ class Watcher:
             except (KeyError, ValueError):
                 return None
 
-        t_odom = {round(r[0] * 1e9): r for r in self.odom}
+        t_odom = {ns: {round(r[0] * 1e9): r for r in self.fleet[ns]['odom']}
+                  for ns in self.namespaces}
         turn = []
-        for stamp, _x, _y, yaw, _w in self.interrupts:
-            at = t_odom.get(stamp)
+        for stamp, _x, _y, yaw, _w, ns in self.interrupts:
+            at = t_odom[ns].get(stamp)        # the yaw of the vehicle that turns
             turn.append(math.degrees(_wrap(yaw - at[3])) if at else None)
         latencies = []
-        for stamp, _x, _y, _yaw, wall in self.interrupts:
-            seen = [p[1] for p in self.paths if p[0] == stamp]
+        for stamp, _x, _y, _yaw, wall, ns in self.interrupts:
+            seen = [p[1] for p in self.paths if p[0] == stamp and p[5] == ns]
             latencies.append((seen[0] - wall) * 1e3 if seen else None)
         ye = [e[1] for ns in self.namespaces for e in self.fleet[ns]['errors']]
         kappa_flown = [abs(r[5] / r[4]) for ns in self.namespaces
@@ -529,6 +533,7 @@ class Watcher:
             }
         pair = s.get('closest_pair', '')
         return {'vehicles': out, 'min_pair_separation_m': num('min_pair_separation'),
+                'interrupt_vehicles': [i[5].strip('/') for i in self.interrupts],
                 'closest_pair': pair.split(',') if pair else [],
                 'collision_pair': (s.get('collision_pair') or '').split(',')
                 if s.get('collision_pair') else None}

@@ -91,12 +91,31 @@ def cmd_list(args):
     node = _node()
     executor = make_executor(node)
     spin_until(executor, lambda: False, timeout=args.spin_time)  # discovery, no daemon
+    shown = []
+    prefix = absolute_topic(args.namespace).rstrip('/') + '/' if args.namespace else '/'
     for name, types in sorted(node.get_topic_names_and_types()):
         if is_hidden(name) and not args.include_hidden_topics:
             continue
-        print(f'{name} [{", ".join(types)}]' if args.show_types else name)
+        if not name.startswith(prefix):
+            continue
+        shown.append((name, types))
+    if args.by_namespace:
+        # the namespaces of the graph's nodes (a fleet's vehicles); the rest is global
+        spaces = sorted({ns.rstrip('/') for _n, ns in node.get_node_names_and_namespaces()
+                         if ns not in ('', '/')}, key=len, reverse=True)
+        groups = {}
+        for name, types in shown:
+            ns = next((sp for sp in spaces if name.startswith(sp + '/')), '')
+            groups.setdefault(ns, []).append((name, types))
+        for ns in sorted(groups, key=lambda g: (g == '', g)):
+            print(ns or '(global)')
+            for name, types in groups[ns]:
+                print(f'  {name} [{", ".join(types)}]' if args.show_types else f'  {name}')
+    else:
+        for name, types in shown:
+            print(f'{name} [{", ".join(types)}]' if args.show_types else name)
     if args.count_topics:
-        print(len(node.get_topic_names_and_types()))
+        print(len(shown))
     node.destroy_node()
 
 
@@ -287,6 +306,11 @@ def _parser():
     s.add_argument('-t', '--show-types', action='store_true', help='print each type too')
     s.add_argument('-c', '--count-topics', action='store_true', help='print the count')
     s.add_argument('--include-hidden-topics', action='store_true')
+    s.add_argument('--namespace', metavar='NS', default=None,
+                   help='only the topics under this namespace (e.g. /uav1 of a fleet)')
+    s.add_argument('--by-namespace', action='store_true',
+                   help="group the topics by the namespaces of the graph's nodes (a fleet: "
+                        'one group per vehicle, then the global topics)')
     _spin_arg(s, LIST_SPIN_TIME)
     s.set_defaults(func=cmd_list)
 

@@ -23,6 +23,9 @@ OBSTACLE_FRAME = 'map'
 
 #: Field names in their canonical order.
 OBSTACLE_FIELDS = ('id', 'x', 'y', 'vx', 'vy', 'radius')
+#: Ids from here on are cooperative traffic, another vehicle of the fleet (uav_sim fleet_traffic:
+#: vehicle i is TRAFFIC_ID_BASE + i); the avoider's traffic_rule applies to them.
+TRAFFIC_ID_BASE = 1_000_000
 
 #: The obstacle state layout (packed, little-endian, 44 bytes a row).
 OBSTACLE_DTYPE = np.dtype([('id', '<u4'), ('x', '<f8'), ('y', '<f8'), ('vx', '<f8'),

@@ -101,6 +101,10 @@ class SimConfig:
     fleet_speed: tuple = _other((), 'fleet: air speed of each vehicle [m/s]', read_only=True)
     fleet_goal_x: tuple = _other((), 'fleet: goal x of each vehicle [m]', read_only=True)
     fleet_goal_y: tuple = _other((), 'fleet: goal y of each vehicle [m]', read_only=True)
+    fleet_traffic: bool = _other(False, 'fleet: also publish each vehicle its own feed '
+                                        '<name>/obstacles: the obstacles plus every other '
+                                        'flying vehicle (radius R_s, exact, as ADS-B)',
+                                 read_only=True)
     feed_position_std: float = _param(0.0, 0.0, 100.0, 'feed position noise std [m]')
     feed_velocity_std: float = _param(0.0, 0.0, 100.0, 'feed velocity noise std [m/s]')
     feed_dropout: float = _param(0.0, 0.0, 1.0, 'probability an obstacle is missing from a feed '

@@ -17,7 +17,40 @@ import math
 
 import numpy as np
 
+from uav_common.obstacles import OBSTACLE_DTYPE, TRAFFIC_ID_BASE
 from uav_sim.obstacles import _first_entry
+
+
+def traffic_rows(states, active, radius):
+    """
+    Return each vehicle's traffic: every other flying vehicle as a constant-velocity obstacle.
+
+    What an ADS-B receiver would give it: position and ground velocity of the others, exact,
+    with radius R_s (so that the avoider's R_i + R_s is the 2 R_s of constraint 2), id
+    :data:`TRAFFIC_ID_BASE` + the vehicle's index.
+
+    Parameters
+    ----------
+    states : array_like, shape (n, 4)
+        x, y [m], vx, vy [m/s] (ground velocity) of every vehicle.
+    active : array_like of bool, shape (n,)
+        Vehicles still flying (the others are not traffic).
+    radius : float
+        R_s [m].
+
+    Returns
+    -------
+    list of ndarray of OBSTACLE_DTYPE
+        For vehicle i the rows of the flying vehicles j != i.
+
+    """
+    states = np.asarray(states, dtype=float).reshape(-1, 4)
+    active = np.asarray(active, dtype=bool).reshape(len(states))
+    rows = np.zeros(len(states), dtype=OBSTACLE_DTYPE)
+    rows['id'] = TRAFFIC_ID_BASE + np.arange(len(states))
+    rows['x'], rows['y'], rows['vx'], rows['vy'] = states.T
+    rows['radius'] = float(radius)
+    return [rows[active & (np.arange(len(states)) != i)] for i in range(len(states))]
 
 
 @dataclass(frozen=True)

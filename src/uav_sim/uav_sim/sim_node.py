@@ -65,7 +65,7 @@ from uav_common.obstacles_ros import obstacles_to_cloud
 from uav_common.params_ros import check_parameters, declare_from_schema
 from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, STATE_QOS
 from uav_sim.config import SimConfig, ros_name
-from uav_sim.fleet import SeparationMonitor
+from uav_sim.fleet import SeparationMonitor, traffic_rows
 from uav_sim.obstacles import (
     COLLISION,
     GOAL_REACHED,
@@ -109,6 +109,7 @@ class _Slot:
         self.name, self.vehicle, self.monitor = name, vehicle, monitor
         self.prefix = f'{name}/' if name else ''
         self.odom_pub = None
+        self.traffic_pub = None
         self.have_path = False
         self.reset()
 
@@ -177,6 +178,10 @@ class SimNode(Node):
             ack_topics.append(c.lockstep_path_topic)
         for slot in self._slots:
             slot.odom_pub = self.create_publisher(Odometry, slot.topic(topics.ODOM), STATE_QOS)
+            if self._fleet and c.fleet_traffic:
+                slot.traffic_pub = self.create_publisher(PointCloud2,
+                                                         slot.topic(topics.OBSTACLES),
+                                                         SENSOR_QOS)
             self.create_subscription(TwistStamped, slot.topic(topics.CMD),
                                      lambda msg, slot=slot: self._on_cmd(slot, msg),
                                      COMMAND_QOS)
@@ -448,6 +453,18 @@ class SimNode(Node):
         c = self._config
         feed = measure(self._truth, self._feed_rng, c.feed_position_std, c.feed_velocity_std,
                        c.feed_dropout)
+        if self._fleet and c.fleet_traffic:
+            # each vehicle's own feed first: its avoider decides on it (with its odometry)
+            states = []
+            for slot in self._slots:
+                o = slot.vehicle.odometry()
+                states.append((o.x, o.y, o.vx, o.vy))
+            traffic = traffic_rows(states, [s in flying for s in self._slots],
+                                   c.safety_radius)
+            for i, slot in enumerate(self._slots):
+                if slot in flying:
+                    slot.traffic_pub.publish(obstacles_to_cloud(
+                        np.concatenate([feed, traffic[i]]), stamp, MAP_FRAME))
         self._obst_pub.publish(obstacles_to_cloud(feed, stamp, MAP_FRAME))
         if self._every(c.markers_period):
             self._marker_pub.publish(self._markers(stamp))

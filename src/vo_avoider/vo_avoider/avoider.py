@@ -47,6 +47,7 @@ from ph_planner.dubins import route_poses
 from ph_planner.dubins import shortest as dubins_shortest
 from ph_planner.replan import replan
 from ph_planner.safety import swept_clearance
+from uav_common.obstacles import TRAFFIC_ID_BASE
 from vo_avoider.bands import SENSES, heading_bands, lookahead_for
 from vo_avoider.screening import refine, screen
 from vo_avoider.threats import ThreatTracker
@@ -441,7 +442,31 @@ class Avoider:
                         message=f'flown path clearance {clearance:.2f} m < alert_margin, '
                                 f'{alerts} of {cfg.alert_m} steps')
         goal = path.end_pose()
-        return self._decide(state, speed, near, rad, goal, clearance, lookahead, alerts)
+        prefer = self._traffic_sense(state, speed, near, rad, path, s_now, offset, lookahead)
+        return self._decide(state, speed, near, rad, goal, clearance, lookahead, alerts,
+                            prefer)
+
+    def _traffic_sense(self, state, speed, near, rad, path, s_now, offset, lookahead):
+        """
+        Return the turn sense the traffic rule asks for, or 0 (none).
+
+        ``traffic_rule: right``: when cooperative traffic (ids >= TRAFFIC_ID_BASE) is itself in
+        conflict with the flown path (its predicted clearance below alert_margin), right
+        (clockwise) turns are tried first. Two vehicles of a fleet run the same rule, so in a
+        head-on both turn right and pass left side to left side, and in a converging pair
+        both circle the conflict point the same way, like a roundabout: the mirror-symmetric
+        choice of a rule without a convention (each turning towards the other's tail) is what
+        it prevents (tests/vo_avoider/test_traffic_rule.py, and the crossing pair over DDS).
+        """
+        if self.config.traffic_rule != 'right':
+            return 0
+        mine = np.asarray(near.ids) >= TRAFFIC_ID_BASE
+        if not mine.any():
+            return 0
+        check = swept_clearance(path, speed, state.t, near.positions[mine],
+                                near.velocities[mine], rad[mine], s0=s_now, horizon=lookahead,
+                                stride=RECHECK_STRIDE)
+        return -1 if check.clearance - offset < self.config.alert_margin else 0
 
     def _current(self, t, path, path_fresh):
         """
@@ -476,7 +501,7 @@ class Avoider:
         return self.path
 
     # -- bands decision ---------------------------------------------------------------------
-    def _decide(self, state, speed, near, rad, goal, clearance, lookahead, alerts):
+    def _decide(self, state, speed, near, rad, goal, clearance, lookahead, alerts, prefer=0):
         cfg = self.config
         if state.t < self._next_try:
             return Step(Status.NO_SOLUTION, clearance=clearance, in_range=len(near),
@@ -491,7 +516,8 @@ class Avoider:
         cands = screen(bands, speed, rel, near.velocities, rad, goal[:2] - state.position,
                        self._pairs(bands, free_any), min_leg=0.5 * r_turn)
         tried = []
-        for j in self._order(cands, free_any, bands, speed, near, rad, goal, state.position):
+        for j in self._order(cands, free_any, bands, speed, near, rad, goal, state.position,
+                             prefer or self.sense):
             i, k = int(cands.sense_index[j]), int(cands.k[j])
             found = self._realize(state, speed, near, rad, goal, bands, i, k,
                                   state.position + cands.q[j])
@@ -541,18 +567,18 @@ class Avoider:
             pairs += [(i, k) for k in ks]
         return pairs
 
-    def _order(self, cands, free_any, bands, speed, near, rad, goal, origin):
+    def _order(self, cands, free_any, bands, speed, near, rad, goal, origin, sense):
         """
         Candidate rows in order of preference.
 
         Candidates whose straight-return proxy clears get their Dubins return measured
         (:func:`vo_avoider.screening.refine`, the shortest REFINE of them); those that still
-        clear come first, the kept turn sense before the other, then the shortest; then every
-        other candidate by decreasing proxy clearance.
+        clear come first, ``sense`` (the kept turn sense, or the traffic rule's) before the
+        other, then the shortest; then every other candidate by decreasing proxy clearance.
 
         """
         target = self.config.clearance_margin + SCREEN_BUFFER
-        keep = np.array([SENSES[i] for i in cands.sense_index]) == self.sense
+        keep = np.array([SENSES[i] for i in cands.sense_index]) == sense
         clearance, length = cands.clearance.copy(), cands.length.copy()
         ok = clearance >= target if free_any else np.zeros(len(cands), dtype=bool)
         rows = np.flatnonzero(ok)

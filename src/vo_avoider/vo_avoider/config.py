@@ -11,6 +11,8 @@ import math
 
 #: Turn-side rules of section 2.3 (ERRATA "Two turn-side rules").
 TURN_SIDE_RULES = ('less_angle', 'opposite_obstacle_velocity')
+#: Who gives way to cooperative traffic (obstacle ids >= uav_common.obstacles.TRAFFIC_ID_BASE).
+TRAFFIC_RULES = ('right', 'none')
 #: Heading given to the UAV at the interrupt point Q.
 Q_HEADINGS = ('turned', 'chord')
 #: Decision rules: conflict-free heading bands (ours, the default) or the paper's section 2.3.
@@ -90,6 +92,11 @@ class AvoiderConfig:
     turn_side_rule: str = _choice('opposite_obstacle_velocity', TURN_SIDE_RULES,
                                   'paper: turn side, smaller angle or away from the obstacle '
                                   'velocity')
+    traffic_rule: str = _choice(
+        'right', TRAFFIC_RULES, "bands: when cooperative traffic (another vehicle of the "
+        "fleet) is in the conflict, 'right' tries right (clockwise) turns first, as the rules "
+        "of the air have both aircraft of a head-on or converging pair alter course to the "
+        "right; 'none' treats it as any obstacle")
     q_heading: str = _choice('turned', Q_HEADINGS,
                              'paper: heading at Q, UAV heading rotated by alpha, or the chord '
                              'P_d->Q')

@@ -74,6 +74,10 @@ def build_parser():
     p.add_argument('--replay-config-dir', default=None, metavar='DIR',
                    help='folder holding paper/*.yaml for the replay mission (default: the '
                         "repository's config/)")
+    p.add_argument('--fleet', action='store_true',
+                   help='fly fleet encounters instead (2-8 cooperative UAVs on crossing routes, '
+                        '0-3 intruders; uav_eval.fleet): writes fleet_results.json, '
+                        'fleet_results.md and fleet_encounters.jsonl into --out')
     g = p.add_argument_group('stresses (none by default: the documented encounter set)')
     g.add_argument('--detection-range', type=float, default=None, metavar='R',
                    help="override every encounter's sensor range [m] (the paper's is 100)")
@@ -116,9 +120,11 @@ def main(argv=None):
     except ValueError as err:
         print(f'uav-eval: error: {err}', file=sys.stderr)
         return 2
+    progress = None if args.no_progress else ProgressBar()
+    if args.fleet:
+        return _fleet(args, argv, progress)
     from uav_eval.report import write_all
 
-    progress = None if args.no_progress else ProgressBar()
     t0 = time.perf_counter()
     records = run_batch(args.n, args.seed, configs, workers=args.workers,
                         scheduler=args.scheduler, chunk=args.chunk, progress=progress,
@@ -133,6 +139,33 @@ def main(argv=None):
     write_all(args.out, records, meta, plots=not args.no_plots)
     print(f'{args.n} encounters x {len(configs)} configurations in {wall:.1f} s; results in '
           f'{args.out}/results.json, results.md', file=sys.stderr)
+    return 0
+
+
+def _fleet(args, argv, progress):
+    import json
+    from pathlib import Path
+
+    from uav_eval.fleet import fleet_markdown, run_fleet_batch, summarize_fleet
+
+    t0 = time.perf_counter()
+    records = run_fleet_batch(args.n, args.seed, workers=args.workers, progress=progress)
+    meta = {'seed': args.seed, 'n': args.n, 'workers': args.workers,
+            'wall_time_s': time.perf_counter() - t0,
+            'command': 'uav-eval ' + ' '.join(shlex.quote(a) for a in (
+                argv if argv is not None else sys.argv[1:]))}
+    summary = summarize_fleet(records)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / 'fleet_results.json').write_text(json.dumps({'meta': meta, 'summary': summary},
+                                                       indent=1, allow_nan=False))
+    (out / 'fleet_results.md').write_text(fleet_markdown(summary, meta))
+    with open(out / 'fleet_encounters.jsonl', 'w', encoding='utf-8') as f:
+        for r in records:
+            f.write(json.dumps(r, allow_nan=False) + '\n')
+    print(f'{args.n} fleet encounters in {meta["wall_time_s"]:.1f} s: '
+          f'{summary["separation_free"]}/{summary["n"]} free of loss of separation; results '
+          f'in {out}/fleet_results.json, fleet_results.md', file=sys.stderr)
     return 0
 
 

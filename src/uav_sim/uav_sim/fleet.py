@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from uav_common.obstacles import OBSTACLE_DTYPE, TRAFFIC_ID_BASE
-from uav_sim.obstacles import _first_entry
+from uav_sim.obstacles import first_entry
 
 
 def traffic_rows(states, active, radius):
@@ -138,7 +138,7 @@ class SeparationMonitor:
         first = None
         for i, j in self._pairs(active):
             r0, r1 = self._xy[i] - self._xy[j], xy1[i] - xy1[j]
-            s, d_min = _first_entry(r0, r1, 2.0 * self.radius)
+            s, d_min = first_entry(r0, r1, 2.0 * self.radius)
             self._note(d_min, i, j)
             if s is not None and d_min < 2.0 * self.radius and (first is None or s < first[0]):
                 first = (s, i, j)

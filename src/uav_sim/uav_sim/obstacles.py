@@ -357,7 +357,7 @@ class MissionStatus:
         return self.outcome != RUNNING
 
 
-def _first_entry(r0, r1, radius):
+def first_entry(r0, r1, radius):
     """
     First s in [0, 1] with |r0 + s (r1 - r0)| <= radius, or None; r0, r1 shape (2,).
 
@@ -496,13 +496,13 @@ class MissionMonitor:
             for i, (oid, x1, y1, _, _, radius) in enumerate(obst1.tolist()):
                 x0, y0 = prev.get(oid, (x1, y1))
                 big_r = radius + r_s
-                s, d_min = _first_entry((x0 - ux0, y0 - uy0), (x1 - ux1, y1 - uy1), big_r)
+                s, d_min = first_entry((x0 - ux0, y0 - uy0), (x1 - ux1, y1 - uy1), big_r)
                 self._note(d_min, radius, oid)
                 if s is not None and big_r > 0.0 and d_min < big_r and \
                         (first is None or s < first[0]):
                     first = (s, COLLISION, obst1[i], (x0 + s * (x1 - x0), y0 + s * (y1 - y0)))
         g = np.asarray(self.spec.goal)
-        s_goal, _ = _first_entry(uav0 - g, uav1 - g, self.spec.goal_tolerance)
+        s_goal, _ = first_entry(uav0 - g, uav1 - g, self.spec.goal_tolerance)
         if s_goal is not None and (first is None or s_goal < first[0]):
             first = (s_goal, GOAL_REACHED, None, None)
         self._t, self._uav, self._obst = t, uav1.copy(), obst1

@@ -49,7 +49,11 @@ def _agree(dds, batch, run):
 def test_textbook_encounters_are_avoided_over_dds(kind, tmp_path):
     enc = canonical(kind)
     mission = write_mission(tmp_path / 'mission.yaml', enc, 'bands')
-    dds, run = _fly([str(mission)], tmp_path)
+    # two processes (the simulator; the planner, avoider and tracker together): between real
+    # processes over DDS, and cheaper than four on two cores (the per-node layout is the
+    # paper mission's and the batch agreement's below; identical in lockstep anyway)
+    dds, run = _fly([str(mission), '--process', 'per_vehicle'], tmp_path)
+    assert dds['process'] == 'per_vehicle' and len(dds['pids']) == 2
     assert dds['outcome'] == 'goal_reached', run.stdout[-2000:]
     assert dds['min_clearance_m'] >= CLEARANCE_MARGIN
     assert len(dds['interrupt_points']) >= 1

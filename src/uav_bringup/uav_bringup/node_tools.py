@@ -17,6 +17,7 @@ discovery up to ``--spin-time`` seconds (no daemon).
 
 import argparse
 import sys
+import time
 
 from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
@@ -48,10 +49,27 @@ def _wait_for_node(node, executor, fqn, timeout):
         raise ToolError(f'node {fqn} not found after {timeout:g} s; nodes: {known or "none"}')
 
 
-def _call(executor, future, timeout, what):
-    if not spin_until(executor, future.done, timeout=timeout):
-        raise ToolError(f'{what}: no answer within {timeout:g} s')
-    return future.result()
+#: [s] an unanswered service request is sent again after this long (see _call)
+RESEND_S = 2.0
+
+
+def _call(executor, request, timeout, what):
+    """
+    Send ``request()`` (it returns the future of a service call) and return its answer.
+
+    A request is sent again every RESEND_S until ``timeout``: right after discovery a server
+    can see our request before its response writer has matched our reader, and Fast DDS then
+    drops the response after 100 ms ("failed to send response (timeout)", ros2/rmw_fastrtps
+    #467 and #704). Every request of this tool is idempotent (list, get, set to one value).
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        future = request()
+        left = deadline - time.monotonic()
+        if spin_until(executor, future.done, timeout=max(0.0, min(RESEND_S, left))):
+            return future.result()
+        if time.monotonic() >= deadline:
+            raise ToolError(f'{what}: no answer within {timeout:g} s')
 
 
 # -- uav-param ---------------------------------------------------------------------------------
@@ -67,18 +85,19 @@ def _client(node, executor, fqn, timeout):
 
 
 def _names(executor, client, timeout):
-    res = _call(executor, client.list_parameters([], 0), timeout, 'list_parameters')
+    res = _call(executor, lambda: client.list_parameters([], 0), timeout, 'list_parameters')
     return sorted(res.result.names)
 
 
 def _values(executor, client, names, timeout):
     """Values of the parameters that are set (an array declared empty has none: skipped)."""
-    res = _call(executor, client.get_parameter_types(names), timeout, 'get_parameter_types')
+    res = _call(executor, lambda: client.get_parameter_types(names), timeout,
+                'get_parameter_types')
     names = [n for n, k in zip(names, res.types, strict=True)
              if k != ParameterType.PARAMETER_NOT_SET]
     if not names:
         return {}
-    res = _call(executor, client.get_parameters(names), timeout, 'get_parameters')
+    res = _call(executor, lambda: client.get_parameters(names), timeout, 'get_parameters')
     return {n: parameter_value_to_python(v) for n, v in zip(names, res.values, strict=True)}
 
 
@@ -140,13 +159,14 @@ def param_main(argv=None):
                 print(yaml.safe_dump(values[args.name], default_flow_style=True).strip()
                       .removesuffix('...').strip())
             elif args.verb == 'set':
-                res = _call(executor, client.get_parameter_types([args.name]), t, 'types')
+                res = _call(executor, lambda: client.get_parameter_types([args.name]), t, 'types')
                 kind = res.types[0]
                 if kind == ParameterType.PARAMETER_NOT_SET:
                     raise ToolError(f'{fqn} has no parameter {args.name!r}')
                 value = _parse_value(args.value, kind)
-                out = _call(executor, client.set_parameters([Parameter(args.name, value=value)]),
-                            t, 'set_parameters')
+                param = Parameter(args.name, value=value)
+                out = _call(executor, lambda: client.set_parameters([param]), t,
+                            'set_parameters')
                 r = out.results[0]
                 if not r.successful:
                     raise ToolError(f'{fqn} refused {args.name}={args.value}: {r.reason}')
@@ -174,7 +194,7 @@ def param_main(argv=None):
                     raise ToolError(f'{args.file}: no ros__parameters for {key}')
                 read_only = {'use_sim_time'}
                 todo = [Parameter(k, value=v) for k, v in params.items() if k not in read_only]
-                out = _call(executor, client.set_parameters(todo), t, 'set_parameters')
+                out = _call(executor, lambda: client.set_parameters(todo), t, 'set_parameters')
                 bad = [f'{q.name}: {r.reason}' for q, r in zip(todo, out.results, strict=True)
                        if not r.successful]
                 for line in bad:

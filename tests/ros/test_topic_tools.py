@@ -163,3 +163,29 @@ def test_pub_once_list_info_and_clear_errors(start_node, probe):
     for child, text in ((missing, 'not found'), (badtype, 'has no message')):
         assert child.proc.returncode == 1 and text in child.output(), child.output()
         assert 'Traceback' not in child.output()
+
+
+def test_list_by_namespace_groups_a_vehicles_topics(start_node, probe):
+    """A node under /uav7 (as in a fleet): its topics are grouped and filtered by namespace."""
+    node = start_node('ph_planner_node', '--ros-args', '-r', '__ns:=/uav7', name='planner7')
+    assert probe.spin_until(lambda: ('ph_planner', '/uav7') in
+                            probe.node.get_node_names_and_namespaces(), timeout=DEADLINE), \
+        node.output()
+    deadline = time.monotonic() + DEADLINE
+    for attempt in range(10):
+        grouped = start_node('uav-topic', 'list', '--by-namespace', '--spin-time',
+                             str(2 + 2 * attempt), name=f'grouped{attempt}')
+        assert probe.spin_until(lambda g=grouped: g.poll() is not None, timeout=DEADLINE)
+        if '  /uav7/planned_path' in grouped.lines or time.monotonic() > deadline:
+            break
+    lines = grouped.lines
+    assert '/uav7' in lines and '  /uav7/planned_path' in lines, lines
+    # the vehicle's group holds only its own topics; the global ones come after it
+    group = lines[lines.index('/uav7') + 1:]
+    group = group[:next((i for i, x in enumerate(group) if not x.startswith('  ')),
+                        len(group))]
+    assert group and all(x.startswith('  /uav7/') for x in group)
+    only = start_node('uav-topic', 'list', '--namespace', '/uav7', '--spin-time', '5',
+                      name='only7')
+    assert probe.spin_until(lambda: only.poll() is not None, timeout=DEADLINE)
+    assert only.lines and all(x.startswith('/uav7/') for x in only.lines), only.lines

@@ -121,16 +121,35 @@ def test_colcon_builds_every_package_into_an_install_space(tmp_path):
         for script in _console_scripts(pkg):
             exe = ws / 'install' / pkg / 'lib' / pkg / script
             assert exe.is_file(), f'{exe} missing'
+    # the Fast DDS profiles file is installed beside uav_common's modules
+    assert list((ws / 'install' / 'uav_common').rglob('uav_common/fastdds_profiles.xml'))
 
 
 def test_a_process_started_by_hand_defaults_to_loopback():
-    from uav_common.ros_env import default_to_loopback
+    from uav_common.ros_env import FASTDDS_PROFILES, default_to_loopback
 
     env = {}
     assert default_to_loopback(env) == 'LOCALHOST' and env == {
-        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
-    env = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}
+        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+        'FASTRTPS_DEFAULT_PROFILES_FILE': str(FASTDDS_PROFILES)}
+    env = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'FASTRTPS_DEFAULT_PROFILES_FILE': 'mine'}
     assert default_to_loopback(env) == 'SUBNET'   # an explicit choice is respected
+    assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == 'mine'
+
+
+def test_the_fast_dds_profile_lets_service_replies_wait_one_second():
+    import xml.etree.ElementTree as ET
+
+    from uav_common.ros_env import FASTDDS_PROFILES
+
+    ns = {'d': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    root = ET.parse(FASTDDS_PROFILES).getroot()
+    [pub] = root.findall('d:profiles/d:publisher', ns)
+    assert pub.get('profile_name') == 'service'        # the name rmw_fastrtps looks up
+    assert pub.find('d:qos/d:reliability/d:max_blocking_time/d:sec', ns).text == '1'
+    # only that: no participant or transport profile that could change discovery
+    assert [child.tag.split('}')[1] for child in root.find('d:profiles', ns)] == ['publisher']
+    assert ros_environment({})['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(FASTDDS_PROFILES)
 
 
 ALL_SCRIPTS = [s for pkg in PACKAGES if (ROOT / 'src' / pkg / 'setup.py').exists() and

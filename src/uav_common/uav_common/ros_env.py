@@ -7,6 +7,7 @@ process depends on the caller's shell. The default keeps discovery on loopback.
 """
 
 import os
+from pathlib import Path
 
 #: ``--discovery-range`` choices and the ``ROS_AUTOMATIC_DISCOVERY_RANGE`` value each sets.
 DISCOVERY_RANGES = {
@@ -19,6 +20,10 @@ DEFAULT_DISCOVERY_RANGE = 'localhost'
 
 #: Highest ROS_DOMAIN_ID that Fast DDS maps to valid ports on Linux.
 MAX_DOMAIN_ID = 101
+#: The stack's Fast DDS profiles (service replies wait 1 s for the client's reader; the XML
+#: says why), used unless the caller names its own file.
+FASTDDS_PROFILES = Path(__file__).with_name('fastdds_profiles.xml')
+PROFILES_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
 
 
 def ros_environment(base=None, *, domain_id=None, discovery_range=DEFAULT_DISCOVERY_RANGE,
@@ -64,18 +69,26 @@ def ros_environment(base=None, *, domain_id=None, discovery_range=DEFAULT_DISCOV
     if log_dir is not None:
         env['ROS_LOG_DIR'] = str(log_dir)
     env.setdefault('PYTHONUNBUFFERED', '1')
+    _default_profiles(env)
     return env
+
+
+def _default_profiles(environ):
+    if not environ.get(PROFILES_ENV) and FASTDDS_PROFILES.is_file():
+        environ[PROFILES_ENV] = str(FASTDDS_PROFILES)
 
 
 def default_to_loopback(environ=None):
     """
     Set ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` in ``environ`` unless it is set already.
 
+    The stack's Fast DDS profiles file is set the same way (:data:`FASTDDS_PROFILES`).
     Called by every node's and tool's ``main()`` before rclpy starts, so that a process started
     by hand from a shell without the variable still stays on loopback; an explicit value (for
     example ``SUBNET``) is respected. Returns the value in force.
 
     """
     environ = os.environ if environ is None else environ
+    _default_profiles(environ)
     return environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE',
                               DISCOVERY_RANGES[DEFAULT_DISCOVERY_RANGE])

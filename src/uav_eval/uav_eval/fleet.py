@@ -14,7 +14,8 @@ crossing           two corridors through the origin at [60, 120] deg; the vehicl
                    between them, one behind the other [100, 200] m apart, the first ones
                    [400, 600] m out; each flies 1200-1500 m through the crossing
 merging            starts on an arc of radius [400, 600] m spanning +-60 deg behind the
-                   origin, all reaching it at once; goals 600 m beyond it, 30 m apart
+                   origin, all reaching it at once; goals 600 m beyond it in lanes 30 m
+                   apart, in the order of the starts (the top start takes the top lane)
 intruders          0-3 (equally likely), radius [10, 20] m, speed [20, 40] m/s, crossing a
                    point within 100 m of the origin at t in [8, 14] s from any direction
 =================  ===========================================================================
@@ -118,7 +119,7 @@ def generate_fleet(seed, index):
         angles = np.linspace(-math.pi / 3, math.pi / 3, n) + math.pi
         for i, a in enumerate(angles):
             h = a + math.pi
-            lateral = (i - (n - 1) / 2) * 30.0
+            lateral = ((n - 1) / 2 - i) * 30.0    # lanes in the order of the starts
             vehicles.append(Vehicle(f'uav{i + 1}', _pose(radius * math.cos(a),
                                                          radius * math.sin(a), h),
                                     _pose(600.0, lateral, 0.0), SPEED))

@@ -61,3 +61,13 @@ def test_the_summary_counts_losses_and_intruder_collisions_apart():
     assert s['separation_free_rate'] == pytest.approx(0.75)
     assert s['by_kind']['crossing']['n'] == 1 and s['by_vehicles']['5']['n'] == 1
     assert [x['id'] for x in s['losses']] == ['0:1']
+
+
+def test_without_traffic_the_avoiders_do_not_see_each_other():
+    # no intruder and a separated plan: nobody needs to turn, traffic or not
+    for traffic in (True, False):
+        r = run_fleet_encounter(_head_on(), traffic=traffic)
+        assert r['traffic'] is traffic and not r['loss_of_separation']
+    # an intruder between them: without traffic each avoids it alone
+    assert run_fleet_encounter(_head_on([(0.0, -200.0, 0.0, 25.0, 15.0)]),
+                               traffic=False)['interrupts'] >= 1

@@ -78,6 +78,9 @@ def build_parser():
                    help='fly fleet encounters instead (2-8 cooperative UAVs on crossing routes, '
                         '0-3 intruders; uav_eval.fleet): writes fleet_results.json, '
                         'fleet_results.md and fleet_encounters.jsonl into --out')
+    p.add_argument('--no-traffic', action='store_true',
+                   help='with --fleet: the avoiders do not see the other vehicles (only the '
+                        'fleet plan separates them)')
     g = p.add_argument_group('stresses (none by default: the documented encounter set)')
     g.add_argument('--detection-range', type=float, default=None, metavar='R',
                    help="override every encounter's sensor range [m] (the paper's is 100)")
@@ -149,8 +152,10 @@ def _fleet(args, argv, progress):
     from uav_eval.fleet import fleet_markdown, run_fleet_batch, summarize_fleet
 
     t0 = time.perf_counter()
-    records = run_fleet_batch(args.n, args.seed, workers=args.workers, progress=progress)
+    records = run_fleet_batch(args.n, args.seed, workers=args.workers, progress=progress,
+                              traffic=not args.no_traffic)
     meta = {'seed': args.seed, 'n': args.n, 'workers': args.workers,
+            'traffic': not args.no_traffic,
             'wall_time_s': time.perf_counter() - t0,
             'command': 'uav-eval ' + ' '.join(shlex.quote(a) for a in (
                 argv if argv is not None else sys.argv[1:]))}

@@ -142,7 +142,7 @@ def _obstacle_set(rows):
                                np.column_stack([rows['vx'], rows['vy']]), rows['radius'])
 
 
-def run_fleet_encounter(enc, dt=DT):
+def run_fleet_encounter(enc, dt=DT, traffic=True):
     """
     Fly one fleet encounter (module docstring); return its figures as a dict.
 
@@ -152,9 +152,11 @@ def run_fleet_encounter(enc, dt=DT):
     pairs and time of centre distance - 2 R_s), ``intruder_collision`` (some vehicle met an
     intruder), ``min_intruder_clearance_m``, ``all_goals_reached``, ``max_curvature_ratio``
     (max |kappa| / kappa_max of every path published), ``interrupts``, ``refused_plans``,
-    ``sim_time_s``, ``run_time_s`` (CPU).
+    ``sim_time_s``, ``run_time_s`` (CPU). ``traffic=False`` hides the other vehicles from
+    each avoider (only the fleet plan separates them; the intruders are still avoided).
     """
     started = time.process_time()
+    with_traffic = bool(traffic)
     planning = PlanningConfig(kappa_max=KAPPA_MAX, safety_radius=SAFETY_RADIUS)
     try:
         plan = plan_fleet(enc.vehicles, KAPPA_MAX, SAFETY_RADIUS, margin=PLAN_MARGIN,
@@ -200,7 +202,7 @@ def run_fleet_encounter(enc, dt=DT):
             o = odom[i]
             vstate = VehicleState(o.x, o.y, o.course, o.ground_speed, 0.0)
             cmd = f['tracker'].step(vstate, o.t)
-            feed = np.concatenate([truth, traffic[i]])
+            feed = np.concatenate([truth, traffic[i]]) if with_traffic else truth
             step = f['avoider'].step(UavState(o.t, o.x, o.y, o.course, o.ground_speed,
                                               o.curvature), _obstacle_set(feed),
                                      f['planner'].path, f['fresh'])
@@ -242,15 +244,16 @@ def run_fleet_encounter(enc, dt=DT):
         'all_goals_reached': all(f['flight'].status.outcome == 'goal_reached' for f in fleet),
         'max_curvature_ratio': max_ratio, 'interrupts': interrupts, 'refused_plans': refused,
         'sim_time_s': float(t), 'run_time_s': time.process_time() - started,
+        'traffic': with_traffic,
     }
 
 
-def run_fleet_chunk(seed, indices):
+def run_fleet_chunk(seed, indices, traffic=True):
     """Fly fleet encounters (seed, i) for i in ``indices``; list of dict (a worker's task)."""
-    return [run_fleet_encounter(generate_fleet(seed, i)) for i in indices]
+    return [run_fleet_encounter(generate_fleet(seed, i), traffic=traffic) for i in indices]
 
 
-def run_fleet_batch(n, seed=0, workers=2, chunk=2, progress=None):
+def run_fleet_batch(n, seed=0, workers=2, chunk=2, progress=None, traffic=True):
     """Fly fleet encounters 0 .. n-1 of ``seed`` (a local pool of ``workers``); sorted records."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -260,13 +263,13 @@ def run_fleet_batch(n, seed=0, workers=2, chunk=2, progress=None):
     records, done = [], 0
     if workers == 1:
         for part in parts:
-            records.extend(run_fleet_chunk(seed, part))
+            records.extend(run_fleet_chunk(seed, part, traffic))
             done += len(part)
             if progress is not None:
                 progress(done, int(n))
     else:
         with ProcessPoolExecutor(max_workers=int(workers)) as pool:
-            futures = {pool.submit(run_fleet_chunk, seed, p): p for p in parts}
+            futures = {pool.submit(run_fleet_chunk, seed, p, traffic): p for p in parts}
             for fut in as_completed(futures):
                 records.extend(fut.result())
                 done += len(futures[fut])

@@ -45,8 +45,6 @@ from vo_avoider.config import AvoiderConfig
 from vo_avoider.report import format_free_bands
 
 _SIDE_NAME = {1: 'anticlockwise', -1: 'clockwise', 0: 'none'}
-#: [s] of wall time an odometry message waits for the obstacle cloud of its own stamp.
-PAIR_WAIT_S = 0.05
 #: [s] of wall time an odometry message waits for the planner's first path.
 PATH_WAIT_S = 5.0
 #: Obstacle clouds kept to pair with odometry.
@@ -159,7 +157,7 @@ class AvoiderNode(Node):
             # every step is decided on its own cloud, and on a path once the planner has one
             # (the simulator waits for our ack in lockstep, so waiting keeps runs
             # deterministic); a feed or a planner that stays silent is waited for only so long
-            if rows is None and not (timeout and waited >= PAIR_WAIT_S):
+            if rows is None and not (timeout and waited >= self._config.pair_wait):
                 return
             if self._path is None and not (timeout and waited >= PATH_WAIT_S):
                 return

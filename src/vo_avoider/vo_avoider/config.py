@@ -120,6 +120,11 @@ class AvoiderConfig:
     status_period: float = _param(0.5, 0.0, 60.0,
                                   'minimum period of the status message [s] (0: every odom)')
     warn_period: float = _param(2.0, 0.0, 60.0, 'throttle of bad-detection warnings [s]')
+    pair_wait: float = _param(0.05, 0.0, 60.0,
+                              'node: wall time an odometry message waits for the obstacle '
+                              'cloud of its own stamp before the latest one is used [s]; in '
+                              'lockstep give it the lockstep timeout, so that a late cloud '
+                              'under load cannot change the decision')
 
     def __post_init__(self):
         for f in fields(self):

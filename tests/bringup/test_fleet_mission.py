@@ -52,8 +52,11 @@ def _dense_separation(paths, speeds, n=20001):
                for i in range(len(xy)) for j in range(i + 1, len(xy)))
 
 
-def test_each_planner_builds_the_fleet_plans_path_and_the_circles_stay_disjoint(fleet4):
+@pytest.mark.parametrize('name', ['mission_fleet4.yaml', 'mission_fleet8.yaml'])
+def test_each_planner_builds_the_fleet_plans_path_and_the_circles_stay_disjoint(name):
     # with traffic the plan aims at 1 m + the avoiders' clearance margin (5 m)
+    fleet4 = load_mission(ROOT / 'config' / name)
+    assert len(fleet4.nodes) == 1 + 3 * len(fleet4.vehicles)
     vehicles = [Vehicle(v.name, v.start, v.goal, v.speed) for v in fleet4.vehicles]
     plan = plan_fleet(vehicles, 0.01, R_S, margin=FLEET_PLAN_MARGIN + 5.0)
     assert fleet4.fleet.via == plan.via

@@ -242,10 +242,8 @@ class Watcher:
         # Deep queues: the orchestrator is not in the lockstep handshake and must lose nothing.
         deep = QoSProfile(depth=100000, reliability=STATE_QOS.reliability,
                           durability=STATE_QOS.durability)
-        self.odom = []            # (t, x, y, yaw, speed, yaw_rate)
         self.odom_wall = []
         self.by_stamp = {}        # stamp ns -> [odom row or None, obstacle rows or None]
-        self.errors = []          # (t, y_e, omega)
         self.interrupts = []      # (stamp ns, x, y, yaw, wall, vehicle namespace)
         self.paths = []           # (stamp ns, wall, n poses, first xy, last xy, namespace)
         self.planner_status = []
@@ -258,6 +256,10 @@ class Watcher:
         # a fleet: each vehicle's topics under its namespace; the first one is the main vehicle
         self.namespaces = tuple(namespaces)
         self.fleet = {ns: {'odom': [], 'errors': []} for ns in self.namespaces}
+        # the main vehicle's odometry (t, x, y, yaw, speed, yaw_rate) and tracker errors
+        # (t, y_e, omega) are its fleet entry's lists (one list, appended once)
+        self.odom = self.fleet[self.namespaces[0]]['odom']
+        self.errors = self.fleet[self.namespaces[0]]['errors']
         self.stamps = set()       # odometry stamps seen, every vehicle
         n = self.node
 
@@ -337,7 +339,6 @@ class Watcher:
             return
         if self.first_wall is None:
             self.first_wall = time.monotonic()
-        self.odom.append(row)
         self.odom_wall.append(time.monotonic())
         self._pair(_ns(msg.header.stamp), 0, row)
 
@@ -406,8 +407,6 @@ class Watcher:
         except (KeyError, ValueError, IndexError):
             return
         self.fleet[ns]['errors'].append(row)
-        if ns == self.namespaces[0]:
-            self.errors.append(row)
 
     def _on_interrupt(self, msg, ns=''):
         from uav_common.convert_ros import interrupt_q

@@ -448,19 +448,17 @@ class SimNode(Node):
     def _publish_step(self, flying):
         stamp = seconds_to_stamp(self._time())
         self._publish_clock(stamp)
-        for slot in flying:
-            slot.odom_pub.publish(self._odometry(slot.vehicle, stamp))
+        samples = [slot.vehicle.odometry() for slot in self._slots]   # once per step
+        for slot, o in zip(self._slots, samples, strict=True):
+            if slot in flying:
+                slot.odom_pub.publish(self._odometry(o, stamp))
         c = self._config
         feed = measure(self._truth, self._feed_rng, c.feed_position_std, c.feed_velocity_std,
                        c.feed_dropout)
         if self._fleet and c.fleet_traffic:
             # each vehicle's own feed first: its avoider decides on it (with its odometry)
-            states = []
-            for slot in self._slots:
-                o = slot.vehicle.odometry()
-                states.append((o.x, o.y, o.vx, o.vy))
-            traffic = traffic_rows(states, [s in flying for s in self._slots],
-                                   c.safety_radius)
+            traffic = traffic_rows([(o.x, o.y, o.vx, o.vy) for o in samples],
+                                   [s in flying for s in self._slots], c.safety_radius)
             for i, slot in enumerate(self._slots):
                 if slot in flying:
                     slot.traffic_pub.publish(obstacles_to_cloud(
@@ -476,8 +474,8 @@ class SimNode(Node):
         msg.clock = stamp if stamp is not None else seconds_to_stamp(self._time())
         self._clock_pub.publish(msg)
 
-    def _odometry(self, vehicle, stamp):
-        o = vehicle.odometry()
+    def _odometry(self, o, stamp):
+        """Return the Odometry message of one vehicle's OdometrySample ``o``."""
         ch, sh = math.cos(o.yaw), math.sin(o.yaw)
         msg = Odometry()
         msg.header.stamp = stamp

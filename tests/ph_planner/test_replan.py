@@ -30,14 +30,17 @@ def test_g2_replan_starts_with_the_flown_curvature():
 
 
 @pytest.mark.parametrize('kappa_flown', [0.0105, -0.02])
-def test_gate_closed_is_reported_against_the_curvature_flown(kappa_flown):
-    # flown beyond kappa_max: no G2 request, but the jump the UAV meets is still reported
+def test_beyond_the_bound_starts_at_the_bound_and_reports_the_excess(kappa_flown):
+    # flown beyond kappa_max (wind): no path within the bound starts G2; it starts at
+    # +-kappa_max, the nearest curvature it may have, and the jump the UAV meets is reported
     cfg = PlanningConfig(kappa_max=0.01)
     r = replan(START, kappa_flown, [Q], GOAL, cfg)
     assert r.ok and not r.g2
-    assert r.kappa_start is None and r.kappa_flown == kappa_flown
-    assert r.flown_curvature_jump == pytest.approx(_k0(r) - kappa_flown, abs=2e-6)
-    assert abs(r.flown_curvature_jump) > 5e-4
+    assert r.kappa_start == math.copysign(0.01, kappa_flown) and r.kappa_flown == kappa_flown
+    assert _k0(r) == pytest.approx(math.copysign(0.01, kappa_flown), abs=2e-6)
+    assert r.flown_curvature_jump == pytest.approx(math.copysign(0.01, kappa_flown)
+                                                   - kappa_flown, abs=1e-9)
+    assert r.path.max_abs_curvature() <= 0.01 * (1 + 1e-12)
 
 
 def test_g1_fallback_is_not_called_g2():

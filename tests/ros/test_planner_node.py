@@ -92,7 +92,7 @@ def test_interrupt_replans_from_its_detection_pose_through_q_g2(planner, probe):
                                                 [q]))
     assert probe.spin_until(lambda: len(seen.segments) >= 2, 30.0), planner.output()
     cp = convert_ros.msg_to_segments(seen.segments[-1])
-    assert cp.shape == (2, 6, 2)
+    assert cp.shape[0] in (2, 3, 4) and cp.shape[1:] == (6, 2)   # + curvature transitions
     # an independent evaluation of the published control points: Bezier derivatives at t = 0
     p0, p1, p2 = (complex(*c) for c in cp[0, :3])
     d1, d2 = 5.0 * (p1 - p0), 20.0 * (p2 - 2.0 * p1 + p0)
@@ -101,8 +101,24 @@ def test_interrupt_replans_from_its_detection_pose_through_q_g2(planner, probe):
         pytest.approx(0.0, abs=1e-9)
     kappa0 = (d1.conjugate() * d2).imag / abs(d1) ** 3
     assert kappa0 == pytest.approx(kappa, abs=1e-9)              # G2 at the start
+
+    def end_kappa(c):
+        p3, p4, p5 = (complex(*v) for v in c[3:])
+        e1, e2 = 5.0 * (p5 - p4), 20.0 * (p5 - 2.0 * p4 + p3)
+        return (e1.conjugate() * e2).imag / abs(e1) ** 3
+
+    def start_kappa(c):
+        a0, a1, a2 = (complex(*v) for v in c[:3])
+        s1, s2 = 5.0 * (a1 - a0), 20.0 * (a2 - 2.0 * a1 + a0)
+        return (s1.conjugate() * s2).imag / abs(s1) ** 3
+
+    for a, b in zip(cp[:-1], cp[1:], strict=True):               # G2 at every join
+        assert end_kappa(a) == pytest.approx(start_kappa(b), abs=1e-9)
     path = PHPath.from_control_points(cp)
-    x, y, h, _ = path.evaluate(path.breaks[1])
+    at_q = [k for k in range(1, len(path.breaks) - 1)
+            if np.hypot(*(cp[k, 0] - np.array(q[:2]))) < 1e-9]
+    assert len(at_q) == 1                                        # Q is a join of the path
+    x, y, h, _ = path.evaluate(path.breaks[at_q[0]])
     assert (float(x), float(y)) == pytest.approx(q[:2], abs=1e-9)
     assert math.remainder(float(h) - q[2], 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
     assert np.allclose(path.end_pose()[:2], GOAL[:2], atol=1e-9)

@@ -459,6 +459,8 @@ class TrackerCommand:
         The UAV passed the end of the path; the heading is then held.
     law : str
         Name of the law.
+    rate_limited : bool
+        ``yaw_accel_limit`` held the command back from the saturated law output.
     warnings : tuple of str
         Anything unusual in this step.
     diagnostics : dict
@@ -477,6 +479,7 @@ class TrackerCommand:
     saturated: bool
     goal_reached: bool
     law: str
+    rate_limited: bool = False
     warnings: tuple = ()
     diagnostics: dict = field(default_factory=dict)
 
@@ -503,6 +506,10 @@ class Tracker:
       holds the final heading.
     - Saturation: omega = clip(law, -omega_max, omega_max). A non-finite law output gives
       omega = 0 with a warning: NaN or inf never leaves the tracker.
+    - Slew (issue 18): with ``yaw_accel_limit`` > 0 the command then moves at most
+      ``yaw_accel_limit * dt`` from the previous one (dt the time between the calls), so a
+      roll-limited vehicle is never asked for a yaw-rate step it cannot fly; the first
+      command after construction or :meth:`reset` is not limited (there is no previous one).
 
     """
 
@@ -514,6 +521,7 @@ class Tracker:
         self.goal_reached = False
         self._s_dot = 0.0
         self._t_last = None
+        self._omega_last = None
         self._need_projection = True
         if path is not None:
             self.set_path(path)
@@ -561,6 +569,7 @@ class Tracker:
         """Forget the flight (virtual target, time, law memory); keep the path."""
         self.law.reset()
         self.s, self._s_dot, self._t_last = 0.0, 0.0, None
+        self._omega_last = None
         self.goal_reached = False
         self._need_projection = True
 
@@ -620,8 +629,15 @@ class Tracker:
             s_dot = 0.0
         self._s_dot = s_dot
         omega = min(max(raw, -cfg.omega_max), cfg.omega_max)
+        limited = False
+        if cfg.yaw_accel_limit > 0.0 and self._omega_last is not None:
+            step = cfg.yaw_accel_limit * dt
+            slewed = min(max(omega, self._omega_last - step), self._omega_last + step)
+            limited, omega = slewed != omega, slewed
+        self._omega_last = omega
         diag = {k: float(v) for k, v in diag.items() if math.isfinite(v)}
         return TrackerCommand(omega=omega, speed=cfg.speed, s=self.s, x_e=x_e, y_e=y_e,
                               psi_e=psi_e, curvature=c, omega_raw=raw,
                               saturated=abs(raw) > cfg.omega_max, goal_reached=self.goal_reached,
-                              law=self.law.name, warnings=tuple(warnings), diagnostics=diag)
+                              law=self.law.name, rate_limited=limited,
+                              warnings=tuple(warnings), diagnostics=diag)

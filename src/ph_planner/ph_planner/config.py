@@ -43,6 +43,10 @@ class PlannerConfig:
     objective: str = _param('length', doc='what the eps search minimizes',
                             choices=('length', 'bending_energy'))
     g2_replan: bool = _param(True, doc='match the current curvature when replanning (G2)')
+    kappa_rate_max: float = _param(1e-3, 0.0, 10.0,
+                                   'curvature-rate bound of the transition segment that makes a '
+                                   'replan G2 at its start and every join [1/m^2] (0: first '
+                                   'segment only, no transition)')
     sample_spacing: float = _param(2.0, 0.01, 1000.0, 'arc-length spacing of planned_path [m]')
     max_path_poses: int = _param(20000, 100, 1000000,
                                  'most poses in planned_path: a longer path is sampled more '
@@ -131,8 +135,8 @@ class PlannerConfig:
         from ph_planner.replan import PlanningConfig
         return PlanningConfig(kappa_max=self.kappa_max, objective=self.objective,
                               eps_min_ratio=self.eps_min_ratio, eps_max_ratio=self.eps_max_ratio,
-                              g2_replan=self.g2_replan, safety_radius=self.safety_radius,
-                              obstacles=tuple(self.obstacles))
+                              g2_replan=self.g2_replan, kappa_rate_max=self.kappa_rate_max,
+                              safety_radius=self.safety_radius, obstacles=tuple(self.obstacles))
 
     def updated(self, changes):
         """Return a validated copy; names this schema does not own are ignored."""

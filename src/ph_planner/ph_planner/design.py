@@ -274,6 +274,116 @@ def start_curvature(curve):
     return 4.0 * (curve.w0.conjugate() * curve.w1).imag / abs(curve.w0) ** 4
 
 
+def end_curvature(curve):
+    """Return kappa(1) = 4 Im(conj(w1) w2) / |w2|^4 [1/m] (w(1) = w2, w'(1) = 2 (w2 - w1))."""
+    return 4.0 * (curve.w1.conjugate() * curve.w2).imag / abs(curve.w2) ** 4
+
+
+#: Relative rounding allowed on the bound by the G2 designs: a segment that must start (or
+#: end) at kappa = kappa_max exactly evaluates its maximum there as kappa_max (1 + 2e-16).
+G2_ROUNDING = 1e-12
+
+#: Parameter samples of the curvature-rate check of a transition segment.
+RATE_SAMPLES = 1025
+
+
+def max_abs_curvature_rate(curve, samples=RATE_SAMPLES):
+    """
+    Return max |d kappa / ds| [1/m^2] of a segment, on ``samples`` parameter values.
+
+    With kappa = N / sigma^2 (N = 2 Im(conj(w) w'), sigma = |w|^2 = ds/dt):
+    d kappa / ds = (N' sigma - 2 N sigma') / sigma^4. A sampled maximum (a lower bound of the
+    true one); :func:`design_transition` keeps a margin below the bound for that reason.
+    """
+    num, sig = curve._curvature_polys()
+    poly = np.polynomial.polynomial
+    t = np.linspace(0.0, 1.0, int(samples))
+    n, dn = poly.polyval(t, num), poly.polyval(t, poly.polyder(num))
+    s, ds = poly.polyval(t, sig), poly.polyval(t, poly.polyder(sig))
+    return float(np.max(np.abs((dn * s - 2.0 * n * ds) / s ** 4)))
+
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
+
+
+def ramp_end(start, kappa_start, kappa_end, length):
+    """
+    Return the pose (x, y, heading) at the end of a linear curvature ramp (a clothoid arc).
+
+    kappa(s) = kappa_start + (kappa_end - kappa_start) s / L, so the heading is
+    theta(s) = theta0 + kappa_start s + (kappa_end - kappa_start) s^2 / (2 L) and the position
+    the integral of (cos theta, sin theta), here by 24-point Gauss-Legendre (exact to
+    rounding for the short ramps of a transition: theta changes by < 0.3 rad).
+    """
+    x0, y0, th0 = (float(v) for v in start)
+    s = 0.5 * length * (_GL_X + 1.0)
+    w = 0.5 * length * _GL_W
+    th = th0 + kappa_start * s + (kappa_end - kappa_start) * s * s / (2.0 * length)
+    return np.array([x0 + float(w @ np.cos(th)), y0 + float(w @ np.sin(th)),
+                     th0 + 0.5 * (kappa_start + kappa_end) * length])
+
+
+#: A transition is designed for this fraction of kappa_rate_max: the PH quintic fitted to a
+#: linear ramp peaks about 0.1 % above the ramp's rate (seen on 25 replans of the evaluation),
+#: and the sampled check must stay below the bound.
+TRANSITION_RATE_FRACTION = 0.9
+#: [m] shortest transition segment.
+TRANSITION_MIN_LENGTH = 1.0
+
+
+@dataclass(frozen=True)
+class Transition:
+    """
+    A curvature-transition segment: kappa(0) = kappa_start, kappa(1) = kappa_end exactly.
+
+    Attributes
+    ----------
+    curve : PHQuintic
+    end : ndarray, shape (3,)
+        Its end pose (x, y, heading) [m, m, rad].
+    max_curvature : float
+        Exact max|kappa| [1/m].
+    max_curvature_rate : float
+        Sampled max |d kappa / ds| [1/m^2] (:func:`max_abs_curvature_rate`).
+
+    """
+
+    curve: PHQuintic
+    end: np.ndarray
+    max_curvature: float
+    max_curvature_rate: float
+
+
+def design_transition(start, kappa_start, kappa_end, kappa_max, kappa_rate_max):
+    """
+    Return a short PH quintic that takes the curvature from ``kappa_start`` to ``kappa_end``.
+
+    Ours (the paper's joins are G1, ERRATA 2.3): a replan that must start with the curvature
+    the UAV flies, where one PH quintic to the next pose cannot (:func:`design_segment_g2`
+    finds nothing within kappa_max), starts with this segment instead. Its end pose is the end
+    of a linear curvature ramp of length L = |kappa_end - kappa_start| /
+    (TRANSITION_RATE_FRACTION kappa_rate_max) (:func:`ramp_end`), and its two tangent lengths
+    are solved (2-D least squares, from eps = L) so that kappa(0) and kappa(1) match exactly
+    (G2 at both ends: the next segment is designed G2 with kappa_end).
+
+    Returns
+    -------
+    Transition or None
+        None when the end curvatures cannot be matched to 1e-9 1/m relative, or the segment
+        breaks max|kappa| <= kappa_max or max |d kappa / ds| <= kappa_rate_max.
+
+    """
+    k0, k1 = float(kappa_start), float(kappa_end)
+    if not (math.isfinite(k0) and math.isfinite(k1) and abs(k0) <= kappa_max
+            and abs(k1) <= kappa_max and kappa_rate_max > 0):
+        return None
+    length = max(abs(k1 - k0) / (TRANSITION_RATE_FRACTION * kappa_rate_max),
+                 TRANSITION_MIN_LENGTH)
+    start = np.asarray(start, dtype=float)
+    return _fit_g2(start, ramp_end(start, k0, k1, length), k0, k1, length, kappa_max,
+                   kappa_rate_max)
+
+
 def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
                       objective='length', grid=24, eps_ratio=DEFAULT_EPS_RATIO):
     """
@@ -326,10 +436,39 @@ def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
                 if abs(start_curvature(c) - kappa_start) > 1e-9 * max(1.0, abs(kappa_start)):
                     continue
                 km = c.max_abs_curvature()[0]
-                if km <= kappa_max:
+                if km <= kappa_max * (1.0 + G2_ROUNDING):
                     cost = c.length if objective == 'length' else c.bending_energy
                     found.append((cost, es, ef, km, c))
     if not found:
         return None
     cost, es, ef, km, c = min(found, key=lambda f: f[0])
     return DesignResult(c, es, ef, km, c.length, n + 60 * len(found))
+
+
+def _fit_g2(start, end, k0, k1, length, kappa_max, kappa_rate_max):
+    """Return the PH quintic start -> end with kappa(0) = k0, kappa(1) = k1, or None."""
+    from scipy.optimize import least_squares
+
+    from ph_planner.quintic import ph_hermite
+
+    def residual(le):
+        c = ph_hermite(start, end, math.exp(le[0]), math.exp(le[1]))
+        return [(start_curvature(c) - k0) * length, (end_curvature(c) - k1) * length]
+
+    guess = math.log(length)
+    try:
+        sol = least_squares(residual, [guess, guess], xtol=1e-15, ftol=1e-15, gtol=1e-15,
+                            bounds=([guess - 2.0, guess - 2.0], [guess + 2.0, guess + 2.0]))
+        curve = ph_hermite(start, end, math.exp(sol.x[0]), math.exp(sol.x[1]))
+    except (ValueError, ArithmeticError):
+        return None
+    tol = 1e-9 * max(kappa_max, 1e-12)
+    if abs(start_curvature(curve) - k0) > tol or abs(end_curvature(curve) - k1) > tol:
+        return None
+    km = float(curve.max_abs_curvature()[0])
+    if km > kappa_max * (1.0 + G2_ROUNDING):
+        return None
+    rate = max_abs_curvature_rate(curve)
+    if rate > kappa_rate_max:
+        return None
+    return Transition(curve, np.asarray(end, dtype=float), km, rate)

@@ -221,17 +221,22 @@ class PathPlan:
     Attributes
     ----------
     path : PHPath
-    eps : ndarray, shape (n, 2)
+    eps : ndarray, shape (m, 2)
         (eps_s, eps_f) of each segment [m].
-    max_curvature : ndarray, shape (n,)
+    max_curvature : ndarray, shape (m,)
         Exact max|kappa| of each segment [1/m].
-    curvature_jumps : ndarray, shape (n - 1,)
+    curvature_jumps : ndarray, shape (m - 1,)
         Curvature jump at each join [1/m].
     g2_start : bool
         True when the first segment matches ``kappa_start`` (G2 at the start).
     start_curvature_jump : float or None
         kappa(0) of the path minus ``kappa_start`` [1/m]; None when no start curvature was
         given.
+    legs : ndarray of int, shape (m,)
+        For each segment, the leg (pose k -> pose k + 1) it belongs to; a leg is one segment,
+        or a curvature-transition segment and its main segment (G2 replans).
+    transition : ndarray of bool, shape (m,)
+        True for a curvature-transition segment (:func:`ph_planner.design.design_transition`).
 
     """
 
@@ -241,10 +246,115 @@ class PathPlan:
     curvature_jumps: np.ndarray
     g2_start: bool
     start_curvature_jump: float | None
+    legs: np.ndarray = None
+    transition: np.ndarray = None
+
+    def __post_init__(self):
+        m = len(self.path.segments)
+        if self.legs is None:
+            object.__setattr__(self, 'legs', np.arange(m))
+        if self.transition is None:
+            object.__setattr__(self, 'transition', np.zeros(m, dtype=bool))
+
+    @property
+    def g2_joins(self):
+        """True when every join of the path is curvature continuous (|jump| <= 1e-9 1/m)."""
+        return bool(np.all(np.abs(self.curvature_jumps) <= G2_TOL))
+
+
+#: [1/m] a curvature jump at most this large counts as none (G2).
+G2_TOL = 1e-9
+#: Start curvatures tried for the main segment after a transition, as fractions of the start
+#: curvature the unconstrained (G1) design of the leg chose: its own first, then gentler ones.
+TRANSITION_TARGETS = (1.0, 0.9, 0.7, 0.5, 0.25, 0.0)
+#: ... then start curvatures against the incoming one, as fractions of it: a leg that is a
+#: straight line (a rejoin) entered turning must first curve back towards it.
+COUNTER_TARGETS = (0.1, 0.3, 0.6)
+
+
+def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,
+            kappa_rate_max):
+    """
+    Design the leg a -> b starting with curvature ``kappa_in``, or return None.
+
+    The leg is a list of (curve, eps_s, eps_f, max|kappa|, is_transition); None when neither
+    one G2 segment nor a transition and a G2 segment meet the bounds. Tried in this order, the
+    first that works is kept: one G2 segment (the search box of the other segments); with
+    ``kappa_rate_max`` > 0, the leg's unconstrained (G1) design when it already starts with
+    ``kappa_in``; a transition to each target curvature (TRANSITION_TARGETS, then
+    COUNTER_TARGETS) followed by a G2 segment (and, when that fails, a transition to the
+    curvature the unconstrained design from the first transition's end starts with: one
+    fixed-point step); then the G2 segment and the targets again in a search box reaching
+    eps_min / G2_WIDEN with twice the grid (a G2 start often needs a short first tangent).
+    """
+    from ph_planner.design import InfeasibleCurvatureError, design_transition
+
+    passes = [(eps_ratio, grid)]
+    if kappa_rate_max > 0 and eps_bounds is None:
+        passes.append(((eps_ratio[0] / G2_WIDEN, eps_ratio[1]), 2 * grid))
+    k_g1 = None
+    chord = math.hypot(b[0] - a[0], b[1] - a[1])
+    for ratio, g in passes:
+        result = design_segment_g2(a, b, kappa_max, kappa_in, eps_bounds, objective, g, ratio)
+        if result is not None:
+            return [(result.curve, result.eps_start, result.eps_goal, result.max_curvature,
+                     False)]
+        if not kappa_rate_max > 0 or abs(kappa_in) > kappa_max:
+            return None
+        if k_g1 is None:
+            try:
+                g1 = design_segment(a, b, kappa_max, eps_bounds, objective, grid,
+                                    eps_ratio=eps_ratio)
+            except (InfeasibleCurvatureError, DegenerateCurveError):
+                return None
+            k_g1 = start_curvature(g1.curve)
+            if abs(k_g1 - kappa_in) <= G2_TOL:     # e.g. a straight leg flown straight
+                return [(g1.curve, g1.eps_start, g1.eps_goal, g1.max_curvature, False)]
+        targets = [f * k_g1 for f in TRANSITION_TARGETS] + \
+            [-f * kappa_in for f in COUNTER_TARGETS]
+        for k_t in targets:
+            tr = design_transition(a, kappa_in, k_t, kappa_max, kappa_rate_max)
+            if tr is None or tr.curve.length > 0.5 * chord:
+                continue
+            main = design_segment_g2(tr.end, b, kappa_max, k_t, eps_bounds, objective, g,
+                                     ratio)
+            if main is None:        # one fixed-point step on the target curvature
+                try:
+                    k_t = start_curvature(design_segment(tr.end, b, kappa_max, eps_bounds,
+                                                         objective, grid,
+                                                         eps_ratio=eps_ratio).curve)
+                except (InfeasibleCurvatureError, DegenerateCurveError):
+                    continue
+                tr = design_transition(a, kappa_in, k_t, kappa_max, kappa_rate_max)
+                if tr is None or tr.curve.length > 0.5 * chord:
+                    continue
+                main = design_segment_g2(tr.end, b, kappa_max, k_t, eps_bounds, objective,
+                                         g, ratio)
+            if main is None and abs(k_t) <= G2_TOL:
+                try:        # a straight start: the unconstrained design may already be one
+                    main = design_segment(tr.end, b, kappa_max, eps_bounds, objective, grid,
+                                          eps_ratio=eps_ratio)
+                except (InfeasibleCurvatureError, DegenerateCurveError):
+                    continue
+                if abs(start_curvature(main.curve) - k_t) > G2_TOL:
+                    continue
+            if main is None:
+                continue
+            return [_transition_piece(tr),
+                    (main.curve, main.eps_start, main.eps_goal, main.max_curvature, False)]
+    return None
+
+
+def _transition_piece(tr):
+    return (tr.curve, abs(tr.curve.w0) ** 2, abs(tr.curve.w2) ** 2, tr.max_curvature, True)
+
+
+#: The second pass of a G2 leg widens the search box's lower end by this factor.
+G2_WIDEN = 5.0
 
 
 def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start=None,
-              grid=16, eps_ratio=DEFAULT_EPS_RATIO):
+              grid=16, eps_ratio=DEFAULT_EPS_RATIO, kappa_rate_max=0.0, g2_joins=False):
     """
     Plan a curvature-bounded PH path through ``poses``, shape (n + 1, 3).
 
@@ -265,6 +375,18 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
         Coarse grid per axis of each segment's search.
     eps_ratio : (float, float)
         Tangent-length box relative to each chord, used when ``eps_bounds`` is None.
+    kappa_rate_max : float
+        Curvature-rate bound [1/m^2] of transition segments. With a value > 0 and
+        ``kappa_start`` or ``g2_joins``, the path is G2 (a replan, issue 18): every leg
+        starts with the curvature the previous one ends with (the first with
+        ``kappa_start`` when given), and where one PH quintic cannot do that within kappa_max
+        the leg starts with a curvature-transition segment
+        (:func:`ph_planner.design.design_transition`); a leg where neither works falls back
+        to G1 and its jump is in ``curvature_jumps``. 0 (default): only the first segment is
+        tried G2, without transitions (the behaviour before transitions).
+    g2_joins : bool
+        Make the joins G2 (with ``kappa_rate_max`` > 0) also without ``kappa_start`` (a
+        replan whose flown curvature is beyond kappa_max starts G1, its joins need not).
 
     Raises
     ------
@@ -272,22 +394,29 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
         A segment cannot meet the bound; the message names the segment.
 
     """
-    from ph_planner.design import InfeasibleCurvatureError
+    from ph_planner.design import InfeasibleCurvatureError, end_curvature
 
     poses = np.asarray(poses, dtype=float)
     if poses.ndim != 2 or poses.shape[1] != 3 or poses.shape[0] < 2:
         raise ValueError(f'poses must have shape (n + 1, 3) with n >= 1, got {poses.shape}')
     if not np.all(np.isfinite(poses)):
         raise ValueError(f'poses must be finite, got {poses.tolist()}')
-    segments, eps, kmax = [], [], []
+    rate = float(kappa_rate_max)
+    if not (math.isfinite(rate) and rate >= 0.0):
+        raise ValueError(f'kappa_rate_max={kappa_rate_max!r} must be a finite value >= 0 '
+                         '[1/m^2]')
+    chain = rate > 0.0 and (kappa_start is not None or bool(g2_joins))
+    segments, eps, kmax, legs, trans = [], [], [], [], []
     g2 = False
+    kappa_in = None if kappa_start is None else float(kappa_start)
     for k in range(poses.shape[0] - 1):
-        result = None
-        if k == 0 and kappa_start is not None:
-            result = design_segment_g2(poses[0], poses[1], kappa_max, float(kappa_start),
-                                       eps_bounds, objective, grid, eps_ratio)
-            g2 = result is not None
-        if result is None:
+        pieces = None
+        if kappa_in is not None and (k == 0 or chain):
+            pieces = _g2_leg(poses[k], poses[k + 1], kappa_max, kappa_in, eps_bounds,
+                             objective, grid, eps_ratio, rate if chain else 0.0)
+            if k == 0:
+                g2 = pieces is not None
+        if pieces is None:
             try:
                 result = design_segment(poses[k], poses[k + 1], kappa_max, eps_bounds,
                                         objective, grid, eps_ratio=eps_ratio)
@@ -301,11 +430,18 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
                     f'segment {k} of {poses.shape[0] - 1}: {err} (poses '
                     f'{poses[k].round(3).tolist()} and {poses[k + 1].round(3).tolist()})'
                 ) from None
-        segments.append(result.curve)
-        eps.append((result.eps_start, result.eps_goal))
-        kmax.append(result.max_curvature)
+            pieces = [(result.curve, result.eps_start, result.eps_goal, result.max_curvature,
+                       False)]
+        for curve, es, ef, km, is_tr in pieces:
+            segments.append(curve)
+            eps.append((es, ef))
+            kmax.append(km)
+            legs.append(k)
+            trans.append(is_tr)
+        kappa_in = end_curvature(segments[-1]) if chain else None
     path = PHPath(segments)
     start_jump = None
     if kappa_start is not None:
         start_jump = start_curvature(segments[0]) - float(kappa_start)
-    return PathPlan(path, np.array(eps), np.array(kmax), path.curvature_jumps(), g2, start_jump)
+    return PathPlan(path, np.array(eps), np.array(kmax), path.curvature_jumps(), g2, start_jump,
+                    np.array(legs), np.array(trans, dtype=bool))

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from ph_planner.design import InfeasibleCurvatureError, start_curvature
-from ph_planner.path import plan_path
+from ph_planner.path import G2_TOL, plan_path
 from ph_planner.safety import min_distance_to_circle
 
 OBJECTIVES = ('length', 'bending_energy')
@@ -63,7 +63,13 @@ class PlanningConfig:
     eps_min_ratio, eps_max_ratio : float
         Tangent-length search box as multiples of each chord [-], 0 < min < max.
     g2_replan : bool
-        Replans match the flown curvature at their start (when |kappa| < kappa_max).
+        Replans match the flown curvature at their start (when |kappa| <= kappa_max).
+    kappa_rate_max : float
+        Curvature-rate bound of the curvature-transition segments of a G2 replan [1/m^2]
+        (issue 18): with it a replan is G2 at its start and at every join
+        (:func:`ph_planner.path.plan_path`). 0: only the first segment is tried G2, with no
+        transition (the behaviour before). Default 1e-3: kappa from 0 to 0.01 in 10 m, a
+        yaw acceleration of kappa_rate v^2 = 2.5 rad/s^2 at 50 m/s.
     safety_radius : float
         R_s [m], >= 0.
     obstacles : tuple of (x, y, radius)
@@ -76,12 +82,14 @@ class PlanningConfig:
     eps_min_ratio: float = 0.1
     eps_max_ratio: float = 3.0
     g2_replan: bool = True
+    kappa_rate_max: float = 1e-3
     safety_radius: float = 5.0
     obstacles: tuple = field(default=())
 
     def __post_init__(self):
         for name, lo, hi in (('kappa_max', 1e-5, 10.0), ('eps_min_ratio', 0.01, 10.0),
-                             ('eps_max_ratio', 0.02, 50.0), ('safety_radius', 0.0, 1e4)):
+                             ('eps_max_ratio', 0.02, 50.0), ('safety_radius', 0.0, 1e4),
+                             ('kappa_rate_max', 0.0, 10.0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or \
                     not (math.isfinite(v) and lo <= v <= hi):
@@ -107,15 +115,19 @@ class PlanningConfig:
         """
         Return the curvature a replan's first segment must start with, or None (G1 start).
 
-        The G2 gate: ``g2_replan`` on, ``kappa_flown`` finite and |kappa_flown| < kappa_max.
+        The G2 gate: ``g2_replan`` on and ``kappa_flown`` finite. Within the bound the path
+        starts with it (G2). Beyond it (wind and gusts make the ground track curve more than
+        the air path; a path within kappa_max cannot start G2 then) the path starts with the
+        nearest curvature within the bound, +-kappa_max: the jump left is the excess only,
+        and it is reported (the result is not ``g2``).
 
         """
         if not self.g2_replan or kappa_flown is None:
             return None
         k = float(kappa_flown)
-        if not math.isfinite(k) or abs(k) >= self.kappa_max:
+        if not math.isfinite(k):
             return None
-        return k
+        return max(-self.kappa_max, min(self.kappa_max, k))
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,7 +168,7 @@ class PlanResult:
     def g2(self):
         """True when the path starts with the flown curvature (G2 join with the flight)."""
         return self.ok and self.kappa_start is not None and self.plan.g2_start and \
-            self.kappa_flown is not None and abs(self.kappa_start - self.kappa_flown) <= 1e-9
+            self.kappa_flown is not None and abs(self.kappa_start - self.kappa_flown) <= G2_TOL
 
     @property
     def flown_curvature_jump(self):
@@ -183,7 +195,7 @@ class PlanResult:
 CACHE_SIZE = 64
 
 
-def plan_route(poses, config, kappa_start=None):
+def plan_route(poses, config, kappa_start=None, g2_joins=False):
     """
     Plan a curvature-bounded PH path through ``poses`` and check the known obstacles.
 
@@ -195,6 +207,9 @@ def plan_route(poses, config, kappa_start=None):
         Curvature bound, objective, search box, R_s and the known obstacles.
     kappa_start : float, optional
         Curvature the first segment must start with [1/m] (already gated).
+    g2_joins : bool
+        G2 joins with transitions (``config.kappa_rate_max`` > 0) also without a start
+        curvature (a replan; :func:`ph_planner.path.plan_path`).
 
     Returns
     -------
@@ -206,7 +221,7 @@ def plan_route(poses, config, kappa_start=None):
     if poses.ndim != 2 or poses.shape[1] != 3 or poses.shape[0] < 2:
         raise ValueError(f'poses must have shape (n + 1, 3) with n >= 1, got {poses.shape}')
     return _plan_cached(poses.tobytes(), poses.shape[0], config,
-                        None if kappa_start is None else float(kappa_start))
+                        None if kappa_start is None else float(kappa_start), bool(g2_joins))
 
 
 def clear_plan_cache():
@@ -215,7 +230,7 @@ def clear_plan_cache():
 
 
 @functools.lru_cache(maxsize=CACHE_SIZE)
-def _plan_cached(data, n, config, kappa_start):
+def _plan_cached(data, n, config, kappa_start, g2_joins=False):
     poses = np.frombuffer(data, dtype=float).reshape(n, 3)     # read-only: results are shared
     if not np.all(np.isfinite(poses)):
         return PlanResult(poses, None, Refusal.NOT_FINITE,
@@ -226,17 +241,18 @@ def _plan_cached(data, n, config, kappa_start):
                           f'the route through {poses[:, :2].round(1).tolist()} is {route:.0f} m '
                           f'in straight lines, more than the {MAX_ROUTE_LENGTH_M:.0f} m planned '
                           'at most', kappa_start)
-    result = _design(poses, config, kappa_start)
+    result = _design(poses, config, kappa_start, g2_joins)
     if not result.ok or not config.obstacles:
         return result
-    return _around_obstacles(poses, config, kappa_start, result)
+    return _around_obstacles(poses, config, kappa_start, result, g2_joins)
 
 
-def _design(poses, config, kappa_start):
+def _design(poses, config, kappa_start, g2_joins=False):
     """Design the tangent lengths through ``poses`` (no obstacle check)."""
     try:
         plan = plan_path(poses, config.kappa_max, objective=config.objective,
-                         kappa_start=kappa_start, eps_ratio=config.eps_ratio)
+                         kappa_start=kappa_start, eps_ratio=config.eps_ratio,
+                         kappa_rate_max=config.kappa_rate_max, g2_joins=g2_joins)
     except InfeasibleCurvatureError as err:
         return PlanResult(poses, None, Refusal.INFEASIBLE_CURVATURE, str(err), kappa_start,
                           err.best_curvature)
@@ -259,7 +275,7 @@ DETOUR_EXTRA = 2.0
 MAX_DETOURS = 4
 
 
-def _around_obstacles(poses, config, kappa_start, result):
+def _around_obstacles(poses, config, kappa_start, result, g2_joins=False):
     """
     Constraint 3 of section 2.1, planned around instead of refused (ours; the paper states it).
 
@@ -284,8 +300,9 @@ def _around_obstacles(poses, config, kappa_start, result):
         grown = []
         for route, res, c in routes:
             path = res.path
-            k = int(np.clip(np.searchsorted(path.breaks, c.s, side='right') - 1, 0,
-                            len(route) - 2))
+            seg = int(np.clip(np.searchsorted(path.breaks, c.s, side='right') - 1, 0,
+                              len(path.segments) - 1))
+            k = int(np.clip(res.plan.legs[seg], 0, len(route) - 2))    # the leg it is in
             _, _, heading, _ = path.evaluate(np.array([c.s]))
             h = float(heading[0])
             ox, oy = c.other
@@ -298,7 +315,7 @@ def _around_obstacles(poses, config, kappa_start, result):
                     d = scale * c.required + DETOUR_EXTRA
                     via = (ox + side * d * away[0], oy + side * d * away[1], h)
                     cand = np.vstack([route[:k + 1], via, route[k + 1:]])
-                    r = _design(cand, config, kappa_start)
+                    r = _design(cand, config, kappa_start, g2_joins)
                     if r.ok:
                         grown.append((cand, r, _worst_obstacle(r.path, config)))
                         break            # the nearest flyable detour on this side
@@ -382,7 +399,8 @@ def replan(start_pose, kappa_flown, via, goal, config):
     via = np.asarray(via, dtype=float).reshape(-1, 3)
     poses = np.vstack([np.asarray(start_pose, dtype=float).reshape(1, 3), via,
                        np.asarray(goal, dtype=float).reshape(1, 3)])
-    result = plan_route(poses, config, config.start_curvature(kappa_flown))
+    result = plan_route(poses, config, config.start_curvature(kappa_flown),
+                        g2_joins=config.g2_replan)
     if kappa_flown is not None and math.isfinite(float(kappa_flown)):
         result = dataclasses.replace(result, kappa_flown=float(kappa_flown))
     return result

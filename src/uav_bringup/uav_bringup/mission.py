@@ -70,7 +70,7 @@ SCHEMAS = {'uav_sim': ('uav_sim.config', 'SimConfig'),
 COMMON_PARAMETERS = {'use_sim_time'}
 #: Planning parameters the planner and the avoider must share (ph_planner.replan.PlanningConfig).
 SHARED_PLANNING = ('kappa_max', 'objective', 'eps_min_ratio', 'eps_max_ratio', 'g2_replan',
-                   'safety_radius')
+                   'kappa_rate_max', 'safety_radius')
 _NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
 _NAMESPACE = re.compile(r'^(/[A-Za-z][A-Za-z0-9_]*)*$')
 _TOPIC = re.compile(r'^~?/?[A-Za-z_][A-Za-z0-9_/]*$')
@@ -842,6 +842,44 @@ def check_mission_parameters(mission, mode=None):
             raise MissionError(f'{mission.path}: {name} differs between the planner and the '
                                f"avoider: {values}; the avoider verifies the planner's path, "
                                'so they must share it (put it in a /** section)')
+    _check_roll_in(mission, mode)
+
+
+def _check_roll_in(mission, mode):
+    """
+    A roll-limited simulator (yaw_accel_limit A > 0) must be able to fly what is planned.
+
+    The curvature rate of a transition segment flown at speed v asks for a yaw acceleration
+    of kappa_rate_max v^2 (omega = kappa v); the planner's must not exceed A, nor may the
+    tracker's slew limit.
+    """
+    sims = [s for s in mission.nodes if s.package == 'uav_sim']
+    if not sims:
+        return
+    accel = float(node_parameters(mission, sims[0], mode).get(
+        'yaw_accel_limit', _schema_default('uav_sim', 'yaw_accel_limit')) or 0.0)
+    if accel <= 0.0:
+        return
+    for spec in mission.nodes:
+        values = node_parameters(mission, spec, mode)
+        if spec.package == 'ph_planner':
+            rate = float(values.get('kappa_rate_max', _schema_default(spec.package,
+                                                                      'kappa_rate_max')))
+            v = float(values.get('cruise_speed', _schema_default(spec.package, 'cruise_speed')))
+            if rate * v * v > accel * (1 + 1e-9):
+                raise MissionError(
+                    f'{mission.path}: node {spec.label}: kappa_rate_max {rate:g} 1/m^2 at '
+                    f'cruise_speed {v:g} m/s asks for a yaw acceleration of {rate * v * v:g} '
+                    f'rad/s^2, more than the simulator\'s yaw_accel_limit {accel:g}; set '
+                    f'kappa_rate_max <= {accel / (v * v):.6g}')
+        if spec.package == 'backstep_tracker':
+            slew = float(values.get('yaw_accel_limit', _schema_default(spec.package,
+                                                                       'yaw_accel_limit')))
+            if slew > accel * (1 + 1e-9):
+                raise MissionError(
+                    f'{mission.path}: node {spec.label}: yaw_accel_limit {slew:g} rad/s^2 is '
+                    f'above the simulator\'s {accel:g}: the tracker would command yaw-rate '
+                    'steps the vehicle cannot fly')
 
 
 def load_mission(path, known='installed'):

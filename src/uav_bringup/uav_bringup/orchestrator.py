@@ -485,6 +485,9 @@ class Watcher:
             'max_start_curvature_jump': max(
                 (abs(float(v['start_curvature_jump'])) for v in self.planner_status
                  if 'start_curvature_jump' in v), default=None),
+            'max_join_curvature_jump': max(
+                (abs(float(j)) for v in self.planner_status
+                 for j in (v.get('curvature_jumps') or '').split(';') if j), default=None),
             'g1_replans': len({v.get('plans') for v in self.planner_status
                                if v.get('g2_start') == 'false' and 'start_curvature_jump' in v}),
             'max_curvature_flown': max(kappa_flown, default=None),

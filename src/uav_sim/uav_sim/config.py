@@ -65,6 +65,10 @@ class SimConfig:
     speed_max: float = _param(100.0, 0.1, 500.0, 'highest speed command [m/s]')
     yaw_rate_limit: float = _param(0.5, 1e-3, 10.0, 'yaw-rate limit omega_max [rad/s]')
     yaw_rate_tau: float = _param(0.0, 0.0, 10.0, 'yaw-rate first-order lag tau, 0 = none [s]')
+    yaw_accel_limit: float = _param(0.0, 0.0, 1000.0,
+                                    'yaw-acceleration limit (roll-in: alpha_max = g p_max / v '
+                                    'for a roll-rate limit p_max), 0 = none, the ideal vehicle '
+                                    '[rad/s^2]')
     # Disturbances.
     wind_x: float = _param(0.0, -100.0, 100.0, 'constant wind x [m/s], frame map')
     wind_y: float = _param(0.0, -100.0, 100.0, 'constant wind y [m/s], frame map')
@@ -214,6 +218,7 @@ class SimConfig:
         """Return the :class:`uav_sim.dynamics.VehicleModel` of this configuration."""
         return VehicleModel(
             yaw_rate_limit=self.yaw_rate_limit, yaw_rate_tau=self.yaw_rate_tau,
+            yaw_accel_limit=self.yaw_accel_limit,
             speed_min=self.speed_min, speed_max=self.speed_max, speed_error=self.speed_error,
             sideslip_amplitude=self.sideslip_amplitude,
             sideslip_frequency=self.sideslip_frequency, sideslip_phase=self.sideslip_phase)

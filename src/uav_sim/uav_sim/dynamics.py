@@ -26,6 +26,17 @@ Yaw rate. The commanded yaw rate ω_c is clipped to ±ω_max. With a lag time co
 body yaw rate ω is a state, ω̇ = (sat(ω_c) - ω)/τ (first-order lag); with τ = 0, ω = sat(ω_c).
 The limit applies to ω, the body's yaw rate; the course rate ψ̇ = ω + β̇ also contains β̇.
 
+Roll-in (issue 18). A fixed-wing aircraft turns by banking: in a coordinated turn
+ω = g tan φ / v, so ω̇ = g φ̇ / (v cos² φ), and a roll-rate limit |φ̇| ≤ p_max bounds the yaw
+acceleration by g p_max / (v cos² φ), smallest at φ = 0: the yaw-acceleration limit
+``yaw_accel_limit`` = α_max = g p_max / v is that conservative bound (the bank limit is the
+yaw-rate limit, φ_max = atan(ω_max v / g), consistent with κ_max when ω_max = κ_max v).
+With α_max > 0 and no lag, ω is a state that moves towards sat(ω_c) at most α_max per second:
+over a step, ω_{k+1} = ω_k + clip(sat(ω_c) - ω_k, ±α_max dt) and ω is linear in between
+(ω̇ constant over the step, which RK4 integrates exactly); with a lag as well,
+ω̇ = clip((sat(ω_c) - ω) / τ, ±α_max). Either way |ω_{k+1} - ω_k| ≤ α_max dt, whatever the
+command. α_max = 0 (the default) keeps the ideal vehicle whose yaw rate may jump.
+
 State layout: ``state[..., :] = (x [m], y [m], psi [rad], omega [rad/s])``. Every function
 broadcasts over leading axes, so one call steps many UAVs at once.
 """
@@ -54,6 +65,9 @@ class VehicleModel:
 
     yaw_rate_limit: float = _param(0.5, 1e-3, 10.0, 'yaw-rate limit omega_max [rad/s]')
     yaw_rate_tau: float = _param(0.0, 0.0, 10.0, 'yaw-rate lag time constant, 0 = none [s]')
+    yaw_accel_limit: float = _param(0.0, 0.0, 1000.0,
+                                    'yaw-acceleration limit alpha_max = g p_max / v (roll-in), '
+                                    '0 = none [rad/s^2]')
     speed_min: float = _param(10.0, 0.1, 500.0, 'lowest commanded air speed [m/s]')
     speed_max: float = _param(100.0, 0.1, 500.0, 'highest commanded air speed [m/s]')
     speed_error: float = _param(0.0, -0.9, 1.0, 'speed error e: flown speed (1+e)v [-]')
@@ -154,7 +168,9 @@ def derivatives(t, state, omega_cmd, speed, wind, model):
     -----
     Equation (6), converted as the module docstring says:
     ẋ = (1+e) v cos ψ + w_x, ẏ = (1+e) v sin ψ + w_y, ψ̇ = ω + β̇(t),
-    ω̇ = (ω_c - ω)/τ (τ > 0) or 0 (τ = 0, ω is then held at ω_c by :func:`rk4_step`).
+    ω̇ = (ω_c - ω)/τ (τ > 0) or 0 (τ = 0, ω is then held at ω_c by :func:`rk4_step`); with a
+    yaw-acceleration limit, ω̇ = clip((ω_c - ω)/τ, ±α_max) (τ > 0), or the constant slew of
+    the step (τ = 0: ``omega_cmd`` is then the slope, set by :func:`rk4_step`).
 
     """
     _, beta_dot = sideslip(t, model.sideslip_amplitude, model.sideslip_frequency,
@@ -167,8 +183,12 @@ def derivatives(t, state, omega_cmd, speed, wind, model):
     out[..., 0] = v_air * np.cos(psi) + wind[..., 0]
     out[..., 1] = v_air * np.sin(psi) + wind[..., 1]
     out[..., 2] = omega + beta_dot
+    accel = model.yaw_accel_limit
     if model.yaw_rate_tau > 0.0:
-        out[..., 3] = (omega_cmd - omega) / model.yaw_rate_tau
+        rate = (omega_cmd - omega) / model.yaw_rate_tau
+        out[..., 3] = np.clip(rate, -accel, accel) if accel > 0.0 else rate
+    elif accel > 0.0:
+        out[..., 3] = omega_cmd         # the step's slew (rk4_step passes it)
     else:
         out[..., 3] = 0.0
     return out
@@ -223,7 +243,11 @@ def rk4_step(t, state, dt, omega_cmd, speed, wind, model):
                       ('wind', wind)):
         if not np.all(np.isfinite(arr)):
             raise ValueError(f'{name} must be finite, got {np.asarray(arr).tolist()}')
-    if model.yaw_rate_tau == 0.0:
+    if model.yaw_rate_tau == 0.0 and model.yaw_accel_limit > 0.0:
+        # roll-in without lag: omega slews linearly towards the command over the step
+        step = model.yaw_accel_limit * dt
+        omega_cmd = np.clip(omega_cmd - state[..., 3], -step, step) / dt
+    elif model.yaw_rate_tau == 0.0:
         shape = np.broadcast_shapes(state.shape, np.shape(omega_cmd) + (STATE_SIZE,))
         state = np.broadcast_to(state, shape).copy()
         state[..., 3] = omega_cmd
@@ -255,15 +279,24 @@ def _rk4_single(t, state, dt, omega_cmd, speed, wind, model):
     wc = min(max(omega_cmd, -lim), lim)
     v = (1.0 + model.speed_error) * min(max(speed, model.speed_min), model.speed_max)
     tau = model.yaw_rate_tau
-    if tau == 0.0:
+    accel = model.yaw_accel_limit
+    slew = 0.0
+    if tau == 0.0 and accel > 0.0:
+        slew = min(max(wc - omega, -accel * dt), accel * dt) / dt
+    elif tau == 0.0:
         omega = wc
     amp, w_beta, phase = (model.sideslip_amplitude, 2.0 * math.pi * model.sideslip_frequency,
                           model.sideslip_phase)
 
     def rate(tt, p, om):
         bdot = w_beta * amp * math.cos(w_beta * tt + phase)
-        return (v * math.cos(p) + wx, v * math.sin(p) + wy, om + bdot,
-                (wc - om) / tau if tau > 0.0 else 0.0)
+        if tau > 0.0:
+            d_om = (wc - om) / tau
+            if accel > 0.0:
+                d_om = min(max(d_om, -accel), accel)
+        else:
+            d_om = slew
+        return (v * math.cos(p) + wx, v * math.sin(p) + wy, om + bdot, d_om)
 
     h = 0.5 * dt
     k1 = rate(t, psi, omega)

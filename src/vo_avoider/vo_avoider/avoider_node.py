@@ -200,7 +200,8 @@ class AvoiderNode(Node):
             self.get_logger().warn(
                 'the planner published another path than the one verified: check that '
                 'ph_planner and vo_avoider share kappa_max, objective, eps_*_ratio, '
-                'g2_replan and safety_radius', throttle_duration_sec=self._config.warn_period)
+                'g2_replan, kappa_rate_max and safety_radius',
+                throttle_duration_sec=self._config.warn_period)
         out = step.interrupt
         if out is not None:
             self._q_pub.publish(interrupt_message(msg.header.stamp, out.start, out.curvature,

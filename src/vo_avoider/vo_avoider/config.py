@@ -59,6 +59,9 @@ class AvoiderConfig:
     eps_max_ratio: float = _param(3.0, 0.02, 50.0,
                                   "planner's largest tangent length / chord (= ph_planner's)")
     g2_replan: bool = _flag(True, "replans match the flown curvature (= ph_planner's)")
+    kappa_rate_max: float = _param(1e-3, 0.0, 10.0,
+                                   "planner's transition curvature-rate bound [1/m^2] "
+                                   "(= ph_planner's)")
     clearance_margin: float = _param(
         5.0, 0.0, 1.0e4, 'a chosen heading and its verified path must clear R_i by this, to '
         'leave room for tracking error [m]')
@@ -160,8 +163,8 @@ class AvoiderConfig:
         from ph_planner.replan import PlanningConfig
         return PlanningConfig(kappa_max=self.kappa_max, objective=self.objective,
                               eps_min_ratio=self.eps_min_ratio, eps_max_ratio=self.eps_max_ratio,
-                              g2_replan=self.g2_replan, safety_radius=self.safety_radius,
-                              obstacles=tuple(obstacles))
+                              g2_replan=self.g2_replan, kappa_rate_max=self.kappa_rate_max,
+                              safety_radius=self.safety_radius, obstacles=tuple(obstacles))
 
     def flyable_rate(self, speed):
         """Return the flyable turn rate min(omega_max, kappa_max v) [rad/s] at ``speed`` [m/s]."""

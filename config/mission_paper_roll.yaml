@@ -1,0 +1,45 @@
+# The paper's section 5 mission flown by a roll-limited UAV (issue 18): the same four nodes and
+# scenario as mission_paper.yaml, and a vehicle whose yaw rate cannot jump.
+# Roll rate p_max = 180 deg/s (an agile small fixed-wing UAV) at v = 50 m/s: in a coordinated
+# turn omega = g tan(phi) / v, so the yaw acceleration is at most g p_max / v = 9.81 pi / 50
+# = 0.616 rad/s^2 (at phi = 0, where it is smallest). The planner's transition segments then
+# change the curvature at most 0.616 / 50^2 = 2.46e-4 1/m^2 (kappa 0 -> 0.01 in 41 m) and the
+# tracker's command moves at most 0.616 rad/s^2 x 20 ms per step. Format: README.md
+# (uav-mission). The section 5 table of README.md has what this flies beside the ideal vehicle.
+name: paper_section5_roll_limited
+description: Section 5 of the paper with a roll-limited vehicle (yaw acceleration 0.616 rad/s^2).
+nodes:
+  uav_sim:
+    package: uav_sim
+    executable: uav_sim_node
+    params: [paper/uav_sim.yaml]
+    parameters: {yaw_accel_limit: 0.616}
+  ph_planner:
+    package: ph_planner
+    executable: ph_planner_node
+    params: [paper/ph_planner.yaml]
+    parameters: {kappa_rate_max: 0.0002464}
+  vo_avoider:
+    package: vo_avoider
+    executable: vo_avoider_node
+    params: [paper/vo_avoider.yaml]
+    parameters: {kappa_rate_max: 0.0002464}
+  backstep_tracker:
+    package: backstep_tracker
+    executable: backstep_tracker_node
+    params: [paper/backstep_tracker.yaml]
+    parameters: {yaw_accel_limit: 0.616}
+scenario:
+  mode: lockstep
+  timeout: 60.0
+  wall_timeout: 300.0
+  startup_timeout: 60.0
+  seed: 0
+  sim_node: uav_sim
+  paper_scenario: true
+recording:
+  enabled: true
+  dir: null
+  topics: []
+  exclude: null
+result: null

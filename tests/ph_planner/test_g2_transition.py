@@ -1,0 +1,154 @@
+"""
+G2 replans (issue 18): the flown curvature at the start, no jump at any join, bounded rates.
+
+Every expected value is computed here from the published control points alone (Bezier
+derivatives and a dense arc-length sampling), not with the planner's PH formulas.
+"""
+
+import math
+
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+import numpy as np
+import pytest
+
+from ph_planner.design import design_transition, ramp_end
+from ph_planner.replan import PlanningConfig, replan
+
+KMAX = 0.01
+RATE = 1e-3
+
+# Three replans of `uav-eval --seed 0` (bands): the detection pose, the curvature flown
+# there, Q and the goal. Each needs an immediate turn at about kappa_max from nearly
+# straight flight, which no single PH quintic can start with the flown curvature.
+EVAL_REPLANS = [
+    ((344.8974889035451, -487.8225374878914, -1.0378171869227906), 5.167545448362132e-05,
+     (461.1970789767655, -617.8764175144378, -0.8283776766834711),
+     (589.9850129385543, -847.7571549757824, -0.6142311543283627)),
+    ((-19.002081409276958, 89.31675527965038, 2.074679464996677), -0.0008265471651531416,
+     (-126.41616276276707, 209.39406642705183, 2.319025560275883),
+     (-409.9526927984549, 755.4773427890648, 2.2816234714664803)),
+    ((-225.32971968106887, -141.11203851380156, 2.972655134482465), -0.0003957222568303591,
+     (-471.1655050971164, -54.80322100590601, 2.7981222092830325),
+     (-974.1188573864447, 12.043525160739819, 2.8064083380910136)),
+]
+
+
+def _bezier_derivatives(cp, t):
+    """r', r'' of a quintic Bezier curve with control points cp (6, 2) at parameters t."""
+    t = np.asarray(t, dtype=float)[:, None]
+    d1 = 5.0 * np.diff(cp, axis=0)                 # quartic hodograph control points
+    d2 = 4.0 * np.diff(d1, axis=0)                 # cubic
+    b4 = [math.comb(4, k) * (1 - t) ** (4 - k) * t ** k for k in range(5)]
+    b3 = [math.comb(3, k) * (1 - t) ** (3 - k) * t ** k for k in range(4)]
+    r1 = sum(b * p for b, p in zip(b4, d1, strict=True))
+    r2 = sum(b * p for b, p in zip(b3, d2, strict=True))
+    return r1, r2
+
+
+def _kappa(cp, t):
+    r1, r2 = _bezier_derivatives(cp, t)
+    return (r1[:, 0] * r2[:, 1] - r1[:, 1] * r2[:, 0]) / np.hypot(r1[:, 0], r1[:, 1]) ** 3
+
+
+def _kappa_ends(cp):
+    k = _kappa(cp, [0.0, 1.0])
+    return float(k[0]), float(k[1])
+
+
+def _curvature_rate(cp, n=20001):
+    """Return max |d kappa / ds| densely: kappa from Bezier derivatives, s by trapezoid."""
+    t = np.linspace(0.0, 1.0, n)
+    r1, _ = _bezier_derivatives(cp, t)
+    speed = np.hypot(r1[:, 0], r1[:, 1])
+    s = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))])
+    return float(np.max(np.abs(np.diff(_kappa(cp, t)) / np.diff(s))))
+
+
+def _check_g2_path(result, kappa_flown, kmax=KMAX, rate=RATE):
+    segments = result.path.control_points            # (m, 6, 2), what the planner publishes
+    assert _kappa_ends(segments[0])[0] == pytest.approx(kappa_flown, abs=1e-9)
+    for a, b in zip(segments[:-1], segments[1:], strict=True):
+        assert np.allclose(a[-1], b[0], atol=1e-9)                        # G0
+        assert _kappa_ends(a)[1] == pytest.approx(_kappa_ends(b)[0], abs=1e-9)   # G2
+    for cp, is_transition in zip(segments, result.plan.transition, strict=True):
+        k = _kappa(cp, np.linspace(0.0, 1.0, 4001))
+        assert np.max(np.abs(k)) <= kmax * (1 + 1e-9)
+        if is_transition:
+            assert _curvature_rate(cp) <= rate * (1 + 1e-6)
+
+
+@pytest.mark.parametrize('start, kappa_flown, q, goal', EVAL_REPLANS)
+def test_an_immediate_turn_from_straight_flight_is_replanned_g2(start, kappa_flown, q, goal):
+    cfg = PlanningConfig(kappa_max=KMAX, kappa_rate_max=RATE)
+    r = replan(start, kappa_flown, [q], goal, cfg)
+    assert r.ok and r.g2 and r.plan.g2_joins
+    assert r.plan.transition[0]                      # it needed the transition segment
+    _check_g2_path(r, kappa_flown)
+    # the same request without transitions starts G1 with a jump of about kappa_max
+    old = replan(start, kappa_flown, [q], goal, PlanningConfig(kappa_max=KMAX, kappa_rate_max=0))
+    assert old.ok and not old.g2 and abs(old.flown_curvature_jump) > 0.5 * KMAX
+
+
+def test_the_transition_only_lengthens_the_path_a_little():
+    for start, kappa_flown, q, goal in EVAL_REPLANS:
+        new = replan(start, kappa_flown, [q], goal, PlanningConfig(kappa_rate_max=RATE))
+        old = replan(start, kappa_flown, [q], goal, PlanningConfig(kappa_rate_max=0))
+        # G2 at the start and at Q: less than 1 % longer (the transitions are 5-10 m)
+        assert 0.0 < new.path.length - old.path.length < 0.01 * old.path.length
+        # and it still reaches Q: Q is a pose of the path
+        d = np.hypot(*(new.path.control_points[:, -1, :] - np.array(q[:2])).T)
+        assert np.min(d) < 1e-9
+
+
+@settings(deadline=None, max_examples=25)
+@given(k0=st.floats(-KMAX, KMAX), k1=st.floats(-KMAX, KMAX),
+       heading=st.floats(-math.pi, math.pi))
+def test_a_transition_matches_both_curvatures_within_both_bounds(k0, k1, heading):
+    # a transition is for a change of curvature; between two nearly equal ones at the bound
+    # (a PH quintic is not a circle) its interior may pass kappa_max and it is refused
+    assume(abs(k1 - k0) >= 1e-3)
+    tr = design_transition((10.0, -5.0, heading), k0, k1, KMAX, RATE)
+    assert tr is not None
+    cp = tr.curve.control_points
+    a, b = _kappa_ends(cp)
+    assert a == pytest.approx(k0, abs=1e-9) and b == pytest.approx(k1, abs=1e-9)
+    assert _curvature_rate(cp) <= RATE * (1 + 1e-6)
+    assert np.max(np.abs(_kappa(cp, np.linspace(0, 1, 2001)))) <= KMAX * (1 + 1e-9)
+    # it ends where the linear curvature ramp it stands for ends (within a few cm)
+    end = ramp_end((10.0, -5.0, heading), k0, k1, max(abs(k1 - k0) / (0.9 * RATE), 1.0))
+    assert np.hypot(*(cp[-1] - end[:2])) < 1e-9
+
+
+def test_ramp_end_against_a_dense_euler_integration():
+    k0, k1, length = 0.004, -0.009, 14.0
+    n = 200000
+    s = (np.arange(n) + 0.5) * (length / n)
+    th = 0.3 + k0 * s + (k1 - k0) * s ** 2 / (2 * length)
+    x = 1.0 + np.sum(np.cos(th)) * length / n
+    y = 2.0 + np.sum(np.sin(th)) * length / n
+    end = ramp_end((1.0, 2.0, 0.3), k0, k1, length)
+    assert end[0] == pytest.approx(x, abs=1e-8) and end[1] == pytest.approx(y, abs=1e-8)
+    assert end[2] == pytest.approx(0.3 + 0.5 * (k0 + k1) * length, abs=1e-12)
+
+
+@settings(deadline=None, max_examples=30)
+@given(kf=st.floats(-KMAX, KMAX), bearing=st.floats(-0.6, 0.6), dist=st.floats(150.0, 400.0),
+       turn=st.floats(-0.5, 0.5))
+def test_replans_are_g2_wherever_they_say_so(kf, bearing, dist, turn):
+    # a detection pose flying kf, Q ahead at a bearing, the goal beyond Q
+    start = (0.0, 0.0, 0.0)
+    q = (dist * math.cos(bearing), dist * math.sin(bearing), bearing + turn)
+    goal = (q[0] + 500 * math.cos(q[2]), q[1] + 500 * math.sin(q[2]), q[2])
+    r = replan(start, kf, [q], goal, PlanningConfig(kappa_rate_max=RATE))
+    assume(r.ok)                   # some drawn S-turns are too sharp for kappa_max at all
+    segments = r.path.control_points
+    k_start = _kappa_ends(segments[0])[0]
+    if r.g2:                       # what it says, checked independently
+        assert k_start == pytest.approx(kf, abs=1e-9)
+    else:                          # and a G1 start is reported with its true jump
+        assert r.flown_curvature_jump == pytest.approx(k_start - kf, abs=1e-9)
+    jumps = [_kappa_ends(b)[0] - _kappa_ends(a)[1] for a, b in zip(segments[:-1], segments[1:],
+                                                                    strict=True)]
+    assert np.allclose(jumps, r.plan.curvature_jumps, atol=1e-9)
+    assert r.path.max_abs_curvature() <= KMAX * (1 + 1e-12)

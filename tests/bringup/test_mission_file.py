@@ -208,3 +208,25 @@ def test_a_large_file_is_refused_before_it_is_read(tmp_path):
     f.write_bytes(b'# ' + b'x' * MAX_BYTES + b'\n')
     with pytest.raises(MissionError, match='more than'):
         load_yaml(f)
+
+
+def test_the_roll_limited_mission_checks_and_an_unflyable_plan_is_refused(tmp_path):
+    roll = ROOT / 'config' / 'mission_paper_roll.yaml'
+    assert orchestrator.main([str(roll), '--check']) == 0
+    text = roll.read_text().replace('params: [paper/', f'params: [{ROOT}/config/paper/')
+    bad = tmp_path / 'bad.yaml'
+    # transitions faster than the vehicle can roll: refused before start, naming both values
+    bad.write_text(text.replace('kappa_rate_max: 0.0002464', 'kappa_rate_max: 0.001'))
+    with pytest.raises(MissionError, match=r'kappa_rate_max 0.001 .*yaw_accel_limit 0.616'):
+        _validate(bad)
+    # a tracker slewing faster than the vehicle can follow
+    tracker = text.rindex('parameters: {yaw_accel_limit: 0.616}')
+    bad.write_text(text[:tracker] + 'parameters: {yaw_accel_limit: 2.0}'
+                   + text[tracker + len('parameters: {yaw_accel_limit: 0.616}'):])
+    with pytest.raises(MissionError, match='tracker would command yaw-rate steps'):
+        _validate(bad)
+
+
+def _validate(path):
+    from uav_bringup.mission import check_mission_parameters
+    check_mission_parameters(load_mission(path, known=None))

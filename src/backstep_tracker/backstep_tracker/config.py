@@ -43,7 +43,7 @@ class TrackerConfig:
     omega_max: float = _param(0.5, 0.01, 5.0, 'yaw-rate limit |omega| <= omega_max [rad/s]')
     yaw_accel_limit: float = _param(0.0, 0.0, 1000.0,
                                     'largest change of the command per second, |omega_k - '
-                                    'omega_k-1| <= limit dt (the roll-limited vehicle\'s '
+                                    "omega_k-1| <= limit dt (the roll-limited vehicle's "
                                     'yaw_accel_limit); 0 = none [rad/s^2]')
     k_s: float = _param(1.0, 0.0, 20.0,
                         'virtual-target gain k of s_dot = v cos psi_e - k x_e [1/s]')

@@ -847,7 +847,7 @@ def check_mission_parameters(mission, mode=None):
 
 def _check_roll_in(mission, mode):
     """
-    A roll-limited simulator (yaw_accel_limit A > 0) must be able to fly what is planned.
+    Check that a roll-limited simulator (yaw_accel_limit A > 0) can fly what is planned.
 
     The curvature rate of a transition segment flown at speed v asks for a yaw acceleration
     of kappa_rate_max v^2 (omega = kappa v); the planner's must not exceed A, nor may the
@@ -870,7 +870,7 @@ def _check_roll_in(mission, mode):
                 raise MissionError(
                     f'{mission.path}: node {spec.label}: kappa_rate_max {rate:g} 1/m^2 at '
                     f'cruise_speed {v:g} m/s asks for a yaw acceleration of {rate * v * v:g} '
-                    f'rad/s^2, more than the simulator\'s yaw_accel_limit {accel:g}; set '
+                    f"rad/s^2, more than the simulator's yaw_accel_limit {accel:g}; set "
                     f'kappa_rate_max <= {accel / (v * v):.6g}')
         if spec.package == 'backstep_tracker':
             slew = float(values.get('yaw_accel_limit', _schema_default(spec.package,
@@ -878,7 +878,7 @@ def _check_roll_in(mission, mode):
             if slew > accel * (1 + 1e-9):
                 raise MissionError(
                     f'{mission.path}: node {spec.label}: yaw_accel_limit {slew:g} rad/s^2 is '
-                    f'above the simulator\'s {accel:g}: the tracker would command yaw-rate '
+                    f"above the simulator's {accel:g}: the tracker would command yaw-rate "
                     'steps the vehicle cannot fly')
 
 

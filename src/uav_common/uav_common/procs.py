@@ -18,6 +18,17 @@ SHM_DIR = Path('/dev/shm')
 PR_SET_PDEATHSIG = 1
 
 
+def die_with_parent(parent_pid):
+    """
+    Make this process receive SIGTERM when ``parent_pid`` (its parent) dies (Linux prctl).
+
+    For worker pools (``ProcessPoolExecutor(initializer=die_with_parent,
+    initargs=(os.getpid(),))``): a batch run ended by a signal leaves no worker behind.
+    Exits at once when the parent is already gone.
+    """
+    _die_with_parent(parent_pid)()
+
+
 def _die_with_parent(parent_pid):
     """
     Return a ``preexec_fn`` that makes the child receive SIGTERM when its parent dies.

@@ -20,6 +20,14 @@ distance at least that much above R_obstacle + R_s: a witness then *proves* the 
 avoidable (the manoeuvre's safety circle never meets an obstacle). The bound's
 collision-free rate is therefore a lower bound on what any method can achieve on the set, not
 an estimate of it (an encounter avoidable only by other manoeuvres counts as unavoidable).
+
+A roll-limited vehicle (``--yaw-accel-limit`` A, issue 18): each turn's rate is then reached
+at A from the rate flown (the nominal flight up to detection is flown by that vehicle too),
+the next turn ramps from the previous one's rate, and the turn ends when its heading change
+is reached (no roll-out, as in the avoider's bands). Integrated numerically here (time steps
+of DT / RAMP_SUBSTEPS, the rate linear over each, the heading exact at the end of each turn),
+with no use of the avoider's formulas; the allowance grows by the position error of that
+integration (:func:`_ramp_allowance`).
 """
 
 from dataclasses import dataclass
@@ -43,6 +51,8 @@ DT = 0.05
 HORIZON_S = 60.0
 #: [s] simulation step of the nominal flight up to detection (the nodes' step).
 FLIGHT_DT = 0.02
+#: Integration steps per sample of a ramped (roll-limited) manoeuvre.
+RAMP_SUBSTEPS = 5
 
 
 @dataclass(frozen=True)
@@ -83,17 +93,19 @@ class Bound:
     detection: tuple = None
 
 
-def detection_state(encounter, tracks, dt=FLIGHT_DT):
+def detection_state(encounter, tracks, dt=FLIGHT_DT, stress=None, with_rate=False):
     """
     Fly the nominal path with the tracker until an obstacle is within the sensor range.
 
     Returns (t, x, y, psi_air) at the first such step, or None when none ever is (the
     nominal flight up to the goal or the timeout; gusts off). ``tracks`` are the obstacles'
-    true tracks.
+    true tracks. With ``with_rate`` also the yaw rate flown there [rad/s] (a fifth value);
+    ``stress`` gives the vehicle (a roll-limited one under ``yaw_accel_limit``).
 
     """
     from ph_planner.replan import Planner, PlanningConfig
-    from uav_eval.simulate import vehicle_model
+    from uav_eval.simulate import NO_STRESS, vehicle_model
+    stress = NO_STRESS if stress is None else stress
 
     enc = encounter
     planner = Planner(PlanningConfig(kappa_max=enc.kappa_max, safety_radius=enc.safety_radius),
@@ -101,9 +113,10 @@ def detection_state(encounter, tracks, dt=FLIGHT_DT):
     first = planner.plan(enc.start, enc.goal)
     if not first.ok:
         raise ValueError(f'encounter {enc.id}: the nominal path is refused: {first.message}')
-    tracker = Tracker(TrackerConfig(speed=enc.speed, omega_max=enc.yaw_rate_limit),
+    tracker = Tracker(TrackerConfig(speed=enc.speed, omega_max=enc.yaw_rate_limit,
+                                    yaw_accel_limit=stress.yaw_accel_limit),
                       ExactPath(first.path))
-    vehicle = Vehicle(vehicle_model(enc), enc.start, enc.speed, dt, enc.wind)
+    vehicle = Vehicle(vehicle_model(enc, stress), enc.start, enc.speed, dt, enc.wind)
     r2 = enc.detection_range ** 2
     goal = np.array(enc.goal[:2])
     steps = np.arange(0.0, enc.timeout + dt, dt)
@@ -113,7 +126,8 @@ def detection_state(encounter, tracks, dt=FLIGHT_DT):
         k = min(vehicle.k, steps.size - 1)
         obs = np.array([p[k] for p in paths]).reshape(-1, 2)
         if np.any((obs[:, 0] - o.x) ** 2 + (obs[:, 1] - o.y) ** 2 <= r2):
-            return o.t, o.x, o.y, float(vehicle.state[2])
+            out = (o.t, o.x, o.y, float(vehicle.state[2]))
+            return out + (float(vehicle.state[3]),) if with_rate else out
         if math.hypot(o.x - goal[0], o.y - goal[1]) <= enc.goal_tolerance:
             return None
         cmd = tracker.step(VehicleState(o.x, o.y, o.course, o.ground_speed, 0.0), o.t)
@@ -169,7 +183,66 @@ def _fly(x0, y0, psi0, v, wind, rate, turns, t):
     return x, y
 
 
-def avoidability(encounter, detection=None, chunk=400, tracks=None):
+def _fly_ramped(x0, y0, psi0, omega0, v, wind, rate, accel, turns, t):
+    """
+    Like :func:`_fly`, for a vehicle whose turn rate moves at most ``accel`` per second.
+
+    Each turn i ramps the rate towards sense_i * ``rate`` (from the rate flown, ``omega0`` for
+    the first) and ends when its heading change reaches |turns[:, i]|; then straight. Steps of
+    DT / RAMP_SUBSTEPS: the rate is linear over a step, so the heading is exact; the step that
+    completes a turn is cut there (the heading is set to the turn's end exactly and the rest of
+    the step is flown on). Positions by the trapezoidal rule (see :func:`_ramp_allowance`).
+    """
+    m, n_turns = turns.shape
+    h = float(t[1] - t[0]) / RAMP_SUBSTEPS if t.size > 1 else DT / RAMP_SUBSTEPS
+    x = np.empty((m, t.size))
+    y = np.empty((m, t.size))
+    px, py = np.full(m, float(x0)), np.full(m, float(y0))
+    psi = np.full(m, float(psi0))
+    omega = np.full(m, float(omega0))
+    phase = np.zeros(m, dtype=int)                   # turn index; n_turns = straight
+    done = np.zeros(m)                               # heading change of the current turn
+    x[:, 0], y[:, 0] = px, py
+    rows = np.arange(m)
+    for j in range(1, t.size):
+        for _ in range(RAMP_SUBSTEPS):
+            turning = phase < n_turns
+            amount = np.abs(turns[rows, np.minimum(phase, n_turns - 1)])
+            sense = np.where(turns[rows, np.minimum(phase, n_turns - 1)] >= 0.0, 1.0, -1.0)
+            target = np.where(turning, sense * rate, 0.0)
+            new = np.where(turning, omega + np.clip(target - omega, -accel * h, accel * h), 0.0)
+            dpsi = 0.5 * (omega + new) * h
+            d_done = sense * dpsi
+            ends = turning & (done + d_done >= amount)
+            # heading exactly at the turn's end where it ends in this step
+            dpsi = np.where(ends, sense * (amount - done), np.where(turning, dpsi, 0.0))
+            psi_new = psi + dpsi
+            px = px + 0.5 * h * v * (np.cos(psi) + np.cos(psi_new)) + wind[0] * h
+            py = py + 0.5 * h * v * (np.sin(psi) + np.sin(psi_new)) + wind[1] * h
+            psi = psi_new
+            done = np.where(ends, 0.0, np.where(turning, done + d_done, done))
+            omega = np.where(turning & ~ends, new, np.where(ends, new, 0.0))
+            phase = phase + ends
+            omega = np.where(phase >= n_turns, 0.0, omega)
+        x[:, j], y[:, j] = px, py
+    return x, y
+
+
+def _ramp_allowance(v, rate, omega0, accel, horizon, h):
+    """
+    Bound [m] of the position error of :func:`_fly_ramped` over ``horizon``.
+
+    The trapezoidal rule on v (cos psi, sin psi) errs by at most h^3 max|d2/dt2| / 12 per
+    step, and |d2/dt2 (v e^{i psi})| <= v (omega^2 + |omega'|) <= v (w^2 + accel) with
+    w = max(rate, |omega0|); a cut step errs at most as much again (v w h^2 / 2 for the
+    heading held over its rest). Summed over the steps of the horizon, and the turns' cuts.
+    """
+    w = max(rate, abs(omega0))
+    steps = horizon / h
+    return steps * h ** 3 * v * (w * w + accel) / 12.0 + 2.0 * v * w * h * h
+
+
+def avoidability(encounter, detection=None, chunk=400, tracks=None, accel=0.0):
     """
     Search for a manoeuvre that keeps every safety circle clear (module docstring).
 
@@ -183,6 +256,9 @@ def avoidability(encounter, detection=None, chunk=400, tracks=None):
         Manoeuvres evaluated per numpy pass.
     tracks : list of ObstacleTrack, optional
         The obstacles' true tracks (default: their constant velocities).
+    accel : float
+        Yaw-acceleration limit of a roll-limited vehicle [rad/s^2] (0: instant turn entry);
+        ``detection`` then has the yaw rate flown as a fifth value.
 
     Returns
     -------
@@ -196,7 +272,8 @@ def avoidability(encounter, detection=None, chunk=400, tracks=None):
     det = detection_state(enc, tracks) if detection is None else detection
     if det is None:
         return Bound(True, math.inf, 'no_detection', 0, 0.0, 0.0, math.inf, 0)
-    t0, x0, y0, psi0 = det
+    t0, x0, y0, psi0 = det[:4]
+    omega0 = float(det[4]) if len(det) > 4 else 0.0
     v = float(enc.speed)
     rate = min(enc.yaw_rate_limit, enc.kappa_max * v)
     wind = np.array(enc.wind, dtype=float)
@@ -206,6 +283,9 @@ def avoidability(encounter, detection=None, chunk=400, tracks=None):
     speed_o = np.array([np.max(np.hypot(*np.diff(o, axis=0).T)) / DT if len(o) > 1 else 0.0
                         for o in obstacles])
     allowance = (v + float(np.hypot(*wind)) + speed_o) * DT / 2.0
+    if accel > 0.0:
+        allowance = allowance + _ramp_allowance(v, rate, omega0, accel, horizon,
+                                                DT / RAMP_SUBSTEPS)
     required = np.array([tr.radius for tr in tracks]) + enc.safety_radius + allowance
     amounts = np.arange(0.0, 2.0 * math.pi, TURN_STEP)
     single = np.concatenate([amounts, -amounts[1:]])[:, None]
@@ -218,7 +298,10 @@ def avoidability(encounter, detection=None, chunk=400, tracks=None):
     for family, turns_all in (('turn_straight', single), ('turn_turn_straight', double)):
         for a in range(0, turns_all.shape[0], chunk):
             turns = turns_all[a:a + chunk]
-            x, y = _fly(x0, y0, psi0, v, wind, rate, turns, t)
+            if accel > 0.0:
+                x, y = _fly_ramped(x0, y0, psi0, omega0, v, wind, rate, accel, turns, t)
+            else:
+                x, y = _fly(x0, y0, psi0, v, wind, rate, turns, t)
             c = _clearances(x, y, obstacles, required)
             evaluated += turns.shape[0]
             i = int(np.argmax(c))
@@ -239,7 +322,12 @@ def bound_record(encounter, stress=None):
     stress = NO_STRESS if stress is None else stress
     enc = stress.apply(encounter)
     t0 = time.process_time()
-    b = avoidability(enc, tracks=obstacle_tracks(enc, stress))
+    tracks = obstacle_tracks(enc, stress)
+    if stress.yaw_accel_limit > 0.0:      # the roll-limited vehicle's own bound
+        det = detection_state(enc, tracks, stress=stress, with_rate=True)
+        b = avoidability(enc, detection=det, tracks=tracks, accel=stress.yaw_accel_limit)
+    else:
+        b = avoidability(enc, tracks=tracks)
     elapsed = time.process_time() - t0
     return {'id': encounter.id, 'index': encounter.index, 'kind': encounter.kind,
             'n_obstacles': len(encounter.obstacles), 'config': 'bound',

@@ -91,6 +91,10 @@ def build_parser():
                    help='probability that an obstacle is missing from a feed message')
     g.add_argument('--turning-obstacles', type=float, default=0.0, metavar='DEG_S',
                    help='every obstacle turns at this rate [deg/s], sense drawn per obstacle')
+    g.add_argument('--yaw-accel-limit', type=float, default=0.0, metavar='RAD_S2',
+                   help='a roll-limited vehicle: its yaw acceleration limit [rad/s^2] (the '
+                        "simulator's roll-in, the tracker's command slew and the planner's "
+                        'transition rate A / v^2); 0 = the ideal vehicle')
     return p
 
 
@@ -119,7 +123,8 @@ def main(argv=None):
         stress = Stress(detection_range=args.detection_range,
                         position_std=args.feed_noise[0], velocity_std=args.feed_noise[1],
                         dropout=args.dropout,
-                        turn_rate=math.radians(args.turning_obstacles))
+                        turn_rate=math.radians(args.turning_obstacles),
+                        yaw_accel_limit=args.yaw_accel_limit)
     except ValueError as err:
         print(f'uav-eval: error: {err}', file=sys.stderr)
         return 2

@@ -256,7 +256,9 @@ def run_fleet_chunk(seed, indices, traffic=True):
 def run_fleet_batch(n, seed=0, workers=2, chunk=2, progress=None, traffic=True):
     """Fly fleet encounters 0 .. n-1 of ``seed`` (a local pool of ``workers``); sorted records."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
+    import os
 
+    from uav_common.procs import die_with_parent
     from uav_eval.runner import chunks
 
     parts = chunks(int(n), int(chunk))
@@ -268,7 +270,9 @@ def run_fleet_batch(n, seed=0, workers=2, chunk=2, progress=None, traffic=True):
             if progress is not None:
                 progress(done, int(n))
     else:
-        with ProcessPoolExecutor(max_workers=int(workers)) as pool:
+        # no worker outlives the run, whatever ends it (uav_common.procs.die_with_parent)
+        with ProcessPoolExecutor(max_workers=int(workers), initializer=die_with_parent,
+                                 initargs=(os.getpid(),)) as pool:
             futures = {pool.submit(run_fleet_chunk, seed, p, traffic): p for p in parts}
             for fut in as_completed(futures):
                 records.extend(fut.result())

@@ -11,6 +11,7 @@ worker count, chunk size or scheduler; only the wall-time fields differ
 from concurrent.futures import ProcessPoolExecutor, as_completed
 import os
 
+from uav_common.procs import die_with_parent
 from uav_eval.encounters import generate
 from uav_eval.simulate import BOUND, CONFIGURATIONS, NO_STRESS, run_encounter
 
@@ -103,7 +104,9 @@ def run_batch(n, seed=0, configs=tuple(CONFIGURATIONS), workers=DEFAULT_WORKERS,
             records.extend(run_chunk(seed, part, configs, stress))
             tick(part)
     else:
-        with ProcessPoolExecutor(max_workers=int(workers)) as pool:
+        # no worker outlives the run, whatever ends it (uav_common.procs.die_with_parent)
+        with ProcessPoolExecutor(max_workers=int(workers), initializer=die_with_parent,
+                                 initargs=(os.getpid(),)) as pool:
             futures = {pool.submit(run_chunk, seed, part, configs, stress): part
                        for part in parts}
             for fut in as_completed(futures):

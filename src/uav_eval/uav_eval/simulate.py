@@ -43,6 +43,7 @@ import numpy as np
 from backstep_tracker.config import LAWS, TrackerConfig
 from backstep_tracker.laws import Tracker, VehicleState
 from backstep_tracker.paths import ExactPath
+from ph_planner.path import G2_TOL
 from ph_planner.replan import Planner, PlanningConfig
 from uav_eval.encounters import gust_rng
 from uav_sim.dynamics import VehicleModel
@@ -112,6 +113,10 @@ class Stress:
     turn_rate : float
         Every obstacle turns at this rate [rad/s], its sense drawn per obstacle
         (``--turning-obstacles``, given in deg/s); 0 = constant velocity.
+    yaw_accel_limit : float
+        A roll-limited vehicle (``--yaw-accel-limit``) [rad/s^2]: the simulator's roll-in,
+        the tracker's command slew and the planner's transition rate A / v^2 (issue 18); the
+        avoider's bands and the bound still model an instant turn entry. 0 = ideal vehicle.
 
     """
 
@@ -120,12 +125,13 @@ class Stress:
     velocity_std: float = 0.0
     dropout: float = 0.0
     turn_rate: float = 0.0
+    yaw_accel_limit: float = 0.0
 
     def __post_init__(self):
         if self.detection_range is not None and not (
                 math.isfinite(self.detection_range) and self.detection_range > 0.0):
             raise ValueError(f'detection_range={self.detection_range!r} must be > 0 [m]')
-        for name in ('position_std', 'velocity_std', 'turn_rate'):
+        for name in ('position_std', 'velocity_std', 'turn_rate', 'yaw_accel_limit'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f'{name}={v!r} must be a finite value >= 0')
@@ -182,23 +188,30 @@ def parse_configs(text):
     return names
 
 
-def avoider_config(encounter, mode='bands'):
+def avoider_config(encounter, mode='bands', stress=NO_STRESS):
     """Return the avoider's configuration for an encounter and mode (node defaults otherwise)."""
     decision = 'bands' if mode == 'bands' else 'paper'
+    rate = planning_config(encounter, stress).kappa_rate_max
     return AvoiderConfig(decision=decision, detection_range=encounter.detection_range,
+                         yaw_accel_limit=stress.yaw_accel_limit, kappa_rate_max=rate,
                          safety_radius=encounter.safety_radius, kappa_max=encounter.kappa_max,
                          yaw_rate_limit=encounter.yaw_rate_limit, speed=encounter.speed,
                          verify=(mode != 'printed'))
 
 
-def planning_config(encounter):
+def planning_config(encounter, stress=NO_STRESS):
     """Return the planner's configuration for an encounter (shared by planner and avoider)."""
+    if stress.yaw_accel_limit > 0.0:      # transitions the roll-limited vehicle can fly
+        rate = min(PlanningConfig.kappa_rate_max, stress.yaw_accel_limit / encounter.speed ** 2)
+        return PlanningConfig(kappa_max=encounter.kappa_max,
+                              safety_radius=encounter.safety_radius, kappa_rate_max=rate)
     return PlanningConfig(kappa_max=encounter.kappa_max, safety_radius=encounter.safety_radius)
 
 
-def vehicle_model(encounter):
+def vehicle_model(encounter, stress=NO_STRESS):
     """Return the simulator's vehicle model for an encounter."""
     return VehicleModel(yaw_rate_limit=encounter.yaw_rate_limit,
+                        yaw_accel_limit=stress.yaw_accel_limit,
                         sideslip_amplitude=encounter.sideslip_amplitude,
                         sideslip_frequency=encounter.sideslip_frequency,
                         sideslip_phase=encounter.sideslip_phase)
@@ -292,6 +305,7 @@ class _Recorder:
         self.resumes = 0
         self.max_start_jump = 0.0
         self.g1_replans = 0
+        self.g1_beyond = 0
         self.max_join_jump = 0.0
         self.max_cmd_step = 0.0
         self.interrupt_points = []
@@ -315,6 +329,8 @@ def _note_plan(rec, result, kappa_max, elapsed, replan=True):
         rec.max_start_jump = max(rec.max_start_jump, abs(jump))
         if not result.g2:
             rec.g1_replans += 1
+            if abs(result.kappa_flown) > kappa_max + G2_TOL:
+                rec.g1_beyond += 1
     joins = result.plan.curvature_jumps
     if len(joins):
         rec.max_join_jump = max(rec.max_join_jump, float(np.max(np.abs(joins))))
@@ -366,7 +382,8 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         ``replan_time_ms`` (mean of the planner's replans), ``replan_time_max_ms``,
         ``max_start_curvature_jump`` (largest |kappa(0) - kappa flown| of a replan [1/m],
         also when the G2 gate closed or the G2 design fell back to G1), ``g1_replans``
-        (replans that did not start with the flown curvature),
+        (replans that did not start with the flown curvature), ``g1_replans_beyond_kappa_max``
+        (of those, the ones flown beyond kappa_max, where no path within it can start G2),
         ``max_join_curvature_jump`` (largest curvature jump at a join of a planned path
         [1/m]), ``max_command_step`` (largest change of the yaw-rate command between two
         steps [rad/s]), ``run_time_s`` (CPU seconds of the run),
@@ -383,21 +400,22 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
     rec = _Recorder()
     started = time.process_time()      # CPU seconds: not inflated by a busy machine
     kmax = enc.kappa_max
-    planning = planning_config(enc)
+    planning = planning_config(enc, stress)
     planner = Planner(planning, enc.goal)
     first = planner.plan(enc.start, enc.goal)
     if not first.ok:
         raise ValueError(f'encounter {enc.id}: the nominal path is refused: {first.message}')
     _note_plan(rec, first, kmax, 0.0, replan=False)
     paths = [first.path]
-    tcfg = TrackerConfig(law=law, speed=enc.speed, omega_max=enc.yaw_rate_limit)
+    tcfg = TrackerConfig(law=law, speed=enc.speed, omega_max=enc.yaw_rate_limit,
+                         yaw_accel_limit=stress.yaw_accel_limit)
     tracker = Tracker(tcfg, ExactPath(first.path))
     nominal_exact = tracker.path
     avoider = None
     if mode in ('printed', 'verified', 'bands'):
-        avoider = Avoider(avoider_config(enc, mode), planning)
+        avoider = Avoider(avoider_config(enc, mode, stress), planning)
     path_fresh = True       # the avoider holds the path the tracker flies
-    vehicle = Vehicle(vehicle_model(enc), enc.start, enc.speed, dt, enc.wind, enc.gust_std,
+    vehicle = Vehicle(vehicle_model(enc, stress), enc.start, enc.speed, dt, enc.wind, enc.gust_std,
                       enc.gust_tau, gust_rng(enc))
     tracks = obstacle_tracks(enc, stress)
     f_rng = feed_rng(enc) if stress.noisy else None
@@ -530,6 +548,7 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         'replan_time_max_ms': ms(rec.replan_times, np.max),
         'max_start_curvature_jump': rec.max_start_jump,
         'g1_replans': rec.g1_replans,
+        'g1_replans_beyond_kappa_max': rec.g1_beyond,
         'max_join_curvature_jump': rec.max_join_jump,
         'max_command_step': rec.max_cmd_step,
         'sim_time_s': float(end.t), 'steps': vehicle.k,

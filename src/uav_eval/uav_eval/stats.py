@@ -165,6 +165,8 @@ def summarize(rows, avoidable=None):
                                         default=0.0),
         'g1_replans': sum(r.get('g1_replans', 0) for r in rows),
         'encounters_with_g1_replan': sum(1 for r in rows if r.get('g1_replans', 0)),
+        'g1_replans_beyond_kappa_max': sum(r.get('g1_replans_beyond_kappa_max', 0)
+                                           for r in rows),
         'max_join_curvature_jump': max((r.get('max_join_curvature_jump') or 0.0 for r in rows),
                                        default=0.0),
         'max_command_step': max((r.get('max_command_step') or 0.0 for r in rows), default=0.0),

@@ -510,7 +510,8 @@ class Avoider:
         rel = near.positions - state.position
         bands = heading_bands((0.0, 0.0), state.course, speed, rel, near.velocities, rad,
                               cfg.flyable_rate(speed), cfg.clearance_margin, lookahead,
-                              cfg.band_step)
+                              cfg.band_step, accel=cfg.yaw_accel_limit,
+                              rate0=state.curvature * speed)
         free_any = bands.any_free
         r_turn = speed / bands.rate
         cands = screen(bands, speed, rel, near.velocities, rad, goal[:2] - state.position,

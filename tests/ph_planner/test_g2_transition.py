@@ -80,7 +80,7 @@ def _check_g2_path(result, kappa_flown, kmax=KMAX, rate=RATE):
 
 @pytest.mark.parametrize('start, kappa_flown, q, goal', EVAL_REPLANS)
 def test_an_immediate_turn_from_straight_flight_is_replanned_g2(start, kappa_flown, q, goal):
-    cfg = PlanningConfig(kappa_max=KMAX, kappa_rate_max=RATE)
+    cfg = PlanningConfig(kappa_max=KMAX, kappa_rate_max=RATE, g2_join_cost=1e9)
     r = replan(start, kappa_flown, [q], goal, cfg)
     assert r.ok and r.g2 and r.plan.g2_joins
     assert r.plan.transition[0]                      # it needed the transition segment
@@ -92,13 +92,37 @@ def test_an_immediate_turn_from_straight_flight_is_replanned_g2(start, kappa_flo
 
 def test_the_transition_only_lengthens_the_path_a_little():
     for start, kappa_flown, q, goal in EVAL_REPLANS:
+        full = replan(start, kappa_flown, [q], goal,
+                      PlanningConfig(kappa_rate_max=RATE, g2_join_cost=1e9))
         new = replan(start, kappa_flown, [q], goal, PlanningConfig(kappa_rate_max=RATE))
         old = replan(start, kappa_flown, [q], goal, PlanningConfig(kappa_rate_max=0))
         # G2 at the start and at Q: less than 1 % longer (the transitions are 5-10 m)
-        assert 0.0 < new.path.length - old.path.length < 0.01 * old.path.length
+        assert 0.0 < full.path.length - old.path.length < 0.01 * old.path.length
+        # G2 at the start only where a G2 join at Q costs more than 0.1 % of its leg
+        assert new.g2 and new.path.length <= full.path.length + 1e-9
+        assert new.path.length - old.path.length < 0.002 * old.path.length
         # and it still reaches Q: Q is a pose of the path
         d = np.hypot(*(new.path.control_points[:, -1, :] - np.array(q[:2])).T)
         assert np.min(d) < 1e-9
+
+
+def test_a_join_at_q_is_g2_only_within_its_price():
+    start, kappa_flown, q, goal = EVAL_REPLANS[0]
+    made = {}
+    for cost in (0.0, 0.001, 0.01, 1e9):
+        r = replan(start, kappa_flown, [q], goal,
+                   PlanningConfig(kappa_rate_max=RATE, g2_join_cost=cost))
+        legs = r.plan.legs
+        second = [i for i in range(len(legs)) if legs[i] == 1]
+        free = replan(q, None, [], goal, PlanningConfig(kappa_rate_max=0)).path.length
+        leg_length = sum(r.path.segments[i].length for i in second)
+        jump_at_q = r.plan.curvature_jumps[second[0] - 1]
+        made[cost] = abs(jump_at_q) <= 1e-9
+        if made[cost]:                        # made G2: then within its price
+            assert leg_length <= (1 + cost) * free * (1 + 1e-9)
+        else:                                 # left G1: the free leg itself
+            assert leg_length == pytest.approx(free, rel=1e-12)
+    assert made[1e9] and not made[0.0]        # both happen on this replan
 
 
 @settings(deadline=None, max_examples=25)

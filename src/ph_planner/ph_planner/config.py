@@ -47,6 +47,9 @@ class PlannerConfig:
                                    'curvature-rate bound of the transition segment that makes a '
                                    'replan G2 at its start and every join [1/m^2] (0: first '
                                    'segment only, no transition)')
+    g2_join_cost: float = _param(0.001, 0.0, 1e9,
+                                 'a join of a replan at Q is made G2 only when that lengthens '
+                                 'its leg by at most this fraction (1e9: always) [-]')
     sample_spacing: float = _param(2.0, 0.01, 1000.0, 'arc-length spacing of planned_path [m]')
     max_path_poses: int = _param(20000, 100, 1000000,
                                  'most poses in planned_path: a longer path is sampled more '
@@ -136,6 +139,7 @@ class PlannerConfig:
         return PlanningConfig(kappa_max=self.kappa_max, objective=self.objective,
                               eps_min_ratio=self.eps_min_ratio, eps_max_ratio=self.eps_max_ratio,
                               g2_replan=self.g2_replan, kappa_rate_max=self.kappa_rate_max,
+                              g2_join_cost=self.g2_join_cost,
                               safety_radius=self.safety_radius, obstacles=tuple(self.obstacles))
 
     def updated(self, changes):

@@ -354,7 +354,8 @@ G2_WIDEN = 5.0
 
 
 def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start=None,
-              grid=16, eps_ratio=DEFAULT_EPS_RATIO, kappa_rate_max=0.0, g2_joins=False):
+              grid=16, eps_ratio=DEFAULT_EPS_RATIO, kappa_rate_max=0.0, g2_joins=False,
+              g2_join_cost=math.inf):
     """
     Plan a curvature-bounded PH path through ``poses``, shape (n + 1, 3).
 
@@ -387,6 +388,11 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
     g2_joins : bool
         Make the joins G2 (with ``kappa_rate_max`` > 0) also without ``kappa_start`` (a
         replan whose flown curvature is beyond kappa_max starts G1, its joins need not).
+    g2_join_cost : float
+        A join after the first leg is made G2 only when that makes its leg at most this
+        fraction longer than the leg's unconstrained design (inf: always); otherwise the join
+        stays G1 and its jump is reported. The start of a replan (the join with the flight)
+        is always G2 when it can be.
 
     Raises
     ------
@@ -410,12 +416,24 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
     g2 = False
     kappa_in = None if kappa_start is None else float(kappa_start)
     for k in range(poses.shape[0] - 1):
-        pieces = None
+        pieces, result = None, None
         if kappa_in is not None and (k == 0 or chain):
             pieces = _g2_leg(poses[k], poses[k + 1], kappa_max, kappa_in, eps_bounds,
                              objective, grid, eps_ratio, rate if chain else 0.0)
             if k == 0:
                 g2 = pieces is not None
+            elif pieces is not None and math.isfinite(g2_join_cost):
+                try:         # the G2 join's price in length, against the free leg
+                    result = design_segment(poses[k], poses[k + 1], kappa_max, eps_bounds,
+                                            objective, grid, eps_ratio=eps_ratio)
+                except (InfeasibleCurvatureError, DegenerateCurveError):
+                    result = None
+                if result is not None and sum(p[0].length for p in pieces) > \
+                        (1.0 + g2_join_cost) * result.length:
+                    pieces = None
+        if pieces is None and result is not None:
+            pieces = [(result.curve, result.eps_start, result.eps_goal, result.max_curvature,
+                       False)]
         if pieces is None:
             try:
                 result = design_segment(poses[k], poses[k + 1], kappa_max, eps_bounds,

@@ -70,6 +70,11 @@ class PlanningConfig:
         (:func:`ph_planner.path.plan_path`). 0: only the first segment is tried G2, with no
         transition (the behaviour before). Default 1e-3: kappa from 0 to 0.01 in 10 m, a
         yaw acceleration of kappa_rate v^2 = 2.5 rad/s^2 at 50 m/s.
+    g2_join_cost : float
+        A join of a replan after its first leg (at Q) is made G2 only when that lengthens the
+        leg by at most this fraction [-]; else it stays G1, reported. Default 0.001: a G2
+        join at Q costs 0.25 % of the path (median of 60 replans of the evaluation, up to
+        2 %), which took the evaluation's path overhead from 1.9 % to 2.2 %; 1e9: always.
     safety_radius : float
         R_s [m], >= 0.
     obstacles : tuple of (x, y, radius)
@@ -83,13 +88,14 @@ class PlanningConfig:
     eps_max_ratio: float = 3.0
     g2_replan: bool = True
     kappa_rate_max: float = 1e-3
+    g2_join_cost: float = 0.001
     safety_radius: float = 5.0
     obstacles: tuple = field(default=())
 
     def __post_init__(self):
         for name, lo, hi in (('kappa_max', 1e-5, 10.0), ('eps_min_ratio', 0.01, 10.0),
                              ('eps_max_ratio', 0.02, 50.0), ('safety_radius', 0.0, 1e4),
-                             ('kappa_rate_max', 0.0, 10.0)):
+                             ('kappa_rate_max', 0.0, 10.0), ('g2_join_cost', 0.0, 1e9)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or \
                     not (math.isfinite(v) and lo <= v <= hi):
@@ -252,7 +258,8 @@ def _design(poses, config, kappa_start, g2_joins=False):
     try:
         plan = plan_path(poses, config.kappa_max, objective=config.objective,
                          kappa_start=kappa_start, eps_ratio=config.eps_ratio,
-                         kappa_rate_max=config.kappa_rate_max, g2_joins=g2_joins)
+                         kappa_rate_max=config.kappa_rate_max, g2_joins=g2_joins,
+                         g2_join_cost=config.g2_join_cost)
     except InfeasibleCurvatureError as err:
         return PlanResult(poses, None, Refusal.INFEASIBLE_CURVATURE, str(err), kappa_start,
                           err.best_curvature)

@@ -191,9 +191,11 @@ def parse_configs(text):
 def avoider_config(encounter, mode='bands', stress=NO_STRESS):
     """Return the avoider's configuration for an encounter and mode (node defaults otherwise)."""
     decision = 'bands' if mode == 'bands' else 'paper'
-    rate = planning_config(encounter, stress).kappa_rate_max
+    planning = planning_config(encounter, stress)
     return AvoiderConfig(decision=decision, detection_range=encounter.detection_range,
-                         yaw_accel_limit=stress.yaw_accel_limit, kappa_rate_max=rate,
+                         yaw_accel_limit=stress.yaw_accel_limit,
+                         kappa_rate_max=planning.kappa_rate_max,
+                         g2_join_cost=planning.g2_join_cost,
                          safety_radius=encounter.safety_radius, kappa_max=encounter.kappa_max,
                          yaw_rate_limit=encounter.yaw_rate_limit, speed=encounter.speed,
                          verify=(mode != 'printed'))
@@ -204,7 +206,8 @@ def planning_config(encounter, stress=NO_STRESS):
     if stress.yaw_accel_limit > 0.0:      # transitions the roll-limited vehicle can fly
         rate = min(PlanningConfig.kappa_rate_max, stress.yaw_accel_limit / encounter.speed ** 2)
         return PlanningConfig(kappa_max=encounter.kappa_max,
-                              safety_radius=encounter.safety_radius, kappa_rate_max=rate)
+                              safety_radius=encounter.safety_radius, kappa_rate_max=rate,
+                              g2_join_cost=1e9)      # it cannot fly a curvature jump at Q
     return PlanningConfig(kappa_max=encounter.kappa_max, safety_radius=encounter.safety_radius)
 
 

@@ -62,6 +62,8 @@ class AvoiderConfig:
     kappa_rate_max: float = _param(1e-3, 0.0, 10.0,
                                    "planner's transition curvature-rate bound [1/m^2] "
                                    "(= ph_planner's)")
+    g2_join_cost: float = _param(0.001, 0.0, 1e9,
+                                 "planner's price limit of a G2 join at Q [-] (= ph_planner's)")
     clearance_margin: float = _param(
         5.0, 0.0, 1.0e4, 'a chosen heading and its verified path must clear R_i by this, to '
         'leave room for tracking error [m]')
@@ -167,6 +169,7 @@ class AvoiderConfig:
         return PlanningConfig(kappa_max=self.kappa_max, objective=self.objective,
                               eps_min_ratio=self.eps_min_ratio, eps_max_ratio=self.eps_max_ratio,
                               g2_replan=self.g2_replan, kappa_rate_max=self.kappa_rate_max,
+                              g2_join_cost=self.g2_join_cost,
                               safety_radius=self.safety_radius, obstacles=tuple(obstacles))
 
     def flyable_rate(self, speed):

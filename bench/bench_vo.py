@@ -5,7 +5,8 @@ Run by hand (not a test): ``.venv/bin/python bench/bench_vo.py [--repeat 30] [--
 Prints Markdown tables for docs/BENCHMARKS.md, median (and max) wall time over random scenes
 with n obstacles in range (one on a collision course, the others random within 300 m):
 
-- bands: the heading bands alone (:func:`vo_avoider.bands.heading_bands`, 1 deg, both senses);
+- bands: the heading bands alone (:func:`vo_avoider.bands.heading_bands`, 1 deg, both senses),
+  also with the ramped turn entry of a roll-limited vehicle (RAMP_ACCEL, turning at -0.3 rad/s);
   the per-step re-check of the flown path (an ``Avoider.step`` that finds it clear); the full
   decision (``Avoider.step`` on an alerting step: bands, screening, PH realization through the
   planner's replan function, verification);
@@ -32,6 +33,9 @@ from vo_avoider.verify import verify_decision
 SPEED = 40.0
 GOAL = (0.0, 1200.0, math.pi / 2)
 
+
+#: [rad/s^2] yaw-acceleration limit of the ramped (roll-limited) entry timed beside.
+RAMP_ACCEL = 0.616
 
 def _scene(rng, n):
     """UAV at the origin heading +y; one obstacle on a collision course, n - 1 others."""
@@ -67,7 +71,7 @@ def main():
     rng = np.random.default_rng(args.seed)
     rows = []
     for n in args.counts:
-        t_band, t_check, t_dec, t_pp, t_pv = [], [], [], [], []
+        t_band, t_check, t_dec, t_pp, t_pv, t_ramp = [], [], [], [], [], []
         issued = 0
         for k in range(args.repeat):
             print(f'\r{n} obstacles: scene {k + 1}/{args.repeat}', end='', file=sys.stderr)
@@ -78,6 +82,11 @@ def main():
             heading_bands(pose[:2], pose[2], SPEED, pos, vel, rad, cfg.flyable_rate(SPEED),
                           cfg.clearance_margin, cfg.band_lookahead)
             t_band.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()        # the roll-limited entry (issue 18), turning now
+            heading_bands(pose[:2], pose[2], SPEED, pos, vel, rad, cfg.flyable_rate(SPEED),
+                          cfg.clearance_margin, cfg.band_lookahead, accel=RAMP_ACCEL,
+                          rate0=-0.3)
+            t_ramp.append(time.perf_counter() - t0)
             # the full decision: two alerting steps, the second decides
             av = Avoider(cfg)
             obs = ObstacleSet(np.arange(n), pos, vel, radii)
@@ -104,12 +113,14 @@ def main():
             t_pv.append(time.perf_counter() - t0)
         print('', file=sys.stderr)
         rows.append((n, _ms(t_band), _ms(t_check) if t_check else (math.nan, math.nan),
-                     _ms(t_dec), issued, _ms(t_pp), _ms(t_pv)))
-    print('| obstacles in range | bands: heading bands | bands: per-step re-check | '
-          'bands: full decision | paper: printed decision | paper: with verification |')
-    print('|---|---|---|---|---|---|')
-    for n, b, c, d, ok, pp, pv in rows:
-        print(f'| {n} | {b[0]:.2f} / {b[1]:.2f} ms | {c[0]:.2f} / {c[1]:.2f} ms | '
+                     _ms(t_dec), issued, _ms(t_pp), _ms(t_pv), _ms(t_ramp)))
+    print('| obstacles in range | bands: heading bands | bands, ramped entry | '
+          'bands: per-step re-check | bands: full decision | paper: printed decision | '
+          'paper: with verification |')
+    print('|---|---|---|---|---|---|---|')
+    for n, b, c, d, ok, pp, pv, r in rows:
+        print(f'| {n} | {b[0]:.2f} / {b[1]:.2f} ms | {r[0]:.2f} / {r[1]:.2f} ms | '
+              f'{c[0]:.2f} / {c[1]:.2f} ms | '
               f'{d[0]:.1f} / {d[1]:.1f} ms ({ok}/{args.repeat} issued) | '
               f'{pp[0]:.2f} / {pp[1]:.2f} ms | {pv[0]:.1f} / {pv[1]:.1f} ms |')
     print('\nEach cell: median / max wall time over the scenes.')

@@ -176,3 +176,15 @@ def test_replans_are_g2_wherever_they_say_so(kf, bearing, dist, turn):
                                                                     strict=True)]
     assert np.allclose(jumps, r.plan.curvature_jumps, atol=1e-9)
     assert r.path.max_abs_curvature() <= KMAX * (1 + 1e-12)
+
+
+def test_a_first_plan_from_straight_flight_starts_straight_when_asked():
+    from ph_planner.replan import Planner
+    start, goal = (0.0, 0.0, math.pi / 9), (200.0, 500.0, 17 * math.pi / 18)   # section 5
+    free = Planner(PlanningConfig(), goal).plan(start, goal)
+    g2 = Planner(PlanningConfig(), goal, start_curvature=0.0).plan(start, goal)
+    assert abs(_kappa_ends(free.path.control_points[0])[0]) > 1e-3      # a jump at t = 0
+    assert g2.ok and g2.plan.g2_start and g2.plan.g2_joins
+    _check_g2_path(g2, 0.0)
+    # one G2 quintic is kept where one exists (no transition): 697 m against 669 m here
+    assert g2.path.length < 1.05 * free.path.length

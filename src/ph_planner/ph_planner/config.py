@@ -47,6 +47,10 @@ class PlannerConfig:
                                    'curvature-rate bound of the transition segment that makes a '
                                    'replan G2 at its start and every join [1/m^2] (0: first '
                                    'segment only, no transition)')
+    first_plan_g2: bool = _param(False, doc='the first plan starts straight (kappa 0, as the '
+                                            'simulated UAV does) and is G2, with transitions '
+                                            '(a roll-limited vehicle cannot fly a jump at '
+                                            'the start); off: its start curvature is free')
     g2_join_cost: float = _param(0.001, 0.0, 1e9,
                                  'a join of a replan at Q is made G2 only when that lengthens '
                                  'its leg by at most this fraction (1e9: always) [-]')

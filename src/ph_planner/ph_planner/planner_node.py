@@ -47,7 +47,8 @@ class PlannerNode(Node):
         nominal = (cfg.nominal_eps_start, cfg.nominal_eps_goal) \
             if cfg.nominal_eps_start > 0 else None
         self._planner = Planner(cfg.planning(), cfg.goal, nominal_eps=nominal,
-                                nominal_via=cfg.via)
+                                nominal_via=cfg.via,
+                                start_curvature=0.0 if cfg.first_plan_g2 else None)
         self._pose = None             # latest odometry pose (x, y, course)
         self._last_error = ''
         self._path_pub = self.create_publisher(Path, topics.PLANNED_PATH, LATCHED_QOS)

@@ -433,10 +433,14 @@ class Planner:
         Via poses of the first plan start -> via ... -> goal (a fleet plan's,
         :func:`ph_planner.fleet.plan_fleet`, so that the planner builds the path the fleet
         plan separated: the same :func:`plan_route` with the same config).
+    start_curvature : float, optional
+        Curvature the vehicle flies at the start of the first plan [1/m] (0: it starts
+        straight, as the simulator's does): the first plan then starts G2 with it (and its
+        joins are G2 as a replan's are); None (default): the first plan's start is free.
 
     """
 
-    def __init__(self, config, goal, nominal_eps=None, nominal_via=()):
+    def __init__(self, config, goal, nominal_eps=None, nominal_via=(), start_curvature=None):
         self.config = config
         self.goal = np.array(goal, dtype=float).reshape(3)
         self.last = None        # last good PlanResult
@@ -447,6 +451,8 @@ class Planner:
                                                    for e in self.nominal_eps)):
             raise ValueError(f'nominal_eps={nominal_eps!r} must be two tangent lengths > 0 [m]')
         self.nominal_via = [tuple(float(v) for v in p) for p in nominal_via]
+        self.start_curvature = None if start_curvature is None else \
+            config.start_curvature(float(start_curvature))
         if self.nominal_via and self.nominal_eps is not None:
             raise ValueError('nominal_eps and nominal_via cannot be combined')
 
@@ -467,6 +473,9 @@ class Planner:
         if self.nominal_eps is not None and self.plans == 0:
             return self._keep(plan_fixed(start, goal, self.nominal_eps, self.config), goal)
         via = self.nominal_via if self.plans == 0 else []
+        if self.plans == 0 and self.start_curvature is not None:
+            return self._keep(plan_route([start, *via, goal], self.config,
+                                         self.start_curvature, g2_joins=True), goal)
         return self._keep(plan_route([start, *via, goal], self.config), goal)
 
     def replan(self, start, kappa_flown, via):

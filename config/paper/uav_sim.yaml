@@ -19,7 +19,11 @@
     seed: 0
     dt: 0.02
     mode: lockstep
-    lockstep_timeout: 2.0
+    # Wall time a lockstep step may wait for every node before holding the last command (a
+    # counted fallback, which breaks determinism). It must exceed the slowest decision: the
+    # paper's verified ladder (up to 24 PH replans, with their G2 transitions) took up to 3.7 s
+    # on the 2-core machine (docs/BENCHMARKS.md); a dead node is reported by uav-mission anyway.
+    lockstep_timeout: 10.0
     # Lockstep handshake (README.md (uav-mission)): the tracker acknowledges every step and every
     # new path on tracker/step; the avoider acknowledges every step on vo_avoider/step.
     lockstep_wait_topics: ['tracker/step', 'vo_avoider/step']

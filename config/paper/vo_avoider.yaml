@@ -6,6 +6,6 @@
     use_sim_time: true
     speed: 50.0
     turn_side_rule: 'opposite_obstacle_velocity'
-    # lockstep (uav_sim lockstep_timeout 2 s): a late obstacle cloud is waited for, so that a
+    # lockstep (uav_sim lockstep_timeout 10 s): a late obstacle cloud is waited for, so that a
     # loaded machine cannot change the decision (docs/vo_avoider.md, pair_wait)
     pair_wait: 2.0

@@ -41,6 +41,11 @@ class TrackerConfig:
     law: str = _choice('backstepping_tuned', LAWS, 'path-following law')
     speed: float = _param(50.0, 1.0, 200.0, 'cruise speed command [m/s]')
     omega_max: float = _param(0.5, 0.01, 5.0, 'yaw-rate limit |omega| <= omega_max [rad/s]')
+    curvature_limit: float = _param(0.0, 0.0, 10.0,
+                                    'largest ground curvature commanded, |omega| <= limit v '
+                                    "(v the ground speed): set a little under the planner's "
+                                    'kappa_max and the UAV never flies beyond it, so a replan '
+                                    'can always start G2; 0 = none [1/m]')
     yaw_accel_limit: float = _param(0.0, 0.0, 1000.0,
                                     'largest change of the command per second, |omega_k - '
                                     "omega_k-1| <= limit dt (the roll-limited vehicle's "

@@ -442,7 +442,8 @@ class TrackerCommand:
     Attributes
     ----------
     omega : float
-        Saturated yaw-rate command [rad/s], |omega| <= omega_max, finite.
+        Saturated yaw-rate command [rad/s], |omega| <= omega_max (and <= curvature_limit v
+        with a curvature limit), finite.
     speed : float
         Speed command [m/s] (the cruise speed).
     s : float
@@ -454,7 +455,7 @@ class TrackerCommand:
     omega_raw : float
         Law output before saturation [rad/s] (0 when it was not finite).
     saturated : bool
-        The limit was active.
+        The limit (omega_max, or curvature_limit v) was active.
     goal_reached : bool
         The UAV passed the end of the path; the heading is then held.
     law : str
@@ -628,7 +629,10 @@ class Tracker:
             warnings.append('non-finite virtual-target speed; holding s')
             s_dot = 0.0
         self._s_dot = s_dot
-        omega = min(max(raw, -cfg.omega_max), cfg.omega_max)
+        lim = cfg.omega_max
+        if cfg.curvature_limit > 0.0:       # a ground curvature the planner's paths keep
+            lim = min(lim, cfg.curvature_limit * _speed(state, cfg))
+        omega = min(max(raw, -lim), lim)
         limited = False
         if cfg.yaw_accel_limit > 0.0 and self._omega_last is not None:
             step = cfg.yaw_accel_limit * dt
@@ -638,6 +642,6 @@ class Tracker:
         diag = {k: float(v) for k, v in diag.items() if math.isfinite(v)}
         return TrackerCommand(omega=omega, speed=cfg.speed, s=self.s, x_e=x_e, y_e=y_e,
                               psi_e=psi_e, curvature=c, omega_raw=raw,
-                              saturated=abs(raw) > cfg.omega_max, goal_reached=self.goal_reached,
+                              saturated=abs(raw) > lim, goal_reached=self.goal_reached,
                               law=self.law.name, rate_limited=limited,
                               warnings=tuple(warnings), diagnostics=diag)

@@ -51,9 +51,10 @@ class PlannerConfig:
                                             'simulated UAV does) and is G2, with transitions '
                                             '(a roll-limited vehicle cannot fly a jump at '
                                             'the start); off: its start curvature is free')
-    g2_join_cost: float = _param(0.001, 0.0, 1e9,
+    g2_join_cost: float = _param(1e9, 0.0, 1e9,
                                  'a join of a replan at Q is made G2 only when that lengthens '
-                                 'its leg by at most this fraction (1e9: always) [-]')
+                                 'its leg by at most this fraction (1e9, the default: always; '
+                                 'a G2 join costs 0.03 % of its leg at the median) [-]')
     sample_spacing: float = _param(2.0, 0.01, 1000.0, 'arc-length spacing of planned_path [m]')
     max_path_poses: int = _param(20000, 100, 1000000,
                                  'most poses in planned_path: a longer path is sampled more '

@@ -445,6 +445,61 @@ def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
     return DesignResult(c, es, ef, km, c.length, n + 60 * len(found))
 
 
+#: Bracket growth factors tried around a tangent length by :func:`design_near_g2`.
+NEAR_G2_BRACKETS = (1.02, 1.05, 1.1, 1.2, 1.4, 1.8)
+
+
+def design_near_g2(start, goal, kappa_max, kappa_start, eps_start, eps_goal):
+    """
+    Return the G2 quintic nearest a given design: kappa(0) = ``kappa_start``, or None.
+
+    Ours (issue 18): the unconstrained design of a segment (:func:`design_segment`) is the
+    shortest within the bound; when its start curvature is already close to the one asked
+    for, the G2 segment of least cost lies next to it on the one-parameter family
+    kappa(0) = kappa_start. Keeping one tangent length of the design and solving the other
+    (a Brent root in a bracket grown around it) finds that neighbour without the grid of
+    :func:`design_segment_g2`, whose coarse sampling of the family costs up to a few per cent
+    of length. Both choices (keep eps_s, keep eps_f) are tried; the shorter one within
+    max|kappa| <= kappa_max (exact) is returned.
+
+    """
+    from ph_planner.quintic import ph_hermite
+
+    k = float(kappa_start)
+    if not math.isfinite(k) or abs(k) > kappa_max:
+        return None
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    found = []
+    for keep_start in (True, False):
+        def curve_for(e, keep_start=keep_start):
+            return ph_hermite(start, goal, eps_start, e) if keep_start else \
+                ph_hermite(start, goal, e, eps_goal)
+
+        def gap(e, curve_for=curve_for):
+            return start_curvature(curve_for(e)) - k
+
+        e0 = eps_goal if keep_start else eps_start
+        try:
+            g0 = gap(e0)
+            root = e0 if g0 == 0.0 else None
+            for end in (e for f in NEAR_G2_BRACKETS for e in (e0 / f, e0 * f)):
+                if root is None and gap(end) * g0 < 0.0:
+                    root = brentq(gap, min(e0, end), max(e0, end), xtol=1e-12, rtol=1e-14)
+            if root is None:
+                continue
+            c = curve_for(root)
+        except (ValueError, ArithmeticError):
+            continue
+        if abs(start_curvature(c) - k) > 1e-9 * max(1.0, abs(k)):
+            continue
+        km = float(c.max_abs_curvature()[0])
+        if km <= kappa_max * (1.0 + G2_ROUNDING):
+            es, ef = (eps_start, root) if keep_start else (root, eps_goal)
+            found.append(DesignResult(c, es, ef, km, c.length, 0))
+    return min(found, key=lambda r: r.length) if found else None
+
+
 def _fit_g2(start, end, k0, k1, length, kappa_max, kappa_rate_max):
     """Return the PH quintic start -> end with kappa(0) = k0, kappa(1) = k1, or None."""
     from scipy.optimize import least_squares

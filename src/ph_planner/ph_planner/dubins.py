@@ -106,17 +106,29 @@ def shortest(start, goal, radius):
     return best[0], best[2]
 
 
-def via_poses(start, goal, radius, max_turn=math.pi / 2.0, min_piece=1e-6):
+#: Via poses closer than this fraction of the turn radius (along the Dubins path) to the
+#: previous one or to the goal are dropped: their leg would be a few metres long, too short
+#: for a curvature ramp (a G2 join needs ~10 m at the default kappa_rate_max), and the PH
+#: segment across the merged pieces turns at most a little more than ``max_turn``.
+MIN_GAP_FRACTION = 0.25
+
+
+def via_poses(start, goal, radius, max_turn=math.pi / 2.0, min_piece=1e-6, min_gap=None):
     """
     Return the poses strictly between ``start`` and ``goal`` along their shortest Dubins path.
 
     Each turn is cut into pieces of at most ``max_turn`` [rad]; every piece end (turn ends,
-    straight ends) is a pose, shape (m, 3). Pieces shorter than ``min_piece`` [m] are merged.
+    straight ends) is a pose, shape (m, 3). Pieces shorter than ``min_piece`` [m] are merged,
+    and a pose less than ``min_gap`` [m] of path after the previous pose (or the start) or
+    before the goal is left out (default MIN_GAP_FRACTION x ``radius``).
 
     """
+    gap = MIN_GAP_FRACTION * float(radius) if min_gap is None else float(min_gap)
     word, lengths = shortest(start, goal, radius)
+    total = float(sum(lengths))
     pose = tuple(float(v) for v in start)
     out = []
+    done = last = 0.0
     for kind, length in zip(word, lengths, strict=True):
         if length <= min_piece:
             continue
@@ -126,9 +138,10 @@ def via_poses(start, goal, radius, max_turn=math.pi / 2.0, min_piece=1e-6):
             pieces = max(1, int(math.ceil(length / radius / max_turn - 1e-9)))
         for _ in range(pieces):
             pose = _advance(pose, kind, length / pieces, radius)
-            out.append(pose)
-    if out:
-        out.pop()            # the last piece ends at the goal
+            done += length / pieces
+            if done - last >= gap and total - done >= max(gap, min_piece):
+                out.append(pose)
+                last = done
     arr = np.array(out, dtype=float).reshape(-1, 3)
     arr[:, 2] = np.arctan2(np.sin(arr[:, 2]), np.cos(arr[:, 2]))
     return arr

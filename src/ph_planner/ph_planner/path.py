@@ -272,14 +272,74 @@ TRANSITION_TARGETS = (1.0, 0.9, 0.7, 0.5, 0.25, 0.0)
 COUNTER_TARGETS = (0.1, 0.3, 0.6)
 
 
+def _free_design(a, b, kappa_max, eps_bounds, objective, grid, eps_ratio):
+    """Return the leg's unconstrained (G1) design, or None when none is within the bound."""
+    from ph_planner.design import InfeasibleCurvatureError
+
+    try:
+        return design_segment(a, b, kappa_max, eps_bounds, objective, grid, eps_ratio=eps_ratio)
+    except (InfeasibleCurvatureError, DegenerateCurveError):
+        return None
+
+
+#: Fixed-point steps of :func:`_near_free_leg` on the transition's target curvature.
+NEAR_FREE_STEPS = 2
+
+
+def _near_free_leg(a, b, kappa_max, kappa_in, free, eps_bounds, objective, grid, eps_ratio,
+                   kappa_rate_max):
+    """
+    Return a G2 leg next to the leg's unconstrained design ``free``, or None (issue 18).
+
+    The cheapest G2 start is the free design itself with its first few metres replaced by a
+    curvature ramp: a transition from ``kappa_in`` to the curvature k the free design from
+    the transition's end starts with (a fixed point on k, NEAR_FREE_STEPS steps), then the G2
+    quintic nearest that free design (:func:`ph_planner.design.design_near_g2`). The quintic
+    nearest ``free`` itself with kappa(0) = ``kappa_in`` (no transition) is a candidate too;
+    the shortest candidate is returned. Measured on 288 legs of the evaluation (seed 0,
+    encounters 0-39): the leg is 0.03 % longer than ``free`` at the median, 0.7 % at most,
+    where the grid designs below cost 0.09 % and 3 %.
+    """
+    from ph_planner.design import design_near_g2, design_transition
+
+    chord = math.hypot(b[0] - a[0], b[1] - a[1])
+    found = []
+    direct = design_near_g2(a, b, kappa_max, kappa_in, free.eps_start, free.eps_goal)
+    if direct is not None:
+        found.append([(direct.curve, direct.eps_start, direct.eps_goal, direct.max_curvature,
+                       False)])
+    k_t = start_curvature(free.curve)
+    for _ in range(NEAR_FREE_STEPS):
+        tr = design_transition(a, kappa_in, k_t, kappa_max, kappa_rate_max)
+        if tr is None or tr.curve.length > 0.5 * chord:
+            break
+        after = _free_design(tr.end, b, kappa_max, eps_bounds, objective, grid, eps_ratio)
+        if after is None:
+            break
+        main = design_near_g2(tr.end, b, kappa_max, k_t, after.eps_start, after.eps_goal)
+        if main is not None:
+            found.append([_transition_piece(tr), (main.curve, main.eps_start, main.eps_goal,
+                                                  main.max_curvature, False)])
+        k_next = start_curvature(after.curve)
+        if abs(k_next - k_t) <= G2_TOL:
+            break
+        k_t = k_next
+    if not found:
+        return None
+    return min(found, key=lambda pieces: sum(p[0].length for p in pieces))
+
+
 def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,
-            kappa_rate_max):
+            kappa_rate_max, free=None):
     """
     Design the leg a -> b starting with curvature ``kappa_in``, or return None.
 
     The leg is a list of (curve, eps_s, eps_f, max|kappa|, is_transition); None when neither
-    one G2 segment nor a transition and a G2 segment meet the bounds. Tried in this order, the
-    first that works is kept: one G2 segment (the search box of the other segments); with
+    one G2 segment nor a transition and a G2 segment meet the bounds. With ``kappa_rate_max``
+    > 0 and the leg's unconstrained design ``free`` given, that design is kept when it
+    already starts with ``kappa_in``, and else the G2 leg next to it
+    (:func:`_near_free_leg`) when there is one. Then tried in this order, the first that
+    works is kept: one G2 segment (the search box of the other segments); with
     ``kappa_rate_max`` > 0, the leg's unconstrained (G1) design when it already starts with
     ``kappa_in``; a transition to each target curvature (TRANSITION_TARGETS, then
     COUNTER_TARGETS) followed by a G2 segment (and, when that fails, a transition to the
@@ -289,6 +349,13 @@ def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,
     """
     from ph_planner.design import InfeasibleCurvatureError, design_transition
 
+    if kappa_rate_max > 0 and free is not None and abs(kappa_in) <= kappa_max:
+        if abs(start_curvature(free.curve) - kappa_in) <= G2_TOL:
+            return [(free.curve, free.eps_start, free.eps_goal, free.max_curvature, False)]
+        near = _near_free_leg(a, b, kappa_max, kappa_in, free, eps_bounds, objective, grid,
+                              eps_ratio, kappa_rate_max)
+        if near is not None:
+            return near
     passes = [(eps_ratio, grid)]
     if kappa_rate_max > 0 and eps_bounds is None:
         passes.append(((eps_ratio[0] / G2_WIDEN, eps_ratio[1]), 2 * grid))
@@ -302,10 +369,9 @@ def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,
         if not kappa_rate_max > 0 or abs(kappa_in) > kappa_max:
             return None
         if k_g1 is None:
-            try:
-                g1 = design_segment(a, b, kappa_max, eps_bounds, objective, grid,
-                                    eps_ratio=eps_ratio)
-            except (InfeasibleCurvatureError, DegenerateCurveError):
+            g1 = free if free is not None else _free_design(a, b, kappa_max, eps_bounds,
+                                                            objective, grid, eps_ratio)
+            if g1 is None:
                 return None
             k_g1 = start_curvature(g1.curve)
             if abs(k_g1 - kappa_in) <= G2_TOL:     # e.g. a straight leg flown straight
@@ -418,19 +484,16 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
     for k in range(poses.shape[0] - 1):
         pieces, result = None, None
         if kappa_in is not None and (k == 0 or chain):
+            if chain:       # the leg's free design: the G2 leg starts next to it
+                result = _free_design(poses[k], poses[k + 1], kappa_max, eps_bounds,
+                                      objective, grid, eps_ratio)
             pieces = _g2_leg(poses[k], poses[k + 1], kappa_max, kappa_in, eps_bounds,
-                             objective, grid, eps_ratio, rate if chain else 0.0)
+                             objective, grid, eps_ratio, rate if chain else 0.0, result)
             if k == 0:
                 g2 = pieces is not None
-            elif pieces is not None and math.isfinite(g2_join_cost):
-                try:         # the G2 join's price in length, against the free leg
-                    result = design_segment(poses[k], poses[k + 1], kappa_max, eps_bounds,
-                                            objective, grid, eps_ratio=eps_ratio)
-                except (InfeasibleCurvatureError, DegenerateCurveError):
-                    result = None
-                if result is not None and sum(p[0].length for p in pieces) > \
-                        (1.0 + g2_join_cost) * result.length:
-                    pieces = None
+            elif pieces is not None and math.isfinite(g2_join_cost) and result is not None \
+                    and sum(p[0].length for p in pieces) > (1.0 + g2_join_cost) * result.length:
+                pieces = None       # the G2 join's price in length, against the free leg
         if pieces is None and result is not None:
             pieces = [(result.curve, result.eps_start, result.eps_goal, result.max_curvature,
                        False)]

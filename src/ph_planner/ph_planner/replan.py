@@ -72,9 +72,10 @@ class PlanningConfig:
         yaw acceleration of kappa_rate v^2 = 2.5 rad/s^2 at 50 m/s.
     g2_join_cost : float
         A join of a replan after its first leg (at Q) is made G2 only when that lengthens the
-        leg by at most this fraction [-]; else it stays G1, reported. Default 0.001: a G2
-        join at Q costs 0.25 % of the path (median of 60 replans of the evaluation, up to
-        2 %), which took the evaluation's path overhead from 1.9 % to 2.2 %; 1e9: always.
+        leg by at most this fraction [-]; else it stays G1, reported. Default 1e9: always.
+        A G2 leg next to the free design (:func:`ph_planner.path._near_free_leg`) costs
+        0.03 % of its leg at the median and 0.7 % at most (288 legs of the evaluation); with
+        every join G2 the evaluation's path overhead is that of G1 joins (issue 18).
     safety_radius : float
         R_s [m], >= 0.
     obstacles : tuple of (x, y, radius)
@@ -88,7 +89,7 @@ class PlanningConfig:
     eps_max_ratio: float = 3.0
     g2_replan: bool = True
     kappa_rate_max: float = 1e-3
-    g2_join_cost: float = 0.001
+    g2_join_cost: float = 1e9
     safety_radius: float = 5.0
     obstacles: tuple = field(default=())
 

@@ -35,7 +35,6 @@ import math
 
 import numpy as np
 
-from backstep_tracker.config import TrackerConfig
 from backstep_tracker.laws import Tracker, VehicleState
 from backstep_tracker.paths import ExactPath
 from uav_sim.obstacles import track_positions
@@ -104,7 +103,7 @@ def detection_state(encounter, tracks, dt=FLIGHT_DT, stress=None, with_rate=Fals
 
     """
     from ph_planner.replan import Planner, PlanningConfig
-    from uav_eval.simulate import NO_STRESS, vehicle_model
+    from uav_eval.simulate import NO_STRESS, tracker_config, vehicle_model
     stress = NO_STRESS if stress is None else stress
 
     enc = encounter
@@ -113,9 +112,7 @@ def detection_state(encounter, tracks, dt=FLIGHT_DT, stress=None, with_rate=Fals
     first = planner.plan(enc.start, enc.goal)
     if not first.ok:
         raise ValueError(f'encounter {enc.id}: the nominal path is refused: {first.message}')
-    tracker = Tracker(TrackerConfig(speed=enc.speed, omega_max=enc.yaw_rate_limit,
-                                    yaw_accel_limit=stress.yaw_accel_limit),
-                      ExactPath(first.path))
+    tracker = Tracker(tracker_config(enc, stress=stress), ExactPath(first.path))
     vehicle = Vehicle(vehicle_model(enc, stress), enc.start, enc.speed, dt, enc.wind)
     r2 = enc.detection_range ** 2
     goal = np.array(enc.goal[:2])

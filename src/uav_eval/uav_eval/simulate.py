@@ -206,9 +206,30 @@ def planning_config(encounter, stress=NO_STRESS):
     if stress.yaw_accel_limit > 0.0:      # transitions the roll-limited vehicle can fly
         rate = min(PlanningConfig.kappa_rate_max, stress.yaw_accel_limit / encounter.speed ** 2)
         return PlanningConfig(kappa_max=encounter.kappa_max,
-                              safety_radius=encounter.safety_radius, kappa_rate_max=rate,
-                              g2_join_cost=1e9)      # it cannot fly a curvature jump at Q
+                              safety_radius=encounter.safety_radius, kappa_rate_max=rate)
     return PlanningConfig(kappa_max=encounter.kappa_max, safety_radius=encounter.safety_radius)
+
+
+#: The tracker's curvature limit sits this fraction under kappa_max: the ground speed a command
+#: is scaled with changes (gusts) before the next odometry, by up to ~0.3 % per 20 ms step at
+#: the evaluation's 1 m/s gusts, and the flown curvature must stay within kappa_max for a
+#: replan to start G2 (issue 18).
+CURVATURE_MARGIN = 0.005
+
+
+def tracker_config(encounter, law='backstepping_tuned', stress=NO_STRESS):
+    """
+    Return the tracker's configuration for an encounter (the flight and the bound's alike).
+
+    The command never asks for a ground curvature beyond (1 - CURVATURE_MARGIN) kappa_max
+    (``curvature_limit``): the UAV then never flies beyond the planner's bound, and every
+    replan can start with the curvature it flies (G2). Measured on encounters 0-99 of seed 0:
+    16 of 260 replans started beyond kappa_max without it, none with it; the cross-track RMS
+    went from 0.35 to 0.41 m (the tracker has no authority left beyond a kappa_max arc).
+    """
+    return TrackerConfig(law=law, speed=encounter.speed, omega_max=encounter.yaw_rate_limit,
+                         curvature_limit=(1.0 - CURVATURE_MARGIN) * encounter.kappa_max,
+                         yaw_accel_limit=stress.yaw_accel_limit)
 
 
 def vehicle_model(encounter, stress=NO_STRESS):
@@ -410,9 +431,7 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         raise ValueError(f'encounter {enc.id}: the nominal path is refused: {first.message}')
     _note_plan(rec, first, kmax, 0.0, replan=False)
     paths = [first.path]
-    tcfg = TrackerConfig(law=law, speed=enc.speed, omega_max=enc.yaw_rate_limit,
-                         yaw_accel_limit=stress.yaw_accel_limit)
-    tracker = Tracker(tcfg, ExactPath(first.path))
+    tracker = Tracker(tracker_config(enc, law, stress), ExactPath(first.path))
     nominal_exact = tracker.path
     avoider = None
     if mode in ('printed', 'verified', 'bands'):

@@ -209,6 +209,9 @@ class Interrupt:
         Course change of the chosen heading [rad].
     q_index : int
         Which via pose is the interrupt point Q (Dubins via poses may follow it); -1: the last.
+    smooth : bool
+        The path starts with the curvature flown (G2), or no path within kappa_max can
+        (flown beyond it); False: the planner's G2 design fell back to G1 (issue 18).
 
     """
 
@@ -222,6 +225,7 @@ class Interrupt:
     sense: int = 0
     heading_change: float = 0.0
     q_index: int = -1
+    smooth: bool = True
 
     @property
     def q(self):
@@ -516,22 +520,22 @@ class Avoider:
         r_turn = speed / bands.rate
         cands = screen(bands, speed, rel, near.velocities, rad, goal[:2] - state.position,
                        self._pairs(bands, free_any), min_leg=0.5 * r_turn)
-        tried = []
+        tried, verified_g1 = [], None
         for j in self._order(cands, free_any, bands, speed, near, rad, goal, state.position,
                              prefer or self.sense):
             i, k = int(cands.sense_index[j]), int(cands.k[j])
             found = self._realize(state, speed, near, rad, goal, bands, i, k,
                                   state.position + cands.q[j])
             tried.append(found)
-            if found is not None and found.clearance >= cfg.clearance_margin:
-                self.sense = SENSES[i]
-                status = Status.AVOIDING if free_any else Status.RECOVERY
-                why = '' if free_any else 'no conflict-free heading (recovery); '
-                return self._issue(found, status, clearance, len(near), bands, alerts,
-                                   f'{why}turn {math.degrees(found.heading_change):+.0f} deg, '
-                                   f'verified clearance {found.clearance:.2f} m')
+            verified = found is not None and found.clearance >= cfg.clearance_margin
+            if verified and found.smooth:
+                return self._issue_verified(found, free_any, clearance, near, bands, alerts)
+            if verified and verified_g1 is None:
+                verified_g1 = found     # a G2 start is worth the next candidates first
             if len(tried) >= MAX_REALIZATIONS:
                 break
+        if verified_g1 is not None:
+            return self._issue_verified(verified_g1, free_any, clearance, near, bands, alerts)
         kind = Kind.BEST_EFFORT if free_any else Kind.RECOVERY
         status = Status.AVOIDING if free_any else Status.RECOVERY
         why = 'no realization verified' if free_any else 'no conflict-free heading'
@@ -547,6 +551,15 @@ class Avoider:
         return Step(Status.NO_SOLUTION, clearance=clearance, in_range=len(near), bands=bands,
                     alerts=alerts, message=f'{why}, and no flyable path improves the flown '
                                            f'one ({clearance:.2f} m) by {RECOVERY_GAIN} m')
+
+    def _issue_verified(self, found, free_any, clearance, near, bands, alerts):
+        self.sense = found.sense
+        status = Status.AVOIDING if free_any else Status.RECOVERY
+        why = '' if free_any else 'no conflict-free heading (recovery); '
+        g1 = '' if found.smooth else ' (G1 start: no verified candidate starts G2)'
+        return self._issue(found, status, clearance, len(near), bands, alerts,
+                           f'{why}turn {math.degrees(found.heading_change):+.0f} deg, '
+                           f'verified clearance {found.clearance:.2f} m{g1}')
 
     def _pairs(self, bands, free_any):
         """(sense index, turn index) pairs to screen: the first free run of each sense."""
@@ -622,7 +635,8 @@ class Avoider:
             return None
         c = swept_clearance(result.path, speed, state.t, near.positions, near.velocities, rad)
         return Interrupt(state.t, state.pose, state.curvature, via, Kind.AVOID, result.path,
-                         c.clearance, SENSES[i], bands.heading_change(i, k), int(where[1]) - 1)
+                         c.clearance, SENSES[i], bands.heading_change(i, k), int(where[1]) - 1,
+                         smooth=_smooth(result, self.planning.kappa_max))
 
     def _resume(self, state, speed, near, rad, path, s_now, lookahead):
         """Back to the route: a direct, verified path to the goal once every obstacle recedes."""
@@ -644,8 +658,9 @@ class Avoider:
         if path.length - s_now <= RESUME_GAIN * sum(pieces):
             return None          # the path flown is already about as short as it gets
         result = replan(state.pose, state.curvature, np.zeros((0, 3)), goal, self.planning)
-        if not result.ok or result.path.length >= path.length - s_now:
-            return None
+        if not result.ok or result.path.length >= path.length - s_now or \
+                not _smooth(result, self.planning.kappa_max):
+            return None         # (going back is optional: never at the price of a G1 start)
         c = swept_clearance(result.path, speed, state.t, near.positions, near.velocities, rad)
         if c.clearance < cfg.clearance_margin:
             return None
@@ -687,6 +702,11 @@ class Avoider:
             self.pending, self._replaced = interrupt, path
         return Step(Status.PAPER, interrupt, in_range=len(near), paper=step,
                     message=step.reason.value)
+
+
+def _smooth(result, kappa_max):
+    """Return whether a planned replan starts G2, or could not (flown beyond kappa_max)."""
+    return result.g2 or result.kappa_flown is None or abs(result.kappa_flown) > kappa_max
 
 
 def _same_path(a, b, tol=1e-6):

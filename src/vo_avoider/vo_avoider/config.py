@@ -62,7 +62,7 @@ class AvoiderConfig:
     kappa_rate_max: float = _param(1e-3, 0.0, 10.0,
                                    "planner's transition curvature-rate bound [1/m^2] "
                                    "(= ph_planner's)")
-    g2_join_cost: float = _param(0.001, 0.0, 1e9,
+    g2_join_cost: float = _param(1e9, 0.0, 1e9,
                                  "planner's price limit of a G2 join at Q [-] (= ph_planner's)")
     clearance_margin: float = _param(
         5.0, 0.0, 1.0e4, 'a chosen heading and its verified path must clear R_i by this, to '

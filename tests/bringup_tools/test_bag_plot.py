@@ -117,3 +117,19 @@ def test_bad_options_are_value_errors(mission):
         figure_data(m, safety_radius=-1.0)
     with pytest.raises(ValueError, match='zoom'):
         figure_data(m, zoom=0.0)
+
+
+def test_join_curvature_jumps_from_control_points_equal_the_planners():
+    # a reader of planned_path/ph needs no PH code: the Bezier end-curvature formula agrees
+    # with the planner's own jumps, G1 joins (jumps of several 1e-3 1/m) and G2 ones alike
+    from ph_planner.path import plan_path
+    from uav_bringup.bag_plot import join_curvature_jumps
+    poses = [(0.0, 0.0, 0.0), (300.0, 120.0, 0.8), (500.0, 500.0, 2.0), (200.0, 700.0, 3.0)]
+    for rate in (0.0, 1e-3):
+        plan = plan_path(poses, 0.01, kappa_start=0.0, kappa_rate_max=rate, g2_joins=True)
+        got = join_curvature_jumps(plan.path.control_points)
+        np.testing.assert_allclose(got, plan.curvature_jumps, rtol=0, atol=1e-10)
+        if rate == 0.0:
+            assert np.max(np.abs(got)) > 1e-3
+        else:
+            assert np.max(np.abs(got)) < 1e-9

@@ -92,18 +92,62 @@ def test_an_immediate_turn_from_straight_flight_is_replanned_g2(start, kappa_flo
 
 def test_the_transition_only_lengthens_the_path_a_little():
     for start, kappa_flown, q, goal in EVAL_REPLANS:
-        full = replan(start, kappa_flown, [q], goal,
-                      PlanningConfig(kappa_rate_max=RATE, g2_join_cost=1e9))
-        new = replan(start, kappa_flown, [q], goal, PlanningConfig(kappa_rate_max=RATE))
+        full = replan(start, kappa_flown, [q], goal, PlanningConfig(kappa_rate_max=RATE))
+        cheap = replan(start, kappa_flown, [q], goal,
+                       PlanningConfig(kappa_rate_max=RATE, g2_join_cost=0.001))
         old = replan(start, kappa_flown, [q], goal, PlanningConfig(kappa_rate_max=0))
-        # G2 at the start and at Q: less than 1 % longer (the transitions are 5-10 m)
-        assert 0.0 < full.path.length - old.path.length < 0.01 * old.path.length
-        # G2 at the start only where a G2 join at Q costs more than 0.1 % of its leg
-        assert new.g2 and new.path.length <= full.path.length + 1e-9
-        assert new.path.length - old.path.length < 0.002 * old.path.length
+        # the default: G2 at the start and at Q, and less than 0.5 % longer
+        assert full.g2 and full.plan.g2_joins
+        assert 0.0 < full.path.length - old.path.length < 0.005 * old.path.length
+        # a price limit can only shorten it
+        assert cheap.g2 and cheap.path.length <= full.path.length + 1e-9
         # and it still reaches Q: Q is a pose of the path
-        d = np.hypot(*(new.path.control_points[:, -1, :] - np.array(q[:2])).T)
+        d = np.hypot(*(full.path.control_points[:, -1, :] - np.array(q[:2])).T)
         assert np.min(d) < 1e-9
+
+
+# Legs of `uav-eval --seed 0` (encounters 0-39, bands) whose G2 design by the grid of
+# design_segment_g2 (the only one before the near-free design) was 2.4-3.0 % longer than the
+# leg's free design: (start, end, curvature flown at the start).
+COSTLY_LEGS = [
+    ((351.26058608434573, -76.25722884305638, -0.24864287066859359),
+     (709.8699570709163, -426.4893610542525, -0.3524376041213273), -8.06086390594137e-05),
+    ((-45.899407912372, 81.10624136333134, 2.381976028342072),
+     (-491.6152536073812, 273.203807795812, 2.1084541356348825), -1.9828253249378317e-05),
+    ((-239.09284369969276, 333.3718753877324, 2.7784947173448344),
+     (-571.836048782503, 338.4534471306489, 2.6049096248065946), 2.2396910197334797e-05),
+    ((-192.1455404811482, -74.25313251204291, -2.6077595032632344),
+     (-409.38312395167964, -602.5135329114552, -2.4549214132013883), 0.0033263752532970087),
+]
+
+
+def _length(cp, n=64):
+    """Arc length of a quintic Bezier curve by Gauss-Legendre quadrature of |r'(t)|."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    r1, _ = _bezier_derivatives(cp, 0.5 * (x + 1.0))
+    return float(0.5 * np.sum(w * np.hypot(r1[:, 0], r1[:, 1])))
+
+
+@pytest.mark.parametrize('a, b, kappa_in', COSTLY_LEGS)
+def test_a_g2_leg_costs_little_more_than_the_free_one(a, b, kappa_in):
+    from ph_planner.path import plan_path
+    g2 = plan_path([a, b], KMAX, kappa_start=kappa_in, kappa_rate_max=RATE)
+    free = plan_path([a, b], KMAX)
+    assert g2.g2_start
+    cps = g2.path.control_points
+    assert _kappa_ends(cps[0])[0] == pytest.approx(kappa_in, abs=1e-9)
+    for x, y in zip(cps[:-1], cps[1:], strict=True):
+        assert _kappa_ends(x)[1] == pytest.approx(_kappa_ends(y)[0], abs=1e-9)
+        assert np.allclose(x[-1], y[0], atol=1e-9)
+    assert np.allclose(cps[-1][-1], b[:2], atol=1e-9)
+    for cp in cps:
+        assert np.max(np.abs(_kappa(cp, np.linspace(0.0, 1.0, 4001)))) <= KMAX * (1 + 1e-9)
+    # lengths by quadrature of the published control points: within 0.2 % of the free leg
+    # (the grid design alone cost 2.4-3.0 % on these legs)
+    g2_len = sum(_length(cp) for cp in cps)
+    free_len = sum(_length(cp) for cp in free.path.control_points)
+    assert g2_len == pytest.approx(g2.path.length, rel=1e-9)
+    assert g2_len <= 1.002 * free_len
 
 
 def test_a_join_at_q_is_g2_only_within_its_price():

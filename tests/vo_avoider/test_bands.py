@@ -137,6 +137,30 @@ def test_dubins_paths_end_at_the_goal_and_feed_flyable_ph_paths():
         assert result.path.max_abs_curvature() <= cfg.kappa_max * (1 + 1e-9)
 
 
+def test_dubins_via_poses_are_never_a_few_metres_apart():
+    # the gap is measured along the Dubins path by flying it here, piece by piece
+    from ph_planner.dubins import MIN_GAP_FRACTION, sample
+    rng = np.random.default_rng(11)
+    radius = 120.0
+    short_pieces = 0
+    for _ in range(60):
+        a = (0.0, 0.0, float(rng.uniform(-math.pi, math.pi)))
+        b = (float(rng.uniform(-300, 300)), float(rng.uniform(-300, 300)),
+             float(rng.uniform(-math.pi, math.pi)))
+        word, lengths = shortest(a, b, radius)
+        short_pieces += any(1e-6 < x < MIN_GAP_FRACTION * radius for x in lengths)
+        vias = via_poses(a, b, radius)
+        pts, s = sample(a, word, lengths, radius, 0.05)
+        at = [0.0]
+        for v in vias:              # arc length of each via: the nearest sample
+            at.append(float(s[np.argmin(np.hypot(*(pts - v[:2]).T))]))
+        at.append(float(sum(lengths)))
+        assert np.all(np.diff(at) >= MIN_GAP_FRACTION * radius - 0.1)
+        with_all = via_poses(a, b, radius, min_gap=0.0)
+        assert len(vias) <= len(with_all)
+    assert short_pieces > 0           # the drawn set has the case the rule is for
+
+
 def _avoider(**kw):
     return Avoider(AvoiderConfig(detection_range=900.0, **kw))
 

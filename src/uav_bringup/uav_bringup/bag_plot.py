@@ -39,7 +39,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
 from uav_common import topics
-from uav_common.convert_ros import msg_to_record, quaternion_to_yaw
+from uav_common.convert_ros import msg_to_record, msg_to_segments, quaternion_to_yaw
 from uav_common.obstacles_ros import cloud_to_obstacles
 
 #: Default safety radius R_s [m] added to the obstacle radius (vo_avoider's default).
@@ -74,6 +74,8 @@ class MissionData:
     errors : dict of str to ndarray
         Each named column of ``tracker/errors`` (t [s], x_e [m], y_e [m], psi_e [rad],
         s [m], omega [rad/s]).
+    ph_paths : tuple of ndarray, shape (m_i, 6, 2)
+        The control points of every ``planned_path/ph`` message in bag order.
 
     """
 
@@ -82,6 +84,28 @@ class MissionData:
     obstacles: np.ndarray
     interrupts: np.ndarray
     errors: dict
+    ph_paths: tuple = ()
+
+
+def join_curvature_jumps(control_points):
+    """
+    Curvature jumps [1/m] at the joins of a chain of quintic Bezier segments, shape (m - 1,).
+
+    From the control points alone (kappa at the ends of a degree-5 Bezier curve:
+    kappa(0) = (4/5) (P1 - P0) x (P2 - P1) / |P1 - P0|^3 and
+    kappa(1) = (4/5) (P4 - P3) x (P5 - P4) / |P5 - P4|^3), so a reader of the bag needs no PH
+    code: kappa(0) of each segment minus kappa(1) of the one before.
+    """
+    cp = np.asarray(control_points, dtype=float).reshape(-1, 6, 2)
+
+    def kappa(a, b, tangent):
+        cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+        return 0.8 * cross / np.hypot(tangent[:, 0], tangent[:, 1]) ** 3
+
+    first, last = cp[:, 1] - cp[:, 0], cp[:, 5] - cp[:, 4]
+    k_start = kappa(first, cp[:, 2] - cp[:, 1], first)
+    k_end = kappa(cp[:, 4] - cp[:, 3], last, last)
+    return k_start[1:] - k_end[:-1]
 
 
 def _name(topic):
@@ -114,10 +138,11 @@ def load_mission(bag, namespace=''):
     bag = check_bag(bag)
     store = get_typestore(Stores.ROS2_JAZZY)
     mine = {t: namespace + _name(t) for t in (topics.PLANNED_PATH, topics.ODOM,
-                                              topics.INTERRUPT_POINT, topics.TRACKING_ERROR)}
+                                              topics.INTERRUPT_POINT, topics.TRACKING_ERROR,
+                                              topics.PLANNED_PATH_PH)}
     mine[topics.OBSTACLES] = _name(topics.OBSTACLES)
     wanted = set(mine.values())
-    paths, odom, obstacles, interrupts, rows = [], [], [], [], []
+    paths, odom, obstacles, interrupts, rows, ph = [], [], [], [], [], []
     names = None
     with Reader(bag) as reader:
         conns = [c for c in reader.connections if c.topic in wanted]
@@ -128,6 +153,8 @@ def load_mission(bag, namespace=''):
                 paths.append(np.array([[p.pose.position.x, p.pose.position.y,
                                         quaternion_to_yaw(p.pose.orientation)]
                                        for p in msg.poses]).reshape(-1, 3))
+            elif topic == mine[topics.PLANNED_PATH_PH]:
+                ph.append(msg_to_segments(msg))
             elif topic == mine[topics.ODOM]:
                 p = msg.pose.pose
                 odom.append((_stamp(msg.header), p.position.x, p.position.y,
@@ -159,7 +186,7 @@ def load_mission(bag, namespace=''):
         errors = {n: table[:, i].copy() for i, n in enumerate(names)}
     return MissionData(tuple(paths), np.asarray(odom, dtype=float).reshape(-1, 4),
                        np.asarray(obstacles, dtype=float).reshape(-1, 5),
-                       np.asarray(interrupts, dtype=float).reshape(-1, 3), errors)
+                       np.asarray(interrupts, dtype=float).reshape(-1, 3), errors, tuple(ph))
 
 
 def _uav_at(odom, t):
@@ -180,7 +207,9 @@ def figure_data(mission, safety_radius=DEFAULT_SAFETY_RADIUS, zoom=DEFAULT_ZOOM)
         circles {id: (x, y, radius)} [m] at each obstacle's closest approach, with
         closest_uav {id: (x, y)}; detection and interrupt (2,) [m] or None.
         ``fig4_x_error``, ``fig5_y_error``, ``fig6_heading_error``, ``fig7_control_input``:
-        t [s] and the value (x_e [m], y_e [m], psi_e [rad], omega [rad/s]).
+        t [s] and the value (x_e [m], y_e [m], psi_e [rad], omega [rad/s]); fig7 also
+        ``join_jump``, the largest |curvature jump| at a join of any published PH path
+        [1/m] (None without ``planned_path/ph``; :func:`join_curvature_jumps`).
         ``fig8_path_tracking``: planned, replanned, flown and the zoom window
         (xlim, ylim) [m].
 
@@ -223,6 +252,8 @@ def figure_data(mission, safety_radius=DEFAULT_SAFETY_RADIUS, zoom=DEFAULT_ZOOM)
     ylim = (centre[1] - zoom, centre[1] + zoom)
     err = mission.errors
     t = err.get('t', np.empty(0))
+    jumps = [np.abs(join_curvature_jumps(cp)) for cp in mission.ph_paths]
+    join_jump = max((float(j.max(initial=0.0)) for j in jumps), default=None)
 
     def col(name):
         return err.get(name, np.full(t.shape, np.nan) if name != 't' else t)
@@ -235,7 +266,7 @@ def figure_data(mission, safety_radius=DEFAULT_SAFETY_RADIUS, zoom=DEFAULT_ZOOM)
         'fig4_x_error': {'t': t, 'x_e': col('x_e')},
         'fig5_y_error': {'t': t, 'y_e': col('y_e')},
         'fig6_heading_error': {'t': t, 'psi_e': col('psi_e')},
-        'fig7_control_input': {'t': t, 'omega': col('omega')},
+        'fig7_control_input': {'t': t, 'omega': col('omega'), 'join_jump': join_jump},
         'fig8_path_tracking': {'planned': planned, 'replanned': replanned, 'flown': flown,
                                'xlim': xlim, 'ylim': ylim},
     }
@@ -321,6 +352,10 @@ def build_figures(data):
             ax.annotate(f'largest step {steps[k]:.3f} rad/s', (d['t'][k + 1], d[key][k + 1]),
                         textcoords='offset points', xytext=(10, 10), fontsize=8,
                         arrowprops={'arrowstyle': '->', 'color': 'tab:red'})
+        if key == 'omega' and d.get('join_jump') is not None:
+            ax.text(0.01, 0.02, f'largest curvature jump at a join of a planned path: '
+                    f'{d["join_jump"]:.2g} 1/m', transform=ax.transAxes, fontsize=8,
+                    color='tab:red')
         ax.set_xlabel('time t [s]')
         ax.set_ylabel(ylabel)
         ax.set_title(title)

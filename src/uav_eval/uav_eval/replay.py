@@ -19,7 +19,7 @@ import math
 from pathlib import Path
 
 from uav_eval.encounters import generate, parse_id
-from uav_eval.simulate import CONFIGURATIONS, avoider_config
+from uav_eval.simulate import CONFIGURATIONS, avoider_config, tracker_config
 
 #: Where config/paper/*.yaml live (the repository's config/, editable install).
 CONFIG_DIR = Path(__file__).resolve().parents[3] / 'config'
@@ -82,7 +82,9 @@ def mission_for(encounter, config='bands', gusts=False, config_dir=None):
                'safety_radius': acfg.safety_radius, 'kappa_max': acfg.kappa_max,
                'yaw_rate_limit': acfg.yaw_rate_limit, 'speed': acfg.speed,
                'verify': acfg.verify}
-    tracker = {'law': law, 'speed': enc.speed, 'omega_max': enc.yaw_rate_limit}
+    tcfg = tracker_config(enc, law)                                  # the batch's own
+    tracker = {'law': tcfg.law, 'speed': tcfg.speed, 'omega_max': tcfg.omega_max,
+               'curvature_limit': tcfg.curvature_limit}
     obstacles = {'x': [o.position[0] for o in enc.obstacles],
                  'y': [o.position[1] for o in enc.obstacles],
                  'vx': [o.velocity[0] for o in enc.obstacles],

@@ -410,7 +410,8 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         (of those, the ones flown beyond kappa_max, where no path within it can start G2),
         ``max_join_curvature_jump`` (largest curvature jump at a join of a planned path
         [1/m]), ``max_command_step`` (largest change of the yaw-rate command between two
-        steps [rad/s]), ``run_time_s`` (CPU seconds of the run),
+        steps [rad/s]), ``max_yaw_accel_commanded`` (that change / dt [rad/s^2]),
+        ``run_time_s`` (CPU seconds of the run),
         ``sim_time_s``, ``steps``. With ``record_trajectory`` also ``trajectory`` (list of
         [t, x, y]), ``paths`` (list of sampled planned paths, each a list of [x, y]) and
         ``decisions`` (each bands decision: t, x, y, course and the free heading intervals
@@ -573,6 +574,7 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         'g1_replans_beyond_kappa_max': rec.g1_beyond,
         'max_join_curvature_jump': rec.max_join_jump,
         'max_command_step': rec.max_cmd_step,
+        'max_yaw_accel_commanded': rec.max_cmd_step / dt,
         'sim_time_s': float(end.t), 'steps': vehicle.k,
         'run_time_s': time.process_time() - started,
     }

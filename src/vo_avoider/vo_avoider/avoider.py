@@ -211,7 +211,8 @@ class Interrupt:
         Which via pose is the interrupt point Q (Dubins via poses may follow it); -1: the last.
     smooth : bool
         The path starts with the curvature flown (G2), or no path within kappa_max can
-        (flown beyond it); False: the planner's G2 design fell back to G1 (issue 18).
+        (flown beyond it), and every join is G2; False: the planner's G2 design fell back to
+        G1 somewhere (issue 18).
 
     """
 
@@ -556,7 +557,7 @@ class Avoider:
         self.sense = found.sense
         status = Status.AVOIDING if free_any else Status.RECOVERY
         why = '' if free_any else 'no conflict-free heading (recovery); '
-        g1 = '' if found.smooth else ' (G1 start: no verified candidate starts G2)'
+        g1 = '' if found.smooth else ' (not G2 everywhere: no verified candidate is)'
         return self._issue(found, status, clearance, len(near), bands, alerts,
                            f'{why}turn {math.degrees(found.heading_change):+.0f} deg, '
                            f'verified clearance {found.clearance:.2f} m{g1}')
@@ -660,7 +661,7 @@ class Avoider:
         result = replan(state.pose, state.curvature, np.zeros((0, 3)), goal, self.planning)
         if not result.ok or result.path.length >= path.length - s_now or \
                 not _smooth(result, self.planning.kappa_max):
-            return None         # (going back is optional: never at the price of a G1 start)
+            return None         # (going back is optional: never at the price of a G1 join)
         c = swept_clearance(result.path, speed, state.t, near.positions, near.velocities, rad)
         if c.clearance < cfg.clearance_margin:
             return None
@@ -705,8 +706,14 @@ class Avoider:
 
 
 def _smooth(result, kappa_max):
-    """Return whether a planned replan starts G2, or could not (flown beyond kappa_max)."""
-    return result.g2 or result.kappa_flown is None or abs(result.kappa_flown) > kappa_max
+    """
+    Return whether a planned replan is G2 at its start and at every join.
+
+    A start flown beyond kappa_max cannot be G2 (no path within the bound starts there) and
+    does not count against it.
+    """
+    start = result.g2 or result.kappa_flown is None or abs(result.kappa_flown) > kappa_max
+    return start and result.plan.g2_joins
 
 
 def _same_path(a, b, tol=1e-6):

@@ -4,8 +4,9 @@
 # turn omega = g tan(phi) / v, so the yaw acceleration is at most g p_max / v = 9.81 pi / 50
 # = 0.616 rad/s^2 (at phi = 0, where it is smallest). The planner's transition segments then
 # change the curvature at most 0.616 / 50^2 = 2.46e-4 1/m^2 (kappa 0 -> 0.01 in 41 m), every
-# join of a replan is made G2 whatever it costs in length (g2_join_cost), the nominal path
-# starts straight like the UAV (first_plan_g2), and the
+# join of a replan is made G2 whatever it costs in length (g2_join_cost), every segment (not
+# only the transitions) keeps that curvature rate where the design finds one
+# (bound_segment_rates), the nominal path starts straight like the UAV (first_plan_g2), and the
 # tracker's command moves at most 0.616 rad/s^2 x 20 ms per step; the avoider's bands ramp
 # the turn rate in at 0.616 rad/s^2 from the one flown. Format: README.md
 # (uav-mission). The section 5 table of README.md has what this flies beside the ideal vehicle.
@@ -21,12 +22,14 @@ nodes:
     package: ph_planner
     executable: ph_planner_node
     params: [paper/ph_planner.yaml]
-    parameters: {kappa_rate_max: 0.0002464, g2_join_cost: 1.0e+9, first_plan_g2: true}
+    parameters: {kappa_rate_max: 0.0002464, g2_join_cost: 1.0e+9, first_plan_g2: true,
+                 bound_segment_rates: true}
   vo_avoider:
     package: vo_avoider
     executable: vo_avoider_node
     params: [paper/vo_avoider.yaml]
-    parameters: {kappa_rate_max: 0.0002464, g2_join_cost: 1.0e+9, yaw_accel_limit: 0.616}
+    parameters: {kappa_rate_max: 0.0002464, g2_join_cost: 1.0e+9, yaw_accel_limit: 0.616,
+                 bound_segment_rates: true}
   backstep_tracker:
     package: backstep_tracker
     executable: backstep_tracker_node

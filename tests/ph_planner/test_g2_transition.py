@@ -232,3 +232,24 @@ def test_a_first_plan_from_straight_flight_starts_straight_when_asked():
     _check_g2_path(g2, 0.0)
     # one G2 quintic is kept where one exists (no transition): 697 m against 669 m here
     assert g2.path.length < 1.05 * free.path.length
+
+
+@pytest.mark.parametrize('poses', [
+    [(0.0, 0.0, 0.0), (400.0, 150.0, 0.6), (800.0, 0.0, -0.3)],
+    [(0.0, 0.0, 0.0), (300.0, -200.0, -1.2)],
+])
+def test_bound_segment_rates_keeps_every_segment_within_the_roll_limited_rate(poses):
+    from ph_planner.path import plan_path
+    rate = 2.464e-4           # 0.616 rad/s^2 at 50 m/s (config/mission_paper_roll.yaml)
+    free = plan_path(poses, KMAX, kappa_start=0.0, kappa_rate_max=rate, g2_joins=True)
+    bounded = plan_path(poses, KMAX, kappa_start=0.0, kappa_rate_max=rate, g2_joins=True,
+                        bound_segment_rates=True)
+    dense_free = max(_curvature_rate(cp) for cp in free.path.control_points)
+    dense = [_curvature_rate(cp) for cp in bounded.path.control_points]
+    assert dense_free > 1.5 * rate                 # without it a main segment is too quick
+    assert max(dense) <= rate * (1 + 1e-3)         # with it none is (dense, independent)
+    assert bounded.max_curvature_rate == pytest.approx(max(dense), rel=1e-3)
+    assert bounded.g2_start and bounded.g2_joins
+    assert _kappa_ends(bounded.path.control_points[0])[0] == pytest.approx(0.0, abs=1e-9)
+    for cp in bounded.path.control_points:
+        assert np.max(np.abs(_kappa(cp, np.linspace(0.0, 1.0, 4001)))) <= KMAX * (1 + 1e-9)

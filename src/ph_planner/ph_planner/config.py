@@ -55,6 +55,10 @@ class PlannerConfig:
                                  'a join of a replan at Q is made G2 only when that lengthens '
                                  'its leg by at most this fraction (1e9, the default: always; '
                                  'a G2 join costs 0.03 % of its leg at the median) [-]')
+    bound_segment_rates: bool = _param(False, doc='every segment, not only the transitions, '
+                                                  'keeps max |dkappa/ds| <= kappa_rate_max '
+                                                  'where the design finds one (a roll-limited '
+                                                  'vehicle); off: transitions only')
     sample_spacing: float = _param(2.0, 0.01, 1000.0, 'arc-length spacing of planned_path [m]')
     max_path_poses: int = _param(20000, 100, 1000000,
                                  'most poses in planned_path: a longer path is sampled more '
@@ -145,6 +149,7 @@ class PlannerConfig:
                               eps_min_ratio=self.eps_min_ratio, eps_max_ratio=self.eps_max_ratio,
                               g2_replan=self.g2_replan, kappa_rate_max=self.kappa_rate_max,
                               g2_join_cost=self.g2_join_cost,
+                              bound_segment_rates=self.bound_segment_rates,
                               safety_radius=self.safety_radius, obstacles=tuple(self.obstacles))
 
     def updated(self, changes):

@@ -124,7 +124,7 @@ def _validate(start, goal, kappa_max, eps_bounds, eps_ratio=DEFAULT_EPS_RATIO):
 
 
 def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', grid=16,
-                   zoom_levels=4, eps_ratio=DEFAULT_EPS_RATIO):
+                   zoom_levels=4, eps_ratio=DEFAULT_EPS_RATIO, rate_bound=0.0):
     """
     Return the best PH quintic from ``start`` to ``goal`` with max|kappa| <= ``kappa_max``.
 
@@ -144,6 +144,12 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
         Refinement levels around the best coarse candidate.
     eps_ratio : (float, float)
         Search box relative to the chord, used when ``eps_bounds`` is None.
+    rate_bound : float
+        With a value > 0, candidates whose max |d kappa / ds| (screened on the search's
+        samples, then checked on RATE_SAMPLES) exceeds it [1/m^2] are taken only when no
+        candidate within the curvature bound meets it (issue 18: what a roll-limited vehicle
+        can fly); the result's rate is then over the bound (:func:`max_abs_curvature_rate`
+        tells). 0: no rate condition.
 
     Returns
     -------
@@ -169,7 +175,8 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
     # under-estimate the maximum, so every candidate that is finally returned is checked with
     # the exact root-based maximum first (see `_exact_best`).
     screen_t = np.linspace(0.0, 1.0, SCREEN_POINTS)
-    pool = {'w': [], 'p0': None, 'le': [], 'k': [], 'c': []}
+    pool = {'w': [], 'p0': None, 'le': [], 'k': [], 'c': [], 'rate_bound': float(rate_bound)}
+    penalty = RATE_PENALTY * (1.0 + math.hypot(goal[0] - start[0], goal[1] - start[1]))
 
     p0 = complex(start[0], start[1])
     p5 = complex(goal[0], goal[1])
@@ -189,6 +196,9 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
                     + (w1 * np.conj(w2)).real + a2) / 5.0
         else:
             cost = batch_bending_energy(w0, w1, w2)
+        if rate_bound > 0.0:    # rate-feasible candidates first: a large cost for the others
+            cost = cost + penalty * (batch_screen_curvature_rate(w0, w1, w2, screen_t)
+                                     > rate_bound)
         pool['w'].append(np.stack([w0, w1, w2], axis=1))
         pool['le'].append(np.stack([le_s, le_f], axis=1))
         pool['k'].append(kmax)
@@ -238,13 +248,35 @@ def batch_screen_curvature(w0, w1, w2, t):
     return np.where(np.min(s, axis=1) > 0, np.max(k, axis=1), np.inf)
 
 
+def batch_screen_curvature_rate(w0, w1, w2, t):
+    """Max over the samples t of |d kappa / ds| [1/m^2] for many segments (a lower bound)."""
+    num, sig = batch_curvature_polys(w0, w1, w2)
+    dnum = np.stack([num[:, 1], 2.0 * num[:, 2]], axis=-1)
+    dsig = sig[:, 1:] * np.arange(1, 5)
+    tt = np.broadcast_to(t, (num.shape[0], t.size))
+    s = polyval_rows(sig, tt)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        r = np.abs(polyval_rows(dnum, tt) * s - 2.0 * polyval_rows(num, tt)
+                   * polyval_rows(dsig, tt)) / s ** 4
+    return np.where(np.min(s, axis=1) > 0, np.max(r, axis=1), np.inf)
+
+
+#: Cost added (per metre of chord, plus one) to a candidate screened over the rate bound: it
+#: sorts after every candidate within it.
+RATE_PENALTY = 1e6
+#: Candidates within both bounds on the screen whose rate is checked densely before the best
+#: one within the curvature bound alone is taken.
+RATE_CHECKS = 32
+
+
 def _exact_best(pool, bound):
     """
     Return the DesignResult of the best candidate whose EXACT max|kappa| meets the bound.
 
     Candidates screened feasible are checked in order of cost, 16 at a time, with the exact
     root-based maximum; when none passes, InfeasibleCurvatureError reports the exact maximum of
-    the least-curved candidate.
+    the least-curved candidate. With a rate bound in the pool, the first of them whose dense
+    max |d kappa / ds| meets it is returned (RATE_CHECKS tried), else the first one.
 
     """
     w = np.concatenate(pool['w'])
@@ -254,16 +286,29 @@ def _exact_best(pool, bound):
     evaluations = k.size
     order = np.flatnonzero(k <= bound)
     order = order[np.argsort(c[order], kind='stable')]
+    rate_bound = pool.get('rate_bound', 0.0)
+    first, checks = None, 0
+
+    def result(i, km):
+        curve = PHQuintic(complex(pool['p0']), *(complex(v) for v in w[i]))
+        es, ef = np.exp(le[i])
+        return DesignResult(curve, float(es), float(ef), float(km), curve.length, evaluations)
+
     for chunk in range(0, order.size, 16):
         idx = order[chunk:chunk + 16]
         exact = batch_max_abs_curvature(w[idx, 0], w[idx, 1], w[idx, 2])
-        ok = np.flatnonzero(exact <= bound)
-        if ok.size:
-            i = idx[ok[0]]
-            curve = PHQuintic(complex(pool['p0']), *(complex(v) for v in w[i]))
-            es, ef = np.exp(le[i])
-            return DesignResult(curve, float(es), float(ef), float(exact[ok[0]]), curve.length,
-                                evaluations)
+        for j in np.flatnonzero(exact <= bound):
+            found = result(idx[j], exact[j])
+            if not rate_bound > 0.0:
+                return found
+            first = first or found
+            if checks >= RATE_CHECKS:
+                return first
+            checks += 1
+            if max_abs_curvature_rate(found.curve) <= rate_bound:
+                return found
+    if first is not None:
+        return first
     i = int(np.argmin(k))
     exact = float(batch_max_abs_curvature(w[i:i + 1, 0], w[i:i + 1, 1], w[i:i + 1, 2])[0])
     raise InfeasibleCurvatureError(exact, bound, tuple(np.exp(le[i])))
@@ -385,14 +430,15 @@ def design_transition(start, kappa_start, kappa_end, kappa_max, kappa_rate_max):
 
 
 def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
-                      objective='length', grid=24, eps_ratio=DEFAULT_EPS_RATIO):
+                      objective='length', grid=24, eps_ratio=DEFAULT_EPS_RATIO, rate_bound=0.0):
     """
     Like :func:`design_segment`, with the extra condition kappa(0) = ``kappa_start``.
 
     This makes the join with a path the UAV is already turning on curvature continuous (G2),
     which the paper's G1 joins are not. Of the two tangent lengths, eps_f is solved for each
     eps_s on a grid so that kappa(0) matches (sign changes along eps_f, then a Brent root), and
-    the feasible solution of least cost is kept.
+    the feasible solution of least cost is kept (with ``rate_bound`` > 0, of those within
+    max |d kappa / ds| <= rate_bound when there are any, as in :func:`design_segment`).
 
     Returns
     -------
@@ -441,15 +487,20 @@ def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
                     found.append((cost, es, ef, km, c))
     if not found:
         return None
-    cost, es, ef, km, c = min(found, key=lambda f: f[0])
+    cost, es, ef, km, c = min(found, key=lambda f: (_over_rate(f[4], rate_bound), f[0]))
     return DesignResult(c, es, ef, km, c.length, n + 60 * len(found))
+
+
+def _over_rate(curve, rate_bound):
+    """Return whether a segment breaks a curvature-rate bound (never when it is 0)."""
+    return rate_bound > 0.0 and max_abs_curvature_rate(curve) > rate_bound
 
 
 #: Bracket growth factors tried around a tangent length by :func:`design_near_g2`.
 NEAR_G2_BRACKETS = (1.02, 1.05, 1.1, 1.2, 1.4, 1.8)
 
 
-def design_near_g2(start, goal, kappa_max, kappa_start, eps_start, eps_goal):
+def design_near_g2(start, goal, kappa_max, kappa_start, eps_start, eps_goal, rate_bound=0.0):
     """
     Return the G2 quintic nearest a given design: kappa(0) = ``kappa_start``, or None.
 
@@ -460,7 +511,8 @@ def design_near_g2(start, goal, kappa_max, kappa_start, eps_start, eps_goal):
     (a Brent root in a bracket grown around it) finds that neighbour without the grid of
     :func:`design_segment_g2`, whose coarse sampling of the family costs up to a few per cent
     of length. Both choices (keep eps_s, keep eps_f) are tried; the shorter one within
-    max|kappa| <= kappa_max (exact) is returned.
+    max|kappa| <= kappa_max (exact) is returned (with ``rate_bound`` > 0, one within
+    max |d kappa / ds| <= rate_bound first).
 
     """
     from ph_planner.quintic import ph_hermite
@@ -497,7 +549,8 @@ def design_near_g2(start, goal, kappa_max, kappa_start, eps_start, eps_goal):
         if km <= kappa_max * (1.0 + G2_ROUNDING):
             es, ef = (eps_start, root) if keep_start else (root, eps_goal)
             found.append(DesignResult(c, es, ef, km, c.length, 0))
-    return min(found, key=lambda r: r.length) if found else None
+    return min(found, key=lambda r: (_over_rate(r.curve, rate_bound), r.length)) \
+        if found else None
 
 
 def _fit_g2(start, end, k0, k1, length, kappa_max, kappa_rate_max):

@@ -261,6 +261,13 @@ class PathPlan:
         """True when every join of the path is curvature continuous (|jump| <= 1e-9 1/m)."""
         return bool(np.all(np.abs(self.curvature_jumps) <= G2_TOL))
 
+    @property
+    def max_curvature_rate(self):
+        """Sampled max |d kappa / ds| over the segments [1/m^2] (design.max_abs_curvature_rate)."""
+        from ph_planner.design import max_abs_curvature_rate
+
+        return max(max_abs_curvature_rate(c) for c in self.path.segments)
+
 
 #: [1/m] a curvature jump at most this large counts as none (G2).
 G2_TOL = 1e-9
@@ -272,12 +279,13 @@ TRANSITION_TARGETS = (1.0, 0.9, 0.7, 0.5, 0.25, 0.0)
 COUNTER_TARGETS = (0.1, 0.3, 0.6)
 
 
-def _free_design(a, b, kappa_max, eps_bounds, objective, grid, eps_ratio):
+def _free_design(a, b, kappa_max, eps_bounds, objective, grid, eps_ratio, rate_bound=0.0):
     """Return the leg's unconstrained (G1) design, or None when none is within the bound."""
     from ph_planner.design import InfeasibleCurvatureError
 
     try:
-        return design_segment(a, b, kappa_max, eps_bounds, objective, grid, eps_ratio=eps_ratio)
+        return design_segment(a, b, kappa_max, eps_bounds, objective, grid, eps_ratio=eps_ratio,
+                              rate_bound=rate_bound)
     except (InfeasibleCurvatureError, DegenerateCurveError):
         return None
 
@@ -287,7 +295,7 @@ NEAR_FREE_STEPS = 2
 
 
 def _near_free_leg(a, b, kappa_max, kappa_in, free, eps_bounds, objective, grid, eps_ratio,
-                   kappa_rate_max):
+                   kappa_rate_max, rate_bound=0.0):
     """
     Return a G2 leg next to the leg's unconstrained design ``free``, or None (issue 18).
 
@@ -304,7 +312,8 @@ def _near_free_leg(a, b, kappa_max, kappa_in, free, eps_bounds, objective, grid,
 
     chord = math.hypot(b[0] - a[0], b[1] - a[1])
     found = []
-    direct = design_near_g2(a, b, kappa_max, kappa_in, free.eps_start, free.eps_goal)
+    direct = design_near_g2(a, b, kappa_max, kappa_in, free.eps_start, free.eps_goal,
+                            rate_bound)
     if direct is not None:
         found.append([(direct.curve, direct.eps_start, direct.eps_goal, direct.max_curvature,
                        False)])
@@ -313,10 +322,12 @@ def _near_free_leg(a, b, kappa_max, kappa_in, free, eps_bounds, objective, grid,
         tr = design_transition(a, kappa_in, k_t, kappa_max, kappa_rate_max)
         if tr is None or tr.curve.length > 0.5 * chord:
             break
-        after = _free_design(tr.end, b, kappa_max, eps_bounds, objective, grid, eps_ratio)
+        after = _free_design(tr.end, b, kappa_max, eps_bounds, objective, grid, eps_ratio,
+                             rate_bound)
         if after is None:
             break
-        main = design_near_g2(tr.end, b, kappa_max, k_t, after.eps_start, after.eps_goal)
+        main = design_near_g2(tr.end, b, kappa_max, k_t, after.eps_start, after.eps_goal,
+                              rate_bound)
         if main is not None:
             found.append([_transition_piece(tr), (main.curve, main.eps_start, main.eps_goal,
                                                   main.max_curvature, False)])
@@ -326,11 +337,18 @@ def _near_free_leg(a, b, kappa_max, kappa_in, free, eps_bounds, objective, grid,
         k_t = k_next
     if not found:
         return None
-    return min(found, key=lambda pieces: sum(p[0].length for p in pieces))
+    return min(found, key=lambda pieces: (_pieces_over_rate(pieces, rate_bound),
+                                          sum(p[0].length for p in pieces)))
+
+
+def _pieces_over_rate(pieces, rate_bound):
+    from ph_planner.design import max_abs_curvature_rate
+
+    return rate_bound > 0.0 and any(max_abs_curvature_rate(p[0]) > rate_bound for p in pieces)
 
 
 def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,
-            kappa_rate_max, free=None):
+            kappa_rate_max, free=None, rate_bound=0.0):
     """
     Design the leg a -> b starting with curvature ``kappa_in``, or return None.
 
@@ -353,7 +371,7 @@ def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,
         if abs(start_curvature(free.curve) - kappa_in) <= G2_TOL:
             return [(free.curve, free.eps_start, free.eps_goal, free.max_curvature, False)]
         near = _near_free_leg(a, b, kappa_max, kappa_in, free, eps_bounds, objective, grid,
-                              eps_ratio, kappa_rate_max)
+                              eps_ratio, kappa_rate_max, rate_bound)
         if near is not None:
             return near
     passes = [(eps_ratio, grid)]
@@ -362,7 +380,8 @@ def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,
     k_g1 = None
     chord = math.hypot(b[0] - a[0], b[1] - a[1])
     for ratio, g in passes:
-        result = design_segment_g2(a, b, kappa_max, kappa_in, eps_bounds, objective, g, ratio)
+        result = design_segment_g2(a, b, kappa_max, kappa_in, eps_bounds, objective, g, ratio,
+                                   rate_bound)
         if result is not None:
             return [(result.curve, result.eps_start, result.eps_goal, result.max_curvature,
                      False)]
@@ -383,7 +402,7 @@ def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,
             if tr is None or tr.curve.length > 0.5 * chord:
                 continue
             main = design_segment_g2(tr.end, b, kappa_max, k_t, eps_bounds, objective, g,
-                                     ratio)
+                                     ratio, rate_bound)
             if main is None:        # one fixed-point step on the target curvature
                 try:
                     k_t = start_curvature(design_segment(tr.end, b, kappa_max, eps_bounds,
@@ -395,11 +414,11 @@ def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,
                 if tr is None or tr.curve.length > 0.5 * chord:
                     continue
                 main = design_segment_g2(tr.end, b, kappa_max, k_t, eps_bounds, objective,
-                                         g, ratio)
+                                         g, ratio, rate_bound)
             if main is None and abs(k_t) <= G2_TOL:
                 try:        # a straight start: the unconstrained design may already be one
                     main = design_segment(tr.end, b, kappa_max, eps_bounds, objective, grid,
-                                          eps_ratio=eps_ratio)
+                                          eps_ratio=eps_ratio, rate_bound=rate_bound)
                 except (InfeasibleCurvatureError, DegenerateCurveError):
                     continue
                 if abs(start_curvature(main.curve) - k_t) > G2_TOL:
@@ -421,7 +440,7 @@ G2_WIDEN = 5.0
 
 def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start=None,
               grid=16, eps_ratio=DEFAULT_EPS_RATIO, kappa_rate_max=0.0, g2_joins=False,
-              g2_join_cost=math.inf):
+              g2_join_cost=math.inf, bound_segment_rates=False):
     """
     Plan a curvature-bounded PH path through ``poses``, shape (n + 1, 3).
 
@@ -459,6 +478,11 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
         fraction longer than the leg's unconstrained design (inf: always); otherwise the join
         stays G1 and its jump is reported. The start of a replan (the join with the flight)
         is always G2 when it can be.
+    bound_segment_rates : bool
+        Every segment, not only the transitions, is designed within max |d kappa / ds| <=
+        ``kappa_rate_max`` where the search finds one (a roll-limited vehicle, issue 18);
+        where it does not, the segment within kappa_max alone is kept and its rate is in
+        :attr:`PathPlan.max_curvature_rate`.
 
     Raises
     ------
@@ -478,6 +502,7 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
         raise ValueError(f'kappa_rate_max={kappa_rate_max!r} must be a finite value >= 0 '
                          '[1/m^2]')
     chain = rate > 0.0 and (kappa_start is not None or bool(g2_joins))
+    seg_rate = rate if bound_segment_rates else 0.0
     segments, eps, kmax, legs, trans = [], [], [], [], []
     g2 = False
     kappa_in = None if kappa_start is None else float(kappa_start)
@@ -486,9 +511,10 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
         if kappa_in is not None and (k == 0 or chain):
             if chain:       # the leg's free design: the G2 leg starts next to it
                 result = _free_design(poses[k], poses[k + 1], kappa_max, eps_bounds,
-                                      objective, grid, eps_ratio)
+                                      objective, grid, eps_ratio, seg_rate)
             pieces = _g2_leg(poses[k], poses[k + 1], kappa_max, kappa_in, eps_bounds,
-                             objective, grid, eps_ratio, rate if chain else 0.0, result)
+                             objective, grid, eps_ratio, rate if chain else 0.0, result,
+                             seg_rate)
             if k == 0:
                 g2 = pieces is not None
             elif pieces is not None and math.isfinite(g2_join_cost) and result is not None \
@@ -500,7 +526,8 @@ def plan_path(poses, kappa_max, eps_bounds=None, objective='length', kappa_start
         if pieces is None:
             try:
                 result = design_segment(poses[k], poses[k + 1], kappa_max, eps_bounds,
-                                        objective, grid, eps_ratio=eps_ratio)
+                                        objective, grid, eps_ratio=eps_ratio,
+                                        rate_bound=seg_rate)
             except InfeasibleCurvatureError as err:
                 raise InfeasibleCurvatureError(
                     err.best_curvature, err.kappa_max, err.eps,

@@ -70,6 +70,11 @@ class PlanningConfig:
         (:func:`ph_planner.path.plan_path`). 0: only the first segment is tried G2, with no
         transition (the behaviour before). Default 1e-3: kappa from 0 to 0.01 in 10 m, a
         yaw acceleration of kappa_rate v^2 = 2.5 rad/s^2 at 50 m/s.
+    bound_segment_rates : bool
+        Every segment of a path, not only the transitions, keeps max |d kappa / ds| <=
+        ``kappa_rate_max`` where the design finds one (a roll-limited vehicle, issue 18:
+        kappa_rate_max = its yaw acceleration / v^2); ``plan.max_curvature_rate`` tells.
+        Default False (the ideal vehicle: only the transitions are bounded).
     g2_join_cost : float
         A join of a replan after its first leg (at Q) is made G2 only when that lengthens the
         leg by at most this fraction [-]; else it stays G1, reported. Default 1e9: always.
@@ -90,6 +95,7 @@ class PlanningConfig:
     g2_replan: bool = True
     kappa_rate_max: float = 1e-3
     g2_join_cost: float = 1e9
+    bound_segment_rates: bool = False
     safety_radius: float = 5.0
     obstacles: tuple = field(default=())
 
@@ -106,8 +112,9 @@ class PlanningConfig:
         if self.eps_min_ratio >= self.eps_max_ratio:
             raise ValueError(f'eps_min_ratio={self.eps_min_ratio} must be < eps_max_ratio='
                              f'{self.eps_max_ratio}')
-        if not isinstance(self.g2_replan, bool):
-            raise ValueError(f'g2_replan={self.g2_replan!r} must be true or false')
+        for flag in ('g2_replan', 'bound_segment_rates'):
+            if not isinstance(getattr(self, flag), bool):
+                raise ValueError(f'{flag}={getattr(self, flag)!r} must be true or false')
         obstacles = tuple(tuple(float(v) for v in o) for o in self.obstacles)
         for o in obstacles:
             if len(o) != 3 or not all(math.isfinite(v) for v in o) or o[2] < 0:
@@ -260,7 +267,8 @@ def _design(poses, config, kappa_start, g2_joins=False):
         plan = plan_path(poses, config.kappa_max, objective=config.objective,
                          kappa_start=kappa_start, eps_ratio=config.eps_ratio,
                          kappa_rate_max=config.kappa_rate_max, g2_joins=g2_joins,
-                         g2_join_cost=config.g2_join_cost)
+                         g2_join_cost=config.g2_join_cost,
+                         bound_segment_rates=config.bound_segment_rates)
     except InfeasibleCurvatureError as err:
         return PlanResult(poses, None, Refusal.INFEASIBLE_CURVATURE, str(err), kappa_start,
                           err.best_curvature)

@@ -70,7 +70,7 @@ SCHEMAS = {'uav_sim': ('uav_sim.config', 'SimConfig'),
 COMMON_PARAMETERS = {'use_sim_time'}
 #: Planning parameters the planner and the avoider must share (ph_planner.replan.PlanningConfig).
 SHARED_PLANNING = ('kappa_max', 'objective', 'eps_min_ratio', 'eps_max_ratio', 'g2_replan',
-                   'kappa_rate_max', 'g2_join_cost', 'safety_radius')
+                   'kappa_rate_max', 'g2_join_cost', 'bound_segment_rates', 'safety_radius')
 _NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
 _NAMESPACE = re.compile(r'^(/[A-Za-z][A-Za-z0-9_]*)*$')
 _TOPIC = re.compile(r'^~?/?[A-Za-z_][A-Za-z0-9_/]*$')

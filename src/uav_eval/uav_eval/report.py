@@ -102,17 +102,18 @@ def markdown_table(results):
         lines += ['', 'Curvature continuity (issue 18): replans that did not start with the '
                   'curvature flown (G1), the largest curvature jump at a join of a planned '
                   'path, the largest yaw-rate command step and the largest commanded yaw '
-                  'acceleration (that step / dt):', '',
-                  '| configuration | G1 replans (beyond κ_max) | largest join jump [1/m] | '
-                  'command step median / max [rad/s] | largest yaw acceleration [rad/s²] |',
-                  '|---|---|---|---|---|']
+                  'acceleration (that step / dt), the largest curvature rate of a planned path:',
+                  '', '| configuration | G1 replans (beyond κ_max) | largest join jump [1/m] | '
+                  'command step median / max [rad/s] | largest yaw acceleration [rad/s²] | '
+                  'largest dκ/ds [1/m²] |', '|---|---|---|---|---|---|']
         for name, c in smooth:
             med = (c.get('max_command_step_per_encounter') or {}).get('p50')
             lines.append(f"| {name} | {c.get('g1_replans', 0)} of {c['paths_planned']} "
                          f"({c.get('g1_replans_beyond_kappa_max', 0)}) | "
                          f"{c.get('max_join_curvature_jump', 0.0):.2g} | {_fmt(med, 3)} / "
                          f"{_fmt(c['max_command_step'], 3)} | "
-                         f"{_fmt(c.get('max_yaw_accel_commanded'), 1)} |")
+                         f"{_fmt(c.get('max_yaw_accel_commanded'), 1)} | "
+                         f"{c.get('max_curvature_rate', 0.0):.3g} |")
     if BOUND in cfgs:
         b = cfgs[BOUND]
         lo, hi = b['collision_free_ci95']

@@ -196,6 +196,7 @@ def avoider_config(encounter, mode='bands', stress=NO_STRESS):
                          yaw_accel_limit=stress.yaw_accel_limit,
                          kappa_rate_max=planning.kappa_rate_max,
                          g2_join_cost=planning.g2_join_cost,
+                         bound_segment_rates=planning.bound_segment_rates,
                          safety_radius=encounter.safety_radius, kappa_max=encounter.kappa_max,
                          yaw_rate_limit=encounter.yaw_rate_limit, speed=encounter.speed,
                          verify=(mode != 'printed'))
@@ -206,7 +207,8 @@ def planning_config(encounter, stress=NO_STRESS):
     if stress.yaw_accel_limit > 0.0:      # transitions the roll-limited vehicle can fly
         rate = min(PlanningConfig.kappa_rate_max, stress.yaw_accel_limit / encounter.speed ** 2)
         return PlanningConfig(kappa_max=encounter.kappa_max,
-                              safety_radius=encounter.safety_radius, kappa_rate_max=rate)
+                              safety_radius=encounter.safety_radius, kappa_rate_max=rate,
+                              bound_segment_rates=True)     # every segment, not only ramps
     return PlanningConfig(kappa_max=encounter.kappa_max, safety_radius=encounter.safety_radius)
 
 
@@ -332,6 +334,7 @@ class _Recorder:
         self.g1_beyond = 0
         self.max_join_jump = 0.0
         self.max_cmd_step = 0.0
+        self.max_rate = 0.0
         self.interrupt_points = []
         self.decisions = []
         self.trajectory = []
@@ -347,6 +350,7 @@ def _note_plan(rec, result, kappa_max, elapsed, replan=True):
         return
     rec.plans += 1
     kmax = float(np.max(result.plan.max_curvature))
+    rec.max_rate = max(rec.max_rate, result.plan.max_curvature_rate)
     rec.max_kappa_ratio = max(rec.max_kappa_ratio, kmax / kappa_max)
     jump = result.flown_curvature_jump
     if replan and jump is not None:
@@ -411,6 +415,7 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         ``max_join_curvature_jump`` (largest curvature jump at a join of a planned path
         [1/m]), ``max_command_step`` (largest change of the yaw-rate command between two
         steps [rad/s]), ``max_yaw_accel_commanded`` (that change / dt [rad/s^2]),
+        ``max_curvature_rate`` (largest sampled |d kappa / ds| of a published path [1/m^2]),
         ``run_time_s`` (CPU seconds of the run),
         ``sim_time_s``, ``steps``. With ``record_trajectory`` also ``trajectory`` (list of
         [t, x, y]), ``paths`` (list of sampled planned paths, each a list of [x, y]) and
@@ -575,6 +580,7 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         'max_join_curvature_jump': rec.max_join_jump,
         'max_command_step': rec.max_cmd_step,
         'max_yaw_accel_commanded': rec.max_cmd_step / dt,
+        'max_curvature_rate': rec.max_rate,
         'sim_time_s': float(end.t), 'steps': vehicle.k,
         'run_time_s': time.process_time() - started,
     }

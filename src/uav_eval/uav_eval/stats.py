@@ -174,6 +174,10 @@ def summarize(rows, avoidable=None):
                                                      for r in rows]),
         'max_yaw_accel_commanded': max((r.get('max_yaw_accel_commanded') or 0.0 for r in rows),
                                        default=0.0),
+        'max_curvature_rate': max((r.get('max_curvature_rate') or 0.0 for r in rows),
+                                  default=0.0),
+        'max_curvature_rate_per_encounter': quantiles([r.get('max_curvature_rate') or 0.0
+                                                       for r in rows]),
         'run_time_s': float(sum(r.get('run_time_s', 0.0) for r in rows)),
         'cross_track_rms_m': math.sqrt(sum_sq / steps) if steps else 0.0,
         'cross_track_rms_per_encounter_m': quantiles([r['cross_track_rms_m'] for r in rows]),

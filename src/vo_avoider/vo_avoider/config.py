@@ -64,6 +64,8 @@ class AvoiderConfig:
                                    "(= ph_planner's)")
     g2_join_cost: float = _param(1e9, 0.0, 1e9,
                                  "planner's price limit of a G2 join at Q [-] (= ph_planner's)")
+    bound_segment_rates: bool = _flag(False, "planner's curvature-rate bound on every segment "
+                                             "(= ph_planner's)")
     clearance_margin: float = _param(
         5.0, 0.0, 1.0e4, 'a chosen heading and its verified path must clear R_i by this, to '
         'leave room for tracking error [m]')
@@ -170,6 +172,7 @@ class AvoiderConfig:
                               eps_min_ratio=self.eps_min_ratio, eps_max_ratio=self.eps_max_ratio,
                               g2_replan=self.g2_replan, kappa_rate_max=self.kappa_rate_max,
                               g2_join_cost=self.g2_join_cost,
+                              bound_segment_rates=self.bound_segment_rates,
                               safety_radius=self.safety_radius, obstacles=tuple(obstacles))
 
     def flyable_rate(self, speed):

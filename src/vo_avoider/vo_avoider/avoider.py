@@ -209,10 +209,11 @@ class Interrupt:
         Course change of the chosen heading [rad].
     q_index : int
         Which via pose is the interrupt point Q (Dubins via poses may follow it); -1: the last.
-    smooth : bool
-        The path starts with the curvature flown (G2), or no path within kappa_max can
-        (flown beyond it), and every join is G2; False: the planner's G2 design fell back to
-        G1 somewhere (issue 18).
+    roughness : float
+        0 when the path is flyable as planned: it starts with the curvature flown (G2), or no
+        path within kappa_max can (flown beyond it), every join is G2, and (a roll-limited
+        vehicle) every segment keeps the curvature-rate bound; else how far it is from that
+        (:func:`_roughness`, issue 18).
 
     """
 
@@ -226,7 +227,12 @@ class Interrupt:
     sense: int = 0
     heading_change: float = 0.0
     q_index: int = -1
-    smooth: bool = True
+    roughness: float = 0.0
+
+    @property
+    def smooth(self):
+        """Flyable as planned (``roughness`` 0)."""
+        return self.roughness == 0.0
 
     @property
     def q(self):
@@ -521,7 +527,7 @@ class Avoider:
         r_turn = speed / bands.rate
         cands = screen(bands, speed, rel, near.velocities, rad, goal[:2] - state.position,
                        self._pairs(bands, free_any), min_leg=0.5 * r_turn)
-        tried, verified_g1 = [], None
+        tried, rough = [], None
         for j in self._order(cands, free_any, bands, speed, near, rad, goal, state.position,
                              prefer or self.sense):
             i, k = int(cands.sense_index[j]), int(cands.k[j])
@@ -531,12 +537,13 @@ class Avoider:
             verified = found is not None and found.clearance >= cfg.clearance_margin
             if verified and found.smooth:
                 return self._issue_verified(found, free_any, clearance, near, bands, alerts)
-            if verified and verified_g1 is None:
-                verified_g1 = found     # a G2 start is worth the next candidates first
-            if len(tried) >= MAX_REALIZATIONS:
+            if verified and (rough is None or found.roughness < rough.roughness):
+                rough = found     # a flyable path is worth a few more candidates first
+            if len(tried) >= (MAX_REALIZATIONS if rough is None else
+                              MAX_REALIZATIONS + G2_REALIZATIONS):
                 break
-        if verified_g1 is not None:
-            return self._issue_verified(verified_g1, free_any, clearance, near, bands, alerts)
+        if rough is not None:
+            return self._issue_verified(rough, free_any, clearance, near, bands, alerts)
         kind = Kind.BEST_EFFORT if free_any else Kind.RECOVERY
         status = Status.AVOIDING if free_any else Status.RECOVERY
         why = 'no realization verified' if free_any else 'no conflict-free heading'
@@ -637,7 +644,7 @@ class Avoider:
         c = swept_clearance(result.path, speed, state.t, near.positions, near.velocities, rad)
         return Interrupt(state.t, state.pose, state.curvature, via, Kind.AVOID, result.path,
                          c.clearance, SENSES[i], bands.heading_change(i, k), int(where[1]) - 1,
-                         smooth=_smooth(result, self.planning.kappa_max))
+                         roughness=_roughness(result, self.planning))
 
     def _resume(self, state, speed, near, rad, path, s_now, lookahead):
         """Back to the route: a direct, verified path to the goal once every obstacle recedes."""
@@ -660,7 +667,7 @@ class Avoider:
             return None          # the path flown is already about as short as it gets
         result = replan(state.pose, state.curvature, np.zeros((0, 3)), goal, self.planning)
         if not result.ok or result.path.length >= path.length - s_now or \
-                not _smooth(result, self.planning.kappa_max):
+                _roughness(result, self.planning) > 0.0:
             return None         # (going back is optional: never at the price of a G1 join)
         c = swept_clearance(result.path, speed, state.t, near.positions, near.velocities, rad)
         if c.clearance < cfg.clearance_margin:
@@ -705,15 +712,32 @@ class Avoider:
                     message=step.reason.value)
 
 
-def _smooth(result, kappa_max):
+def _roughness(result, planning):
     """
-    Return whether a planned replan is G2 at its start and at every join.
+    How far a planned replan is from flyable as planned: 0 when it is (issue 18).
 
-    A start flown beyond kappa_max cannot be G2 (no path within the bound starts there) and
-    does not count against it.
+    Flyable as planned: G2 at its start (a start flown beyond kappa_max cannot be, and does
+    not count) and at every join, and with ``planning.bound_segment_rates`` (a roll-limited
+    vehicle) every segment within max |d kappa / ds| <= kappa_rate_max (RATE_TOL relative).
+    A curvature jump counts 1 + its size [1/m] (worse than any rate excess), a rate excess
+    its relative size.
     """
-    start = result.g2 or result.kappa_flown is None or abs(result.kappa_flown) > kappa_max
-    return start and result.plan.g2_joins
+    kf = result.kappa_flown
+    jumps = np.abs(result.plan.curvature_jumps)
+    jump = max(float(jumps.max(initial=0.0)) if not result.plan.g2_joins else 0.0,
+               0.0 if result.g2 or kf is None or abs(kf) > planning.kappa_max else
+               abs(result.flown_curvature_jump or 0.0))
+    if jump > 0.0:
+        return 1.0 + jump
+    if not planning.bound_segment_rates:
+        return 0.0
+    excess = result.plan.max_curvature_rate / planning.kappa_rate_max - 1.0
+    return excess if excess > RATE_TOL else 0.0
+
+
+#: Relative slack of the curvature-rate check of :func:`_roughness` (the design's own check
+#: samples 1025 points of each segment).
+RATE_TOL = 1e-3
 
 
 def _same_path(a, b, tol=1e-6):
@@ -744,6 +768,9 @@ RECOVERY_GAIN = 2.0
 RETRY_PERIOD_S = 0.1
 #: PH paths planned and verified per decision, at most.
 MAX_REALIZATIONS = 4
+#: ... and this many more when one was verified but is not G2 everywhere (issue 18): the
+#: first of them that is both is flown, else that first verified one.
+G2_REALIZATIONS = 4
 #: [rad] heading stride of the screened candidates.
 SCREEN_STRIDE = math.radians(3.0)
 #: [m] proxy clearance beyond clearance_margin that ranks a candidate as likely to verify.

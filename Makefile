@@ -16,6 +16,7 @@ help:
 	@echo 'make demo   fly the paper section 5 mission over DDS, record a bag, draw figures 3-8 into $(OUT)/'
 	@echo 'make test   lint and run the whole test suite'
 	@echo 'make setup  create .venv with pinned dependencies and editable installs'
+	@echo 'make mutation  mutation testing of pure cores with mutmut (by hand, not in CI; MUTATION_MODULES=...)'
 	@echo 'make bench  run the benchmarks (by hand; results go to docs/BENCHMARKS.md)'
 
 setup: $(STAMP)
@@ -48,3 +49,5 @@ bench: setup
 
 clean:
 	rm -rf $(VENV) build install log out .pytest_cache .ruff_cache
+
+include mk/mutation.mk

@@ -88,3 +88,49 @@ def test_paper_heading_conversion():
     psi = paper_heading_to_rep103(g)
     assert abs(math.sin(g) - math.cos(psi)) <= ATOL_POSITION
     assert abs(math.cos(g) - math.sin(psi)) <= ATOL_POSITION
+
+
+def test_vectorized_errors_equal_the_errors_computed_one_by_one_from_the_geometry():
+    # many UAVs at once (the evaluation's and the plots' path) against an independent
+    # computation per row: the target point and tangent from a central difference of the
+    # path's own positions, the errors by projection on that tangent and its left normal
+    path = ExactPath(LemniscateCurve(a=300.0))
+    rng = np.random.default_rng(5)
+    n = 40
+    s = rng.uniform(10.0, path.length - 10.0, n)
+    xy = np.column_stack([rng.uniform(-350, 350, n), rng.uniform(-200, 200, n)])
+    psi = rng.uniform(-3 * math.pi, 3 * math.pi, n)
+    x_e, y_e, psi_e, c = frenet_errors(xy, psi, path, s)
+    assert x_e.shape == y_e.shape == psi_e.shape == c.shape == (n,)
+    h = 1e-4
+    for k in range(n):
+        pa = np.array(path.evaluate(float(s[k] - h))[:2], dtype=float)
+        pb = np.array(path.evaluate(float(s[k] + h))[:2], dtype=float)
+        p0 = np.array(path.evaluate(float(s[k]))[:2], dtype=float)
+        t = (pb - pa) / np.linalg.norm(pb - pa)
+        d = p0 - xy[k]
+        assert x_e[k] == pytest.approx(d @ t, abs=1e-6)
+        assert y_e[k] == pytest.approx(d[0] * t[1] - d[1] * t[0], abs=1e-6)
+        want = math.remainder(math.atan2(t[1], t[0]) - psi[k], 2 * math.pi)
+        assert abs(math.remainder(psi_e[k] - want, 2 * math.pi)) < 1e-6
+        assert -math.pi <= psi_e[k] < math.pi
+        one = frenet_errors((float(xy[k, 0]), float(xy[k, 1])), float(psi[k]), path, float(s[k]))
+        assert np.allclose([x_e[k], y_e[k], psi_e[k], c[k]], one, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize('angle, wrapped', [(2.5 * math.pi, 0.5 * math.pi),
+                                            (-1.5 * math.pi, 0.5 * math.pi),
+                                            (7.0, 7.0 - 2 * math.pi), (-4.0, 2 * math.pi - 4.0),
+                                            (math.pi, -math.pi), (0.25, 0.25)])
+def test_wrap_angle_far_outside_the_interval(angle, wrapped):
+    assert wrap_angle(angle) == pytest.approx(wrapped, abs=1e-12)
+    arr = wrap_angle(np.array([angle, angle + 4 * math.pi]))
+    np.testing.assert_allclose(arr, [wrapped, wrapped], rtol=0, atol=1e-12)
+
+
+def test_error_rates_default_sideslip_rate_is_zero():
+    args = (3.0, -2.0, 0.4, 0.01, 45.0, 50.0, 0.3)
+    dx, dy, dpsi = error_rates(*args)
+    assert dpsi == pytest.approx(0.01 * 45.0 - 0.3, abs=1e-15)     # c s' - omega
+    assert (dx, dy, dpsi) == error_rates(*args, beta_dot=0.0)
+    assert error_rates(*args, beta_dot=0.05)[2] == pytest.approx(dpsi - 0.05, abs=1e-15)

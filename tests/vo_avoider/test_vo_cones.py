@@ -224,3 +224,166 @@ def test_mirrored_and_rotated_scenes(v, th, so, tho, radius, horizon, frac, rot)
                                                       abs=ATOL_TIME)
     for a, b in ((psi, rpsi), (phi, rphi)):
         assert (math.isinf(a) and math.isinf(b)) or abs(a - b) <= ATOL_ANGLE * 10
+
+
+# -- scenes the first mutation run found untested (docs/mutation_survivors.md) ---------------
+
+def _report_tuple(rep):
+    return (rep.status, rep.distance, rep.bearing, rep.half_angle, rep.time_to_collision,
+            rep.miss_distance, rep.time_closest)
+
+
+def _random_scene(rng, n):
+    pos = rng.uniform(-400.0, 400.0, (n, 2))
+    vel = rng.uniform(-40.0, 40.0, (n, 2))
+    rad = rng.uniform(10.0, 60.0, n)
+    return pos, vel, rad
+
+
+def test_the_report_and_turn_angles_do_not_depend_on_where_the_scene_is():
+    rng = np.random.default_rng(21)
+    for _ in range(20):
+        pos, vel, rad = _random_scene(rng, 4)
+        heading, speed = rng.uniform(-math.pi, math.pi), 40.0
+        vu = heading_velocity(speed, heading)
+        shift = rng.uniform(-5000.0, 5000.0, 2)
+        a = collision_cones((0.0, 0.0), vu, pos, vel, rad)
+        b = collision_cones(shift, vu, pos + shift, vel, rad)
+        for x, y in zip(_report_tuple(a), _report_tuple(b), strict=True):
+            np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-9)
+        pa = turn_angles(speed, heading, pos, vel, a)
+        pb = turn_angles(speed, heading, pos + shift, vel, b)
+        np.testing.assert_allclose(pa, pb, rtol=1e-9, atol=1e-9)
+
+
+def test_turn_angles_of_several_obstacles_equal_those_of_each_alone():
+    # one a turn escapes, one no turn escapes (faster, from behind), one clear, one inside
+    speed, heading = 40.0, 0.0
+    vu = heading_velocity(speed, heading)
+    pos = np.array([[600.0, 10.0], [-300.0, 0.0], [300.0, 400.0], [5.0, 3.0]])
+    vel = np.array([[-30.0, 0.0], [70.0, 0.0], [0.0, 0.0], [-10.0, 0.0]])
+    rad = np.array([30.0, 200.0, 20.0, 15.0])   # 200 m at 300 m: asin(2/3) > asin(40/70)
+    rep = collision_cones((0.0, 0.0), vu, pos, vel, rad)
+    assert rep.status.tolist() == [ConeStatus.COLLIDING, ConeStatus.COLLIDING,
+                                   ConeStatus.CLEAR, ConeStatus.INSIDE]
+    psi, phi = turn_angles(speed, heading, pos, vel, rep)
+    assert psi.shape == phi.shape == (4,)
+    for i in range(4):
+        one = collision_cones((0.0, 0.0), vu, pos[i:i + 1], vel[i:i + 1], rad[i:i + 1])
+        p1, f1 = turn_angles(speed, heading, pos[i:i + 1], vel[i:i + 1], one)
+        assert (psi[i], phi[i]) == (p1[0], f1[0])
+    assert 0.0 < psi[0] < math.pi and 0.0 < phi[0] < math.pi
+    assert psi[1] == math.inf and phi[1] == math.inf     # no turn outruns it
+    assert psi[2] == 0.0 and phi[2] == 0.0               # not colliding: no turn
+
+
+def test_time_of_closest_approach_against_a_dense_search():
+    rng = np.random.default_rng(8)
+    pos, vel, rad = _random_scene(rng, 30)
+    vu = heading_velocity(40.0, 0.3)
+    rep = collision_cones((0.0, 0.0), vu, pos, vel, rad)
+    t = np.linspace(0.0, 200.0, 400001)
+    for i in range(30):
+        rel = pos[i] - (vu - vel[i]) * t[:, None]
+        dist = np.hypot(rel[:, 0], rel[:, 1])
+        k = int(np.argmin(dist))
+        assert rep.time_closest[i] == pytest.approx(t[k], abs=1e-3)
+        assert rep.miss_distance[i] == pytest.approx(dist[k], abs=1e-6)
+    # the head-on textbook case: 1000 m apart, closing at 80 m/s
+    head = collision_cones((0.0, 0.0), (40.0, 0.0), [[1000.0, 0.0]], [[-40.0, 0.0]], [20.0])
+    assert head.time_closest[0] == pytest.approx(12.5, abs=1e-12)
+    assert head.time_to_collision[0] == pytest.approx(980.0 / 80.0, abs=1e-12)
+    away = collision_cones((0.0, 0.0), (40.0, 0.0), [[-500.0, 0.0]], [[0.0, 0.0]], [20.0])
+    assert away.status[0] == ConeStatus.RECEDING and away.time_closest[0] == 0.0
+    assert away.miss_distance[0] == 500.0
+
+
+def test_an_obstacle_inside_that_already_recedes_needs_no_turn():
+    # inside R, but the relative velocity points away: the approach has already stopped
+    rep = collision_cones((0.0, 0.0), (40.0, 0.0), [[-5.0, 0.0]], [[0.0, 0.0]], [20.0])
+    assert rep.status[0] == ConeStatus.INSIDE and rep.time_to_collision[0] == 0.0
+    psi, phi = turn_angles(40.0, 0.0, [[-5.0, 0.0]], [[0.0, 0.0]], rep)
+    assert (psi[0], phi[0]) == (0.0, 0.0)
+    # and one inside that approaches needs a turn on both sides
+    rep = collision_cones((0.0, 0.0), (40.0, 0.0), [[5.0, 1.0]], [[0.0, 0.0]], [20.0])
+    psi, phi = turn_angles(40.0, 0.0, [[5.0, 1.0]], [[0.0, 0.0]], rep)
+    assert 0.0 < psi[0] < math.pi and 0.0 < phi[0] < math.pi
+
+
+def test_boundary_cases_of_the_cone_test():
+    v = (40.0, 0.0)
+    on_circle = collision_cones((0.0, 0.0), v, [[20.0, 0.0]], [[0.0, 0.0]], [20.0])
+    assert on_circle.status[0] == ConeStatus.INSIDE         # d == R counts as inside
+    side = collision_cones((0.0, 0.0), v, [[0.0, 100.0]], [[0.0, 0.0]], [20.0])
+    assert side.status[0] == ConeStatus.RECEDING            # p . w == 0: not approaching
+    slow = collision_cones((0.0, 0.0), (0.5, 0.0), [[1.0, 100.0]], [[0.0, 0.0]], [20.0])
+    assert slow.status[0] == ConeStatus.CLEAR               # p . w = 0.5 > 0: approaching
+    assert slow.time_closest[0] == pytest.approx(2.0, abs=1e-12)
+    same = collision_cones((0.0, 0.0), v, [[300.0, 0.0]], [[39.5, 0.0]], [20.0])
+    assert same.status[0] == ConeStatus.COLLIDING           # 0.5 m/s closing is still motion
+    assert same.time_to_collision[0] == pytest.approx(280.0 / 0.5, rel=1e-9)
+    rep = collision_cones((0.0, 0.0), v, [[600.0, 10.0]], [[-30.0, 0.0]], [30.0])
+    assert rep.status.dtype.kind == 'i'
+    for arr in _report_tuple(rep)[1:]:
+        with pytest.raises(ValueError):
+            arr[0] = 1.0                                    # the report is read-only
+
+
+@pytest.mark.parametrize('args, match', [
+    (([[1.0, 2.0]], [[0.0, 0.0], [1.0, 1.0]], [5.0]), 'must have shapes'),
+    (([[1.0, 2.0]], [[0.0, 0.0]], [5.0, 6.0]), 'must have shapes'),
+    (([[1.0, math.nan]], [[0.0, 0.0]], [5.0]), '^positions must be finite'),
+    (([[1.0, 2.0]], [[math.inf, 0.0]], [5.0]), '^velocities must be finite'),
+    (([[1.0, 2.0]], [[0.0, 0.0]], [math.nan]), '^radii must be finite'),
+    (([[1.0, 2.0]], [[0.0, 0.0]], [0.0]), r'^radii must be > 0'),
+])
+def test_bad_obstacles_are_named(args, match):
+    with pytest.raises(ValueError, match=match):
+        collision_cones((0.0, 0.0), (40.0, 0.0), *args)
+
+
+def test_bad_uav_state_and_turn_settings_are_named():
+    with pytest.raises(ValueError, match='^uav_position must be a finite'):
+        collision_cones((0.0, math.nan), (40.0, 0.0), [[1.0, 2.0]], [[0.0, 0.0]], [5.0])
+    with pytest.raises(ValueError, match='^uav_velocity must be a finite'):
+        collision_cones((0.0, 0.0), (40.0, 0.0, 1.0), [[1.0, 2.0]], [[0.0, 0.0]], [5.0])
+    pos, vel = [[600.0, 10.0]], [[-30.0, 0.0]]
+    rep = collision_cones((0.0, 0.0), (40.0, 0.0), pos, vel, [30.0])
+    for bad in (0.0, -1.0, math.inf):
+        with pytest.raises(ValueError, match='^speed='):
+            turn_angles(bad, 0.0, pos, vel, rep)
+    for bad in (0.0, 4.0):
+        with pytest.raises(ValueError, match='^max_turn='):
+            turn_angles(40.0, 0.0, pos, vel, rep, max_turn=bad)
+    psi, phi = turn_angles(40.0, 0.0, pos, vel, rep)
+    small = min(psi[0], phi[0]) / 2.0
+    psi_s, phi_s = turn_angles(40.0, 0.0, pos, vel, rep, max_turn=small)
+    assert psi_s[0] == math.inf and phi_s[0] == math.inf    # beyond max_turn: unusable
+    slow = collision_cones((0.0, 0.0), (0.5, 0.0), [[30.0, 0.5]], [[0.0, 0.0]], [5.0])
+    p_slow, f_slow = turn_angles(0.5, 0.0, [[30.0, 0.5]], [[0.0, 0.0]], slow)   # valid
+    assert 0.0 < p_slow[0] < math.pi and 0.0 < f_slow[0] < math.pi
+
+
+def test_random_crowds_give_each_obstacle_its_own_turn_angles():
+    # obstacles on or near collision courses from every side, several active at once: each
+    # row of turn_angles must be that obstacle's own (the rows differ in which arc is first)
+    rng = np.random.default_rng(33)
+    speed, heading = 40.0, 0.0
+    vu = heading_velocity(speed, heading)
+    active_rows = 0
+    for _ in range(40):
+        n = 5
+        ang = rng.uniform(-math.pi, math.pi, n)
+        dist = rng.uniform(80.0, 600.0, n)
+        pos = np.column_stack([dist * np.cos(ang), dist * np.sin(ang)])
+        vel = -pos / dist[:, None] * rng.uniform(5.0, 60.0, n)[:, None] + \
+            rng.normal(0.0, 5.0, (n, 2))
+        rad = rng.uniform(20.0, 70.0, n)
+        rep = collision_cones((0.0, 0.0), vu, pos, vel, rad)
+        psi, phi = turn_angles(speed, heading, pos, vel, rep)
+        active_rows += int(np.sum(np.isfinite(psi) & (psi > 0.0)))
+        for i in range(n):
+            one = collision_cones((0.0, 0.0), vu, pos[i:i + 1], vel[i:i + 1], rad[i:i + 1])
+            p1, f1 = turn_angles(speed, heading, pos[i:i + 1], vel[i:i + 1], one)
+            assert (psi[i], phi[i]) == (p1[0], f1[0])
+    assert active_rows >= 15         # many scenes have obstacles that need a turn

@@ -223,3 +223,23 @@ def test_feed_filter_passes_an_exact_feed_and_coasts_a_dropout():
     assert list(got.ids) == [1, 2]
     assert np.allclose(got.positions[1], obs.at(0.4).positions[1], atol=1e-9)
     assert list(f.update(1.5, only1.at(1.1)).ids) == [1]
+
+
+def test_roughness_counts_what_the_planner_could_have_made_g2():
+    from ph_planner.replan import PlanningConfig
+    from vo_avoider.avoider import _roughness
+    start, q, goal = (0.0, 0.0, 0.0), (300.0, 150.0, 0.9), (600.0, 700.0, 1.6)
+    smooth_cfg = PlanningConfig()
+    r = replan(start, 0.004, [q], goal, smooth_cfg)
+    assert r.g2 and r.plan.g2_joins and _roughness(r, smooth_cfg) == 0.0
+    # without transitions the joins are G1 by design: not counted; the start still is
+    old = PlanningConfig(kappa_rate_max=0.0)
+    g1 = replan(start, 0.004, [q], goal, old)
+    assert not g1.plan.g2_joins
+    assert _roughness(g1, old) == (0.0 if g1.g2 else 1.0 + abs(g1.flown_curvature_jump))
+    # judged with G2 asked for, a G1 start and G1 joins count 1 + the largest jump
+    off = PlanningConfig(g2_replan=False)
+    free = replan(start, 0.004, [q], goal, off)
+    assert _roughness(free, off) == 0.0                           # g2_replan off: not asked
+    worst = max(abs(free.flown_curvature_jump), float(np.max(np.abs(free.plan.curvature_jumps))))
+    assert _roughness(free, smooth_cfg) == pytest.approx(1.0 + worst)   # asked: it counts

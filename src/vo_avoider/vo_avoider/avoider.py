@@ -564,7 +564,8 @@ class Avoider:
         self.sense = found.sense
         status = Status.AVOIDING if free_any else Status.RECOVERY
         why = '' if free_any else 'no conflict-free heading (recovery); '
-        g1 = '' if found.smooth else ' (not G2 everywhere: no verified candidate is)'
+        g1 = '' if found.smooth else (' (not flyable as planned, roughness '
+                                      f'{found.roughness:.3g}: no verified candidate is)')
         return self._issue(found, status, clearance, len(near), bands, alerts,
                            f'{why}turn {math.degrees(found.heading_change):+.0f} deg, '
                            f'verified clearance {found.clearance:.2f} m{g1}')
@@ -717,16 +718,20 @@ def _roughness(result, planning):
     How far a planned replan is from flyable as planned: 0 when it is (issue 18).
 
     Flyable as planned: G2 at its start (a start flown beyond kappa_max cannot be, and does
-    not count) and at every join, and with ``planning.bound_segment_rates`` (a roll-limited
-    vehicle) every segment within max |d kappa / ds| <= kappa_rate_max (RATE_TOL relative).
-    A curvature jump counts 1 + its size [1/m] (worse than any rate excess), a rate excess
-    its relative size.
+    not count) and at every join; with ``g2_replan`` off neither is asked for, and with
+    ``kappa_rate_max`` 0 the joins are G1 by design: those do not count. With
+    ``planning.bound_segment_rates``
+    (a roll-limited vehicle) every segment within max |d kappa / ds| <= kappa_rate_max
+    (RATE_TOL relative). A curvature jump counts 1 + its size [1/m] (worse than any rate
+    excess), a rate excess its relative size.
     """
     kf = result.kappa_flown
     jumps = np.abs(result.plan.curvature_jumps)
-    jump = max(float(jumps.max(initial=0.0)) if not result.plan.g2_joins else 0.0,
-               0.0 if result.g2 or kf is None or abs(kf) > planning.kappa_max else
-               abs(result.flown_curvature_jump or 0.0))
+    joins = planning.g2_replan and planning.kappa_rate_max > 0.0 and not result.plan.g2_joins
+    start = planning.g2_replan and not result.g2 and kf is not None and \
+        abs(kf) <= planning.kappa_max
+    jump = max(float(jumps.max(initial=0.0)) if joins else 0.0,
+               abs(result.flown_curvature_jump or 0.0) if start else 0.0)
     if jump > 0.0:
         return 1.0 + jump
     if not planning.bound_segment_rates:
@@ -768,8 +773,8 @@ RECOVERY_GAIN = 2.0
 RETRY_PERIOD_S = 0.1
 #: PH paths planned and verified per decision, at most.
 MAX_REALIZATIONS = 4
-#: ... and this many more when one was verified but is not G2 everywhere (issue 18): the
-#: first of them that is both is flown, else that first verified one.
+#: ... and this many more when one was verified but is not flyable as planned (issue 18): the
+#: first of them that is both is flown, else the least rough verified one.
 G2_REALIZATIONS = 4
 #: [rad] heading stride of the screened candidates.
 SCREEN_STRIDE = math.radians(3.0)

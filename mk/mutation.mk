@@ -19,11 +19,13 @@ MUTATION_JOBS ?= 1
 # mutant is killed or not the same way on every run.
 MUTATION_HYPOTHESIS_PROFILE ?= ci
 # Modules to mutate, by short name; `make mutation MUTATION_MODULES=frenet` runs one.
-MUTATION_MODULES ?= cones frenet
+MUTATION_MODULES ?= cones frenet dynamics
 # Per module: the source file (src/<pkg>/<pkg>/<module>.py) and the test files that exercise
 # it (space separated). Only these tests run: the full suite has multi-process DDS tests.
 MUTATION_SRC_cones := src/vo_avoider/vo_avoider/cones.py
 MUTATION_TESTS_cones := tests/vo_avoider/test_vo_cones.py
+MUTATION_SRC_dynamics := src/uav_sim/uav_sim/dynamics.py
+MUTATION_TESTS_dynamics := tests/uav_sim/test_dynamics.py tests/uav_sim/test_roll_in.py
 MUTATION_SRC_frenet := src/backstep_tracker/backstep_tracker/frenet.py
 MUTATION_TESTS_frenet := tests/backstep_tracker/test_tracker_frenet.py \
 	tests/backstep_tracker/test_tracker_paths.py

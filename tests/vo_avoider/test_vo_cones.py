@@ -365,20 +365,21 @@ def test_bad_uav_state_and_turn_settings_are_named():
 
 
 def test_random_crowds_give_each_obstacle_its_own_turn_angles():
-    # obstacles on or near collision courses from every side, several active at once: each
-    # row of turn_angles must be that obstacle's own (the rows differ in which arc is first)
+    # obstacles on or near collision courses from every side, faster and slower than the UAV,
+    # several active at once: each row of turn_angles must be that obstacle's own (the rows
+    # differ in which arc of the reachable circle is the first or last one outside the cone)
     rng = np.random.default_rng(33)
-    speed, heading = 40.0, 0.0
-    vu = heading_velocity(speed, heading)
     active_rows = 0
-    for _ in range(40):
-        n = 5
+    for _ in range(400):
+        n = int(rng.integers(2, 6))
+        speed, heading = 40.0, float(rng.uniform(-math.pi, math.pi))
+        vu = heading_velocity(speed, heading)
         ang = rng.uniform(-math.pi, math.pi, n)
-        dist = rng.uniform(80.0, 600.0, n)
+        dist = rng.uniform(40.0, 600.0, n)
         pos = np.column_stack([dist * np.cos(ang), dist * np.sin(ang)])
-        vel = -pos / dist[:, None] * rng.uniform(5.0, 60.0, n)[:, None] + \
-            rng.normal(0.0, 5.0, (n, 2))
-        rad = rng.uniform(20.0, 70.0, n)
+        vel = -pos / dist[:, None] * rng.uniform(0.0, 80.0, n)[:, None] + \
+            rng.normal(0.0, 15.0, (n, 2))
+        rad = rng.uniform(10.0, 120.0, n)
         rep = collision_cones((0.0, 0.0), vu, pos, vel, rad)
         psi, phi = turn_angles(speed, heading, pos, vel, rep)
         active_rows += int(np.sum(np.isfinite(psi) & (psi > 0.0)))
@@ -386,4 +387,4 @@ def test_random_crowds_give_each_obstacle_its_own_turn_angles():
             one = collision_cones((0.0, 0.0), vu, pos[i:i + 1], vel[i:i + 1], rad[i:i + 1])
             p1, f1 = turn_angles(speed, heading, pos[i:i + 1], vel[i:i + 1], one)
             assert (psi[i], phi[i]) == (p1[0], f1[0])
-    assert active_rows >= 15         # many scenes have obstacles that need a turn
+    assert active_rows >= 100        # many scenes have obstacles that need a turn

@@ -193,3 +193,48 @@ def test_bad_inputs_are_named():
         rk4_step(0.0, PAPER_START, 0.02, math.nan, 50.0, (0.0, 0.0), VehicleModel())
     with pytest.raises(ValueError, match='yaw_rate_limit'):
         VehicleModel(yaw_rate_limit=-1.0)
+
+
+@pytest.mark.parametrize('model', [
+    VehicleModel(),
+    VehicleModel(yaw_rate_tau=0.3, speed_error=0.05, sideslip_amplitude=0.04,
+                 sideslip_frequency=0.2, sideslip_phase=0.7),
+    VehicleModel(yaw_accel_limit=0.616, speed_min=30.0, speed_max=60.0),
+])
+def test_a_batch_step_equals_each_uav_stepped_alone_and_an_independent_integration(model):
+    # many UAVs in one call (the evaluation's and the bound's path) against one call per UAV
+    # (the simulator node's fast path), and both against scipy's adaptive RK45 of the same
+    # right-hand side over the step
+    from scipy.integrate import solve_ivp
+
+    from uav_sim.dynamics import derivatives, ground_velocity, limit_speed, limit_yaw_rate
+    rng = np.random.default_rng(17)
+    n, dt, t = 12, 0.02, 3.1
+    state = np.column_stack([rng.uniform(-500, 500, (n, 2)), rng.uniform(-math.pi, math.pi, n),
+                             rng.uniform(-0.4, 0.4, n)])
+    omega = rng.uniform(-1.0, 1.0, n)          # some beyond the 0.5 rad/s limit
+    speed = rng.uniform(20.0, 80.0, n)          # some outside the speed limits
+    wind = rng.uniform(-5.0, 5.0, (n, 2))
+    batch = rk4_step(t, state, dt, omega, speed, wind, model)
+    assert batch.shape == (n, 4)
+    for i in range(n):
+        one = rk4_step(t, state[i], dt, float(omega[i]), float(speed[i]), wind[i], model)
+        np.testing.assert_allclose(batch[i], one, rtol=0, atol=1e-12)
+        if model.yaw_accel_limit == 0.0:
+            w_cmd = float(limit_yaw_rate(omega[i], model))
+            v = float(limit_speed(speed[i], model))
+            s0 = state[i].copy()
+            if model.yaw_rate_tau == 0.0:
+                s0[3] = w_cmd
+            ref = solve_ivp(lambda tt, z, w=w_cmd, v=v, i=i: derivatives(tt, z, w, v, wind[i],
+                                                                         model),
+                            (t, t + dt), s0, rtol=1e-12, atol=1e-12).y[:, -1]
+            np.testing.assert_allclose(batch[i], ref, rtol=0, atol=1e-7)   # RK4 local error
+        assert abs(batch[i, 3]) <= model.yaw_rate_limit + 1e-12
+    # the ground velocity: the air velocity (1 + e) v (cos psi, sin psi) plus the wind
+    g = ground_velocity(state, speed, wind, model)
+    v_air = (1.0 + model.speed_error) * np.clip(speed, model.speed_min, model.speed_max)
+    np.testing.assert_allclose(g[:, 0], v_air * np.cos(state[:, 2]) + wind[:, 0], atol=1e-12)
+    np.testing.assert_allclose(g[:, 1], v_air * np.sin(state[:, 2]) + wind[:, 1], atol=1e-12)
+    np.testing.assert_allclose(ground_velocity(state[0], speed[0], wind[0], model), g[0],
+                               atol=1e-12)

@@ -11,6 +11,7 @@ the UAV is flying when it replans (G2 at the start).
 
 import bisect
 from dataclasses import dataclass
+import functools
 import math
 
 import numpy as np
@@ -261,7 +262,7 @@ class PathPlan:
         """True when every join of the path is curvature continuous (|jump| <= 1e-9 1/m)."""
         return bool(np.all(np.abs(self.curvature_jumps) <= G2_TOL))
 
-    @property
+    @functools.cached_property
     def max_curvature_rate(self):
         """Sampled max |d kappa / ds| over the segments [1/m^2] (design.max_abs_curvature_rate)."""
         from ph_planner.design import max_abs_curvature_rate
@@ -342,9 +343,9 @@ def _near_free_leg(a, b, kappa_max, kappa_in, free, eps_bounds, objective, grid,
 
 
 def _pieces_over_rate(pieces, rate_bound):
-    from ph_planner.design import max_abs_curvature_rate
+    from ph_planner.design import _over_rate
 
-    return rate_bound > 0.0 and any(max_abs_curvature_rate(p[0]) > rate_bound for p in pieces)
+    return any(_over_rate(p[0], rate_bound) for p in pieces)
 
 
 def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,

@@ -96,8 +96,7 @@ def markdown_table(results):
             f"{_fmt(c['cross_track_rms_m'])} / {_fmt(c['cross_track_max_m'], 1)} | "
             f"{_fmt(c['decision_time_ms']['p50'], 1)} / {_fmt(c['decision_time_max_ms'], 0)} | "
             f"{_fmt(c['replan_time_ms']['p50'], 1)} / {_fmt(c['replan_time_max_ms'], 0)} |")
-    smooth = [(n, c) for n, c in cfgs.items() if n != BOUND and c.get('plans_refused') is not None
-              and 'max_command_step' in c]
+    smooth = [(n, c) for n, c in cfgs.items() if n != BOUND]
     if smooth:
         lines += ['', 'Curvature continuity (issue 18): replans that did not start with the '
                   'curvature flown (G1), the largest curvature jump at a join of a planned '

@@ -487,11 +487,11 @@ def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
                     found.append((cost, es, ef, km, c))
     if not found:
         return None
-    cost, es, ef, km, c = min(found, key=lambda f: (_over_rate(f[4], rate_bound), f[0]))
+    cost, es, ef, km, c = min(found, key=lambda f: (breaks_rate_bound(f[4], rate_bound), f[0]))
     return DesignResult(c, es, ef, km, c.length, n + 60 * len(found))
 
 
-def _over_rate(curve, rate_bound):
+def breaks_rate_bound(curve, rate_bound):
     """Return whether a segment breaks a curvature-rate bound (never when it is 0)."""
     return rate_bound > 0.0 and max_abs_curvature_rate(curve) > rate_bound
 
@@ -549,7 +549,7 @@ def design_near_g2(start, goal, kappa_max, kappa_start, eps_start, eps_goal, rat
         if km <= kappa_max * (1.0 + G2_ROUNDING):
             es, ef = (eps_start, root) if keep_start else (root, eps_goal)
             found.append(DesignResult(c, es, ef, km, c.length, 0))
-    return min(found, key=lambda r: (_over_rate(r.curve, rate_bound), r.length)) \
+    return min(found, key=lambda r: (breaks_rate_bound(r.curve, rate_bound), r.length)) \
         if found else None
 
 

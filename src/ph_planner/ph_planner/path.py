@@ -343,9 +343,9 @@ def _near_free_leg(a, b, kappa_max, kappa_in, free, eps_bounds, objective, grid,
 
 
 def _pieces_over_rate(pieces, rate_bound):
-    from ph_planner.design import _over_rate
+    from ph_planner.design import breaks_rate_bound
 
-    return any(_over_rate(p[0], rate_bound) for p in pieces)
+    return any(breaks_rate_bound(p[0], rate_bound) for p in pieces)
 
 
 def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,

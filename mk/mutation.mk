@@ -1,5 +1,5 @@
 # `make mutation` (included by the Makefile), mutation testing of pure modules
-# with mutmut (run by hand, not in CI; about 9 minutes for the two modules on one core).
+# with mutmut (run by hand, not in CI; several minutes per module on one core).
 #
 # Why a staging folder per module: mutmut 3 derives a module's import name from its path
 # relative to the folder it runs in (stripping only a leading `src.`), so from the repository
@@ -19,7 +19,7 @@ MUTATION_JOBS ?= 1
 # mutant is killed or not the same way on every run.
 MUTATION_HYPOTHESIS_PROFILE ?= ci
 # Modules to mutate, by short name; `make mutation MUTATION_MODULES=frenet` runs one.
-MUTATION_MODULES ?= cones frenet dynamics
+MUTATION_MODULES ?= cones frenet dynamics laws quintic interrupt design bands
 # Per module: the source file (src/<pkg>/<pkg>/<module>.py) and the test files that exercise
 # it (space separated). Only these tests run: the full suite has multi-process DDS tests.
 MUTATION_SRC_cones := src/vo_avoider/vo_avoider/cones.py
@@ -29,6 +29,18 @@ MUTATION_TESTS_dynamics := tests/uav_sim/test_dynamics.py tests/uav_sim/test_rol
 MUTATION_SRC_frenet := src/backstep_tracker/backstep_tracker/frenet.py
 MUTATION_TESTS_frenet := tests/backstep_tracker/test_tracker_frenet.py \
 	tests/backstep_tracker/test_tracker_paths.py
+MUTATION_SRC_laws := src/backstep_tracker/backstep_tracker/laws.py
+MUTATION_TESTS_laws := tests/backstep_tracker/test_tracker_laws.py \
+	tests/backstep_tracker/test_tracker_convergence.py tests/backstep_tracker/test_slew.py \
+	tests/backstep_tracker/test_curvature_limit.py
+MUTATION_SRC_quintic := src/ph_planner/ph_planner/quintic.py
+MUTATION_TESTS_quintic := tests/ph_planner/test_quintic.py
+MUTATION_SRC_interrupt := src/vo_avoider/vo_avoider/interrupt.py
+MUTATION_TESTS_interrupt := tests/vo_avoider/test_vo_decision.py
+MUTATION_SRC_design := src/ph_planner/ph_planner/design.py
+MUTATION_TESTS_design := tests/ph_planner/test_design.py tests/ph_planner/test_g2_transition.py
+MUTATION_SRC_bands := src/vo_avoider/vo_avoider/bands.py
+MUTATION_TESTS_bands := tests/vo_avoider/test_bands.py tests/vo_avoider/test_bands_roll_in.py
 
 # <pkg> of src/<pkg>/<pkg>/<module>.py, and <pkg>/<module>.py
 mutation_pkg = $(word 2,$(subst /, ,$(MUTATION_SRC_$(1))))

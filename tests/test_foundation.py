@@ -163,10 +163,22 @@ def test_the_command_list_is_complete():
             'uav-node', 'uav-view'} <= set(ALL_SCRIPTS)
 
 
+@pytest.fixture(scope='module')
+def help_runs():
+    """``--help`` of every command, run four at a time (each is mostly import time)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def run(script):
+        return subprocess.run([str(BIN / script), '--help'], capture_output=True, text=True,
+                              timeout=120)
+
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        return dict(zip(ALL_SCRIPTS, pool.map(run, ALL_SCRIPTS), strict=True))
+
+
 @pytest.mark.parametrize('script', ALL_SCRIPTS)
-def test_every_command_has_help(script):
-    run = subprocess.run([str(BIN / script), '--help'], capture_output=True, text=True,
-                         timeout=60)
+def test_every_command_has_help(script, help_runs):
+    run = help_runs[script]
     assert run.returncode == 0, run.stderr
     assert run.stdout.startswith('usage:'), run.stdout[:200]
     if script.endswith('_node'):

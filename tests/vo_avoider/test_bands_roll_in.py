@@ -5,6 +5,7 @@ import math
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 import numpy as np
+import pytest
 
 from vo_avoider.bands import SENSES, heading_bands
 
@@ -97,3 +98,81 @@ def test_a_slow_roll_in_delays_the_turn():
     assert abs(slow.turn_times[0, k] - fast.turn_times[0, k] - ramp / 2) < 1e-9
     # the ramped turn ends farther ahead (it turned later), so closer to the obstacle's path
     assert slow.ends[0, k, 0] > fast.ends[0, k, 0]
+
+
+def test_ideal_vehicle_bands_model_the_planners_curvature_transition():
+    # The ideal vehicle (no roll limit) with G2 replans turns in along the planner's curvature
+    # transition, a ramp at TRANSITION_RATE_FRACTION kappa_rate_max per metre: the bands use
+    # that entry (yaw acceleration 0.9 kappa_rate_max v^2 from the flown rate), so the heading
+    # they choose has a G2 path that reaches it. Flying left (kappa +0.004), an obstacle ahead
+    # and to the left: the avoider turns right with a path that starts at +0.004.
+    from ph_planner.path import plan_path
+    from ph_planner.replan import PlanningConfig
+    from vo_avoider.avoider import Avoider, ObstacleSet, Status, UavState
+    from vo_avoider.config import AvoiderConfig
+
+    speed, kappa = 40.0, 0.004
+    planning = PlanningConfig()
+    av = Avoider(AvoiderConfig(detection_range=900.0), planning)
+    path = plan_path([(0.0, 0.0, 0.0), (1500.0, 0.0, 0.0)], 0.01).path
+    obs = ObstacleSet([3], [[520.0, 15.0]], [[-30.0, 0.0]], [20.0])
+    out = None
+    for k in range(3):
+        t = 0.02 * k
+        out = av.step(UavState(t, speed * t, 0.0, 0.0, speed, kappa), obs.at(t), path)
+        if out.interrupt is not None:
+            break
+    assert out.status is Status.AVOIDING and out.interrupt is not None, out.message
+    issued = out.interrupt
+    # the bands of the decision, computed independently with the transition's entry model
+    accel = 0.9 * planning.kappa_rate_max * speed ** 2
+    cfg = av.config
+    t = issued.stamp
+    want = heading_bands((0.0, 0.0), 0.0, speed, obs.at(t).positions - [speed * t, 0.0],
+                         obs.at(t).velocities, obs.at(t).radii + planning.safety_radius,
+                         cfg.flyable_rate(speed), cfg.clearance_margin, out.bands.lookahead,
+                         cfg.band_step, accel=accel, rate0=kappa * speed)
+    assert np.array_equal(out.bands.clearance, want.clearance)
+    assert issued.heading_change < 0.0 and issued.clearance >= cfg.clearance_margin
+    # G2 at the start, from the published control points: kappa(0) of a degree-5 Bezier is
+    # (4/5) cross(P1 - P0, P2 - P1) / |P1 - P0|^3
+    p = np.asarray(issued.path.control_points[0], dtype=float)
+    d0, d1 = p[1] - p[0], p[2] - p[1]
+    k0 = 0.8 * (d0[0] * d1[1] - d0[1] * d1[0]) / math.hypot(*d0) ** 3
+    assert abs(k0 - kappa) <= 1e-9
+
+
+def test_roll_limited_bands_keep_slack_under_both_bounds():
+    # A roll-limited vehicle's manoeuvres are planned at 0.9 of its flyable rate and of its yaw
+    # acceleration: a PH leg cannot follow a ramp and an arc sitting exactly on kappa_max and
+    # on the curvature-rate bound, and came back breaking the rate bound (issue 18).
+    from ph_planner.path import plan_path
+    from ph_planner.replan import PlanningConfig
+    from vo_avoider.avoider import Avoider, ObstacleSet, Status, UavState
+    from vo_avoider.config import AvoiderConfig
+
+    speed, accel = 40.0, 0.616
+    planning = PlanningConfig(kappa_rate_max=accel / speed ** 2, bound_segment_rates=True)
+    cfg = AvoiderConfig(detection_range=900.0, yaw_accel_limit=accel,
+                        kappa_rate_max=planning.kappa_rate_max, bound_segment_rates=True)
+    av = Avoider(cfg, planning)
+    path = plan_path([(0.0, 0.0, 0.0), (1500.0, 0.0, 0.0)], 0.01).path
+    obs = ObstacleSet([3], [[520.0, 15.0]], [[-30.0, 0.0]], [20.0])
+    out = None
+    for k in range(3):
+        t = 0.02 * k
+        out = av.step(UavState(t, speed * t, 0.0, 0.0, speed, 0.0), obs.at(t), path)
+        if out.interrupt is not None:
+            break
+    assert out.status is Status.AVOIDING and out.interrupt is not None, out.message
+    rate = min(cfg.yaw_rate_limit, cfg.kappa_max * speed)
+    assert out.bands.rate == pytest.approx(0.9 * rate, rel=1e-12)
+    t = out.interrupt.stamp
+    want = heading_bands((0.0, 0.0), 0.0, speed, obs.at(t).positions - [speed * t, 0.0],
+                         obs.at(t).velocities, obs.at(t).radii + planning.safety_radius,
+                         0.9 * rate, cfg.clearance_margin, out.bands.lookahead,
+                         cfg.band_step, accel=0.9 * accel, rate0=0.0)
+    assert np.array_equal(out.bands.clearance, want.clearance)
+    # what it flies keeps the rate bound (the planner's sampled check)
+    assert out.interrupt.roughness == 0.0
+    assert out.interrupt.path.max_abs_curvature() <= cfg.kappa_max * (1 + 1e-9)

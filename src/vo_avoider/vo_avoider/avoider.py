@@ -43,6 +43,7 @@ import math
 
 import numpy as np
 
+from ph_planner.design import TRANSITION_RATE_FRACTION
 from ph_planner.dubins import route_poses
 from ph_planner.dubins import shortest as dubins_shortest
 from ph_planner.replan import replan
@@ -520,8 +521,8 @@ class Avoider:
                                                f'at {self._next_try:.2f} s')
         rel = near.positions - state.position
         bands = heading_bands((0.0, 0.0), state.course, speed, rel, near.velocities, rad,
-                              cfg.flyable_rate(speed), cfg.clearance_margin, lookahead,
-                              cfg.band_step, accel=cfg.yaw_accel_limit,
+                              self._turn_rate(speed), cfg.clearance_margin, lookahead,
+                              cfg.band_step, accel=self._entry_accel(speed),
                               rate0=state.curvature * speed)
         free_any = bands.any_free
         r_turn = speed / bands.rate
@@ -531,10 +532,19 @@ class Avoider:
         for j in self._order(cands, free_any, bands, speed, near, rad, goal, state.position,
                              prefer or self.sense):
             i, k = int(cands.sense_index[j]), int(cands.k[j])
-            found = self._realize(state, speed, near, rad, goal, bands, i, k,
-                                  state.position + cands.q[j])
+            q = state.position + cands.q[j]
+            found = self._realize(state, speed, near, rad, goal, bands, i, k, q)
             tried.append(found)
             verified = found is not None and found.clearance >= cfg.clearance_margin
+            if verified and not found.smooth and self.planning.bound_segment_rates:
+                # the same manoeuvre with gentler Dubins turns: room for the curvature ramps
+                # of a roll-limited vehicle
+                wide = self._realize(state, speed, near, rad, goal, bands, i, k, q,
+                                     inflation=WIDE_DUBINS_INFLATION)
+                tried.append(wide)
+                if wide is not None and wide.clearance >= cfg.clearance_margin and \
+                        wide.roughness < found.roughness:
+                    found = wide
             if verified and found.smooth:
                 return self._issue_verified(found, free_any, clearance, near, bands, alerts)
             if verified and (rough is None or found.roughness < rough.roughness):
@@ -559,6 +569,37 @@ class Avoider:
         return Step(Status.NO_SOLUTION, clearance=clearance, in_range=len(near), bands=bands,
                     alerts=alerts, message=f'{why}, and no flyable path improves the flown '
                                            f'one ({clearance:.2f} m) by {RECOVERY_GAIN} m')
+
+    def _turn_rate(self, speed):
+        """
+        Turn rate of the bands' manoeuvres [rad/s]: the flyable rate min(omega_max, kappa_max v).
+
+        A roll-limited vehicle turns at ROLL_TURN_FRACTION of it (and ramps in at that fraction
+        of its yaw acceleration, :meth:`_entry_accel`): a PH leg cannot follow a ramp then an
+        arc that sit exactly on both of its bounds (kappa_max and the curvature rate), so a
+        manoeuvre planned on the bounds came back from the planner breaking the rate bound by
+        up to 30x, which that vehicle cannot fly (issue 18). The ideal vehicle's bands keep the
+        flyable rate: its tracker has the authority to fly a few per cent beyond a leg's shape.
+        """
+        rate = self.config.flyable_rate(speed)
+        return ROLL_TURN_FRACTION * rate if self.config.yaw_accel_limit > 0.0 else rate
+
+    def _entry_accel(self, speed):
+        """
+        Yaw acceleration of the bands' turn entry [rad/s^2]: the model of the paths flown.
+
+        A roll-limited vehicle: ROLL_TURN_FRACTION x its limit (``yaw_accel_limit``). The
+        ideal vehicle (limit 0) with G2 replans: the planner's curvature transition, a ramp at
+        TRANSITION_RATE_FRACTION x kappa_rate_max per metre, i.e. that x v^2 in yaw
+        acceleration (issue 18: the bands then model the turn the replanned path makes, and a
+        heading they call free has a G2 path that reaches it). Else 0: instant entry.
+        """
+        if self.config.yaw_accel_limit > 0.0:
+            return ROLL_TURN_FRACTION * self.config.yaw_accel_limit
+        planning = self.planning
+        if planning.g2_replan and planning.kappa_rate_max > 0.0:
+            return TRANSITION_RATE_FRACTION * planning.kappa_rate_max * speed * speed
+        return 0.0
 
     def _issue_verified(self, found, free_any, clearance, near, bands, alerts):
         self.sense = found.sense
@@ -624,18 +665,20 @@ class Avoider:
             seen.add(key)
             yield int(j)
 
-    def _realize(self, state, speed, near, rad, goal, bands, i, k, q):
+    def _realize(self, state, speed, near, rad, goal, bands, i, k, q,
+                 inflation=None):
         """
         Plan detection pose -> Q (heading of manoeuvre (i, k)) -> goal and verify it.
 
         Where a leg needs more than a quarter turn in total, Dubins via poses at
-        DUBINS_INFLATION x the turn radius are inserted (:func:`ph_planner.dubins.route_poses`)
-        so that every PH segment can meet kappa_max.
+        ``inflation`` (default DUBINS_INFLATION) x the turn radius are inserted
+        (:func:`ph_planner.dubins.route_poses`) so that every PH segment can meet kappa_max.
 
         """
         heading = float(bands.headings[i, k])
-        radius = DUBINS_INFLATION * max(1.0 / self.config.kappa_max,
-                                        speed / self.config.yaw_rate_limit)
+        inflation = DUBINS_INFLATION if inflation is None else inflation
+        radius = inflation * max(1.0 / self.config.kappa_max,
+                                 speed / self.config.yaw_rate_limit)
         poses, where = route_poses([state.pose, (q[0], q[1], heading), goal], radius,
                                    return_index=True)
         via = poses[1:-1]
@@ -760,6 +803,14 @@ PROJECT_WINDOW = 20.0
 RECHECK_STRIDE = 3
 #: Dubins via poses are placed on turns this much wider than the vehicle's tightest one.
 DUBINS_INFLATION = 1.2
+#: A roll-limited vehicle's bands turn at this fraction of its flyable rate and ramp in at
+#: this fraction of its yaw-acceleration limit (:meth:`Avoider._turn_rate`).
+ROLL_TURN_FRACTION = 0.9
+#: ... and this much wider for a second realization of a verified manoeuvre that is not
+#: flyable as planned by a roll-limited vehicle (``bound_segment_rates``, issue 18): its
+#: curvature ramps (36 m from 0 to kappa_max at 0.616 rad/s^2 and 47 m/s) do not fit between
+#: via poses of the tightest turns.
+WIDE_DUBINS_INFLATION = 2.0
 #: [s] between two attempts to go back to the route.
 RESUME_PERIOD_S = 1.0
 #: Going back to the route is tried only when the path left is longer than this times the

@@ -77,7 +77,8 @@ class AvoiderConfig:
     alert_n: int = _param(3, 1, 100, '... out of the last N steps')
     yaw_accel_limit: float = _param(
         0.0, 0.0, 1000.0, "bands: the vehicle's yaw-acceleration limit (roll-in); the turn "
-        'rate ramps to the flyable rate at it from the one flown; 0 = instant entry [rad/s^2]')
+        'rate ramps to the flyable rate at it from the one flown; 0 = the ideal vehicle: the '
+        "planner's curvature-transition ramp with G2 replans, else instant [rad/s^2]")
     band_step: float = _param(math.radians(1.0), math.radians(0.05), math.radians(1.0),
                               'bands: heading step [rad]')
     band_lookahead: float = _param(30.0, 1.0, 600.0, 'bands: shortest lookahead T [s]')

@@ -254,22 +254,3 @@ def test_bound_segment_rates_keeps_every_segment_within_the_roll_limited_rate(po
     for cp in bounded.path.control_points:
         assert np.max(np.abs(_kappa(cp, np.linspace(0.0, 1.0, 4001)))) <= KMAX * (1 + 1e-9)
 
-
-def test_a_leg_breaking_the_rate_bound_is_kept_only_when_no_option_keeps_it():
-    # Found by a random search (issue 18): flying kappa = +0.00455 into a nearly straight leg,
-    # the G2 quintic nearest the free design does not exist and the one G2 segment of the
-    # grid design breaks the roll-limited rate bound 8x; a transition to a gentler curvature
-    # then a G2 segment keeps it, and is what the leg must be (the first option that worked
-    # used to be taken, rate bound or not).
-    from ph_planner.design import design_segment_g2
-    from ph_planner.path import plan_path
-    rate = 0.616 / 45.0 ** 2
-    a, b, kappa = (0.0, 0.0, 0.0), (351.822, 10.025, 0.044), 0.004554543738639201
-    direct = design_segment_g2(a, b, KMAX, kappa, rate_bound=rate)
-    assert _curvature_rate(direct.curve.control_points) > 5.0 * rate   # the case it is for
-    plan = plan_path([a, b], KMAX, kappa_start=kappa, kappa_rate_max=rate, g2_joins=True,
-                     bound_segment_rates=True)
-    dense = [_curvature_rate(cp) for cp in plan.path.control_points]
-    assert max(dense) <= rate * (1 + 1e-3)         # dense, independent
-    assert plan.g2_start and plan.g2_joins and len(dense) == 2
-    assert _kappa_ends(plan.path.control_points[0])[0] == pytest.approx(kappa, abs=1e-9)

@@ -365,22 +365,15 @@ def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,
     curvature the unconstrained design from the first transition's end starts with: one
     fixed-point step); then the G2 segment and the targets again in a search box reaching
     eps_min / G2_WIDEN with twice the grid (a G2 start often needs a short first tangent).
-    With ``rate_bound`` > 0 "works" means "keeps max |d kappa / ds| <= rate_bound"; when no
-    option does, the one that breaks it least is returned (:class:`_Fallback`; before, the
-    first option within kappa_max was taken even 30x over the rate bound).
     """
     from ph_planner.design import InfeasibleCurvatureError, design_transition
 
-    # With a curvature-rate bound (a roll-limited vehicle), a leg that breaks it is kept only
-    # as a fallback while the later options are tried for one that keeps it; the least
-    # excessive fallback is returned when none does.
-    fallback = _Fallback(rate_bound)
     if kappa_rate_max > 0 and free is not None and abs(kappa_in) <= kappa_max:
         if abs(start_curvature(free.curve) - kappa_in) <= G2_TOL:
             return [(free.curve, free.eps_start, free.eps_goal, free.max_curvature, False)]
         near = _near_free_leg(a, b, kappa_max, kappa_in, free, eps_bounds, objective, grid,
                               eps_ratio, kappa_rate_max, rate_bound)
-        if fallback.keeps(near):
+        if near is not None:
             return near
     passes = [(eps_ratio, grid)]
     if kappa_rate_max > 0 and eps_bounds is None:
@@ -390,17 +383,16 @@ def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,
     for ratio, g in passes:
         result = design_segment_g2(a, b, kappa_max, kappa_in, eps_bounds, objective, g, ratio,
                                    rate_bound)
-        if result is not None and fallback.keeps(
-                [(result.curve, result.eps_start, result.eps_goal, result.max_curvature,
-                  False)]):
-            return fallback.best
+        if result is not None:
+            return [(result.curve, result.eps_start, result.eps_goal, result.max_curvature,
+                     False)]
         if not kappa_rate_max > 0 or abs(kappa_in) > kappa_max:
-            return fallback.best
+            return None
         if k_g1 is None:
             g1 = free if free is not None else _free_design(a, b, kappa_max, eps_bounds,
                                                             objective, grid, eps_ratio)
             if g1 is None:
-                return fallback.best
+                return None
             k_g1 = start_curvature(g1.curve)
             if abs(k_g1 - kappa_in) <= G2_TOL:     # e.g. a straight leg flown straight
                 return [(g1.curve, g1.eps_start, g1.eps_goal, g1.max_curvature, False)]
@@ -434,41 +426,9 @@ def _g2_leg(a, b, kappa_max, kappa_in, eps_bounds, objective, grid, eps_ratio,
                     continue
             if main is None:
                 continue
-            if fallback.keeps([_transition_piece(tr), (main.curve, main.eps_start,
-                                                       main.eps_goal, main.max_curvature,
-                                                       False)]):
-                return fallback.best
-    return fallback.best
-
-
-class _Fallback:
-    """
-    The legs a G2 design has found so far, against a curvature-rate bound (0: none).
-
-    ``keeps(pieces)`` records a leg and returns True when it keeps the bound (then it is
-    ``best``: take it); a leg that breaks it is remembered when it breaks it least so far
-    (its largest sampled |d kappa / ds| over the bound), and ``best`` is that one.
-    """
-
-    def __init__(self, rate_bound):
-        self.rate_bound = rate_bound
-        self.best, self._excess = None, math.inf
-
-    def keeps(self, pieces):
-        from ph_planner.design import max_abs_curvature_rate
-
-        if pieces is None:
-            return False
-        if self.rate_bound <= 0.0:
-            self.best = pieces
-            return True
-        excess = max(max_abs_curvature_rate(p[0]) for p in pieces) / self.rate_bound
-        if excess <= 1.0:
-            self.best = pieces
-            return True
-        if excess < self._excess:
-            self.best, self._excess = pieces, excess
-        return False
+            return [_transition_piece(tr),
+                    (main.curve, main.eps_start, main.eps_goal, main.max_curvature, False)]
+    return None
 
 
 def _transition_piece(tr):

@@ -765,8 +765,10 @@ def _roughness(result, planning):
     ``kappa_rate_max`` 0 the joins are G1 by design: those do not count. With
     ``planning.bound_segment_rates``
     (a roll-limited vehicle) every segment within max |d kappa / ds| <= kappa_rate_max
-    (RATE_TOL relative). A curvature jump counts 1 + its size [1/m] (worse than any rate
-    excess), a rate excess its relative size.
+    (RATE_TOL relative). A curvature jump counts 1 + its size [1/m], a rate excess its
+    relative size (max rate / bound - 1): a jump ranks worse than an excess up to 100 %, and
+    better than a segment twice as quick as the vehicle can follow, which it would fly no
+    better.
     """
     kf = result.kappa_flown
     jumps = np.abs(result.plan.curvature_jumps)

@@ -32,11 +32,14 @@ MUTATION_TESTS_frenet := tests/backstep_tracker/test_tracker_frenet.py \
 MUTATION_SRC_laws := src/backstep_tracker/backstep_tracker/laws.py
 MUTATION_TESTS_laws := tests/backstep_tracker/test_tracker_laws.py \
 	tests/backstep_tracker/test_tracker_convergence.py tests/backstep_tracker/test_slew.py \
-	tests/backstep_tracker/test_curvature_limit.py
+	tests/backstep_tracker/test_curvature_limit.py tests/backstep_tracker/test_laws_properties.py \
+	tests/backstep_tracker/test_laws_lookahead.py tests/backstep_tracker/test_laws_tracker.py
 MUTATION_SRC_quintic := src/ph_planner/ph_planner/quintic.py
-MUTATION_TESTS_quintic := tests/ph_planner/test_quintic.py
+MUTATION_TESTS_quintic := tests/ph_planner/test_quintic.py \
+	tests/ph_planner/test_quintic_properties.py
 MUTATION_SRC_interrupt := src/vo_avoider/vo_avoider/interrupt.py
-MUTATION_TESTS_interrupt := tests/vo_avoider/test_vo_decision.py
+MUTATION_TESTS_interrupt := tests/vo_avoider/test_vo_decision.py \
+	tests/vo_avoider/test_interrupt_properties.py
 MUTATION_SRC_design := src/ph_planner/ph_planner/design.py
 MUTATION_TESTS_design := tests/ph_planner/test_design.py tests/ph_planner/test_g2_transition.py
 MUTATION_SRC_bands := src/vo_avoider/vo_avoider/bands.py
@@ -76,6 +79,8 @@ mutation-tool: setup
 sys.exit(m.version("mutmut") != "$(MUTMUT_VERSION)")' 2>/dev/null \
 	|| $(BIN)/python -m pip install --quiet --disable-pip-version-check mutmut==$(MUTMUT_VERSION)
 
+# `--tb=no`: pytest formats no traceback of a killed mutant (over a mutated module of ~10000
+# lines that took ~5 s per killed mutant of laws.py; 0.8 s without).
 # Each run starts from a fresh staging folder (mutmut caches results in mutants/, keyed on the
 # source; a fresh folder keeps a stale cache from hiding a changed test).
 mutation-%: mutation-tool FORCE
@@ -88,6 +93,7 @@ mutation-%: mutation-tool FORCE
 		"source_paths = ['$(call mutation_pkg,$*)']" \
 		"only_mutate = ['$(call mutation_rel,$*)']" \
 		"pytest_add_cli_args_test_selection = $(call mutation_toml_list,$(MUTATION_TESTS_$*))" \
+		"pytest_add_cli_args = ['--tb=no']" \
 		>> $(MUTATION_DIR)/$*/pyproject.toml
 	cd $(MUTATION_DIR)/$* && HYPOTHESIS_PROFILE=$(MUTATION_HYPOTHESIS_PROFILE) \
 		$(abspath $(BIN))/mutmut run --max-children $(MUTATION_JOBS) > run.log 2>&1 \

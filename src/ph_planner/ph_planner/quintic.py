@@ -110,9 +110,21 @@ def hermite_coefficients(p0, d0, p5, d1):
     return out
 
 
+#: Leading coefficients at most this fraction of a polynomial's largest one are dropped before
+#: its roots are taken: a negligible but nonzero leading coefficient (1e-30 next to O(1) ones)
+#: makes numpy's companion matrix useless and lost the real critical point of max|kappa|
+#: (found by the mutation work of issue 17: 10.4 instead of 11.64 for w1 = 1 + 1e-30 i, and 4.0
+#: for a subnormal part); the roots it drops are beyond 1e12 in magnitude, none in (0, 1).
+ROOT_TRIM = 1e-12
+
+
 def _real_roots_01(coeffs_high_first):
     """Return the real roots in (0, 1) of a real polynomial (numpy order, highest first)."""
-    c = np.trim_zeros(np.asarray(coeffs_high_first, dtype=float), 'f')
+    c = np.asarray(coeffs_high_first, dtype=float)
+    scale = float(np.max(np.abs(c))) if c.size else 0.0
+    if not scale > 0.0:
+        return np.empty(0)
+    c = c[int(np.argmax(np.abs(c) > ROOT_TRIM * scale)):]
     if c.size < 2:
         return np.empty(0)
     r = np.roots(c)
@@ -685,7 +697,7 @@ def _batch_roots_01(power):
     n = n1 - 1
     lead = power[:, -1]
     scale = np.max(np.abs(power), axis=1)
-    ok = np.abs(lead) > 1e-12 * np.where(scale > 0, scale, 1.0)
+    ok = np.abs(lead) > ROOT_TRIM * np.where(scale > 0, scale, 1.0)
     out = np.full((m, n), np.nan)
     if np.any(ok):
         p = power[ok]

@@ -45,10 +45,11 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from uav_bringup.bag_info import flush_writer
 from uav_bringup.cli_common import (
+    RECORDER_NODE,
     ToolError,
     absolute_topic,
-    is_hidden,
     make_executor,
+    records_topic,
     spin_until,
     stop_on_signals,
 )
@@ -121,11 +122,8 @@ class RecordOptions:
 
     def wants(self, topic):
         """Return True when ``topic`` (absolute name) is to be recorded."""
-        if self._exclude is not None and self._exclude.search(topic):
-            return False
-        if self.topics and topic in self.topics:
-            return True
-        return self.all_topics and (self.include_hidden or not is_hidden(topic))
+        return records_topic(topic, self.topics, self.all_topics, self._exclude,
+                             self.include_hidden)
 
 
 def qos_dict_to_rosbags(d):
@@ -199,7 +197,7 @@ class Recorder(Node):
     def __init__(self, options):
         overrides = [Parameter('use_sim_time', Parameter.Type.BOOL, True)] \
             if options.use_sim_time else []
-        super().__init__('uav_bag_recorder', enable_rosout=False,
+        super().__init__(RECORDER_NODE, enable_rosout=False,
                          start_parameter_services=False, parameter_overrides=overrides)
         self._opt = options
         self._typestore = get_typestore(Stores.ROS2_JAZZY)

@@ -110,3 +110,21 @@ def absolute_topic(name):
 def is_hidden(name):
     """Return True when a component of the topic name starts with ``_`` (hidden topic)."""
     return any(part.startswith('_') for part in name.split('/') if part)
+
+
+#: Node name of ``uav-bag record`` (the orchestrator waits for its subscriptions).
+RECORDER_NODE = 'uav_bag_recorder'
+
+
+def records_topic(topic, topics=(), all_topics=False, exclude=None, include_hidden=False):
+    """
+    Return True when ``uav-bag record`` records ``topic`` (absolute name).
+
+    ``topics`` absolute names, ``exclude`` a compiled regular expression (``re.search``) or
+    None; the one rule of the recorder and of the orchestrator's wait for it.
+    """
+    if exclude is not None and exclude.search(topic):
+        return False
+    if topics and topic in topics:
+        return True
+    return bool(all_topics) and (include_hidden or not is_hidden(topic))

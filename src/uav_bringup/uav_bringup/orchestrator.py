@@ -309,6 +309,23 @@ class Watcher:
         return [f'{ns.rstrip("/")}/{name}'
                 for name, ns in self.node.get_node_names_and_namespaces()]
 
+    def unrecorded_topics(self, wants):
+        """
+        Return the topics the recorder does not subscribe to yet (sorted).
+
+        Those that ``wants(topic)`` and that have a publisher, as this node's graph sees them.
+        """
+        from uav_bringup.cli_common import RECORDER_NODE
+
+        out = []
+        for topic, _types in self.node.get_topic_names_and_types():
+            if not wants(topic) or not self.node.get_publishers_info_by_topic(topic):
+                continue
+            if not any(i.node_name == RECORDER_NODE
+                       for i in self.node.get_subscriptions_info_by_topic(topic)):
+                out.append(topic)
+        return sorted(out)
+
     def send_start(self):
         self._start_pub.publish(self._empty())
 
@@ -841,10 +858,43 @@ class Orchestrator:
             self.startup_failed = True
             return 'node_failed', (f'another ROS graph shares ROS_DOMAIN_ID={self.domain_id} '
                                    f'(nodes seen twice: {twice}); use another --domain-id')
+        self._wait_for_recorder(watcher, deadline)
         self.term.say(f'[uav-mission] all {len(want)} nodes are up after '
                       f'{time.monotonic() - t0:.1f} s; starting the clock')
         watcher.send_start()
         return None, ''
+
+    def _wait_for_recorder(self, watcher, deadline):
+        """
+        Hold the start until the recorder subscribes to every topic it records.
+
+        Every topic with a publisher, so the bag holds the flight from its first step (a busy
+        machine discovers late: 14 of 703 odometry messages were once missing). Past the
+        start-up deadline the mission starts anyway, with a warning naming the topics.
+        """
+        if self.recorder is None:
+            return
+        import re as _re
+
+        from uav_bringup.cli_common import absolute_topic, records_topic
+
+        rec = self.mission.recording
+        topics = tuple(absolute_topic(t) for t in rec.topics)
+        exclude = _re.compile(rec.exclude) if rec.exclude else None
+
+        def wants(topic):
+            return records_topic(topic, topics, not topics, exclude)
+        missing = watcher.unrecorded_topics(wants)
+        while missing and time.monotonic() < deadline:
+            if self.recorder.poll() is not None:
+                return           # the recorder died: supervision reports it
+            self.term.progress(f'waiting for the recorder: {", ".join(missing[:4])}'
+                               + (' ...' if len(missing) > 4 else ''))
+            watcher.spin_once(0.05)
+            missing = watcher.unrecorded_topics(wants)
+        if missing:
+            self.term.say(f'[uav-mission] warning: the recorder has not subscribed to '
+                          f'{missing} yet; their first messages may be missing from the bag')
 
     def _supervise(self, watcher):
         m = self.mission

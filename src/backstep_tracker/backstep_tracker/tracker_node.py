@@ -44,7 +44,7 @@ from backstep_tracker.paths import ExactPath, PolylinePath
 from uav_common import convert_ros, topics
 from uav_common.node_main_ros import run_node
 from uav_common.params_ros import check_parameters, declare_from_schema
-from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS, STATUS_QOS
+from uav_common.qos_ros import COMMAND_PUB_QOS, LATCHED_QOS, STATE_QOS, STATUS_QOS
 
 ERROR_NAMES = ('t', 'x_e', 'y_e', 'psi_e', 's', 'omega')
 #: Step acknowledgements (lockstep handshake with uav_sim); transient-local so that the first
@@ -105,9 +105,9 @@ class TrackerNode(Node):
         self._odom_ns = None        # stamp of the last odometry answered [ns]
         self._unacked = False       # a path was taken before its stamp was known
         cmd_type = Twist if self._config.plain_twist else TwistStamped
-        self._cmd_pub = self.create_publisher(cmd_type, topics.CMD, COMMAND_QOS)
+        self._cmd_pub = self.create_publisher(cmd_type, topics.CMD, COMMAND_PUB_QOS)
         self._err_pub = self.create_publisher(Float64MultiArray, topics.TRACKING_ERROR,
-                                              STATUS_QOS)
+                                              COMMAND_PUB_QOS)
         self._status_pub = self.create_publisher(DiagnosticArray, topics.TRACKER_STATUS,
                                                  STATUS_QOS)
         self.create_subscription(Path, topics.PLANNED_PATH, self._on_path, LATCHED_QOS)

@@ -10,9 +10,10 @@ _DURABILITY = {'transient_local': DurabilityPolicy.TRANSIENT_LOCAL,
                'volatile': DurabilityPolicy.VOLATILE}
 
 
-def profile(kind):
+def profile(kind, depth=None):
     """Return the QoSProfile for a description dict of :mod:`uav_common.topics`."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=kind['depth'],
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST,
+                      depth=kind['depth'] if depth is None else int(depth),
                       reliability=_RELIABILITY[kind['reliability']],
                       durability=_DURABILITY[kind['durability']])
 
@@ -22,3 +23,7 @@ STATE_QOS = profile(topics.STATE)
 COMMAND_QOS = profile(topics.COMMAND)
 STATUS_QOS = profile(topics.STATUS)
 SENSOR_QOS = profile(topics.SENSOR)
+#: The same for the publishers of the flight's streams (``topics.WRITER_DEPTH``).
+STATE_PUB_QOS = profile(topics.STATE, topics.WRITER_DEPTH)
+COMMAND_PUB_QOS = profile(topics.COMMAND, topics.WRITER_DEPTH)
+SENSOR_PUB_QOS = profile(topics.SENSOR, topics.WRITER_DEPTH)

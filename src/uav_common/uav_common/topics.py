@@ -31,3 +31,10 @@ STATE = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 COMMAND = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 STATUS = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 SENSOR = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
+#: History depth of the publishers of the flight's streams (odometry, commands, tracking
+#: errors, the obstacle feed): a reliable KEEP_LAST writer overwrites a sample that a slow
+#: reader has not acknowledged once its history is full, and a lockstep flight runs several
+#: times faster than real time, so a recorder descheduled for 50 ms lost 9 odometry messages
+#: in the middle of a bag with 10. Readers keep their depth (a late controller takes the
+#: newest, not a backlog).
+WRITER_DEPTH = 200

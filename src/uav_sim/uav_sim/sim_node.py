@@ -63,7 +63,13 @@ from uav_common.convert_ros import seconds_to_stamp, yaw_to_quaternion
 from uav_common.node_main_ros import run_node
 from uav_common.obstacles_ros import obstacles_to_cloud
 from uav_common.params_ros import check_parameters, declare_from_schema
-from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, SENSOR_QOS, STATE_QOS
+from uav_common.qos_ros import (
+    COMMAND_QOS,
+    LATCHED_QOS,
+    SENSOR_PUB_QOS,
+    STATE_PUB_QOS,
+    STATE_QOS,
+)
 from uav_sim.config import SimConfig, ros_name
 from uav_sim.fleet import SeparationMonitor, traffic_rows
 from uav_sim.obstacles import (
@@ -169,7 +175,7 @@ class SimNode(Node):
         self._final_timer = None
 
         self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, CLOCK_QOS)
-        self._obst_pub = self.create_publisher(PointCloud2, topics.OBSTACLES, SENSOR_QOS)
+        self._obst_pub = self.create_publisher(PointCloud2, topics.OBSTACLES, SENSOR_PUB_QOS)
         self._marker_pub = self.create_publisher(MarkerArray, topics.MARKERS, STATE_QOS)
         self._status_pub = self.create_publisher(DiagnosticArray, topics.MISSION_STATUS,
                                                  MISSION_STATUS_QOS)
@@ -177,11 +183,12 @@ class SimNode(Node):
         if c.lockstep_path_topic and c.lockstep_path_topic not in ack_topics:
             ack_topics.append(c.lockstep_path_topic)
         for slot in self._slots:
-            slot.odom_pub = self.create_publisher(Odometry, slot.topic(topics.ODOM), STATE_QOS)
+            slot.odom_pub = self.create_publisher(Odometry, slot.topic(topics.ODOM),
+                                                  STATE_PUB_QOS)
             if self._fleet and c.fleet_traffic:
                 slot.traffic_pub = self.create_publisher(PointCloud2,
                                                          slot.topic(topics.OBSTACLES),
-                                                         SENSOR_QOS)
+                                                         SENSOR_PUB_QOS)
             self.create_subscription(TwistStamped, slot.topic(topics.CMD),
                                      lambda msg, slot=slot: self._on_cmd(slot, msg),
                                      COMMAND_QOS)

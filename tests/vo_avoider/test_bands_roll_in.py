@@ -100,20 +100,15 @@ def test_a_slow_roll_in_delays_the_turn():
     assert slow.ends[0, k, 0] > fast.ends[0, k, 0]
 
 
-def test_ideal_vehicle_bands_model_the_planners_curvature_transition():
-    # The ideal vehicle (no roll limit) with G2 replans turns in along the planner's curvature
-    # transition, a ramp at TRANSITION_RATE_FRACTION kappa_rate_max per metre: the bands use
-    # that entry (yaw acceleration 0.9 kappa_rate_max v^2 from the flown rate), so the heading
-    # they choose has a G2 path that reaches it. Flying left (kappa +0.004), an obstacle ahead
-    # and to the left: the avoider turns right with a path that starts at +0.004.
-    from ph_planner.path import plan_path
-    from ph_planner.replan import PlanningConfig
-    from vo_avoider.avoider import Avoider, ObstacleSet, Status, UavState
-    from vo_avoider.config import AvoiderConfig
+def _first_interrupt(av, speed, kappa):
+    """
+    Fly east at ``kappa`` towards an obstacle ahead and to the left until the avoider interrupts.
 
-    speed, kappa = 40.0, 0.004
-    planning = PlanningConfig()
-    av = Avoider(AvoiderConfig(detection_range=900.0), planning)
+    At most 3 steps; return that step and the obstacles.
+    """
+    from ph_planner.path import plan_path
+    from vo_avoider.avoider import ObstacleSet, Status, UavState
+
     path = plan_path([(0.0, 0.0, 0.0), (1500.0, 0.0, 0.0)], 0.01).path
     obs = ObstacleSet([3], [[520.0, 15.0]], [[-30.0, 0.0]], [20.0])
     out = None
@@ -123,6 +118,22 @@ def test_ideal_vehicle_bands_model_the_planners_curvature_transition():
         if out.interrupt is not None:
             break
     assert out.status is Status.AVOIDING and out.interrupt is not None, out.message
+    return out, obs
+
+def test_ideal_vehicle_bands_model_the_planners_curvature_transition():
+    # The ideal vehicle (no roll limit) with G2 replans turns in along the planner's curvature
+    # transition, a ramp at TRANSITION_RATE_FRACTION kappa_rate_max per metre: the bands use
+    # that entry (yaw acceleration 0.9 kappa_rate_max v^2 from the flown rate), so the heading
+    # they choose has a G2 path that reaches it. Flying left (kappa +0.004), an obstacle ahead
+    # and to the left: the avoider turns right with a path that starts at +0.004.
+    from ph_planner.replan import PlanningConfig
+    from vo_avoider.avoider import Avoider
+    from vo_avoider.config import AvoiderConfig
+
+    speed, kappa = 40.0, 0.004
+    planning = PlanningConfig()
+    av = Avoider(AvoiderConfig(detection_range=900.0), planning)
+    out, obs = _first_interrupt(av, speed, kappa)
     issued = out.interrupt
     # the bands of the decision, computed independently with the transition's entry model
     accel = 0.9 * planning.kappa_rate_max * speed ** 2
@@ -146,9 +157,8 @@ def test_roll_limited_bands_keep_slack_under_both_bounds():
     # A roll-limited vehicle's manoeuvres are planned at 0.9 of its flyable rate and of its yaw
     # acceleration: a PH leg cannot follow a ramp and an arc sitting exactly on kappa_max and
     # on the curvature-rate bound, and came back breaking the rate bound (issue 18).
-    from ph_planner.path import plan_path
     from ph_planner.replan import PlanningConfig
-    from vo_avoider.avoider import Avoider, ObstacleSet, Status, UavState
+    from vo_avoider.avoider import Avoider
     from vo_avoider.config import AvoiderConfig
 
     speed, accel = 40.0, 0.616
@@ -156,15 +166,7 @@ def test_roll_limited_bands_keep_slack_under_both_bounds():
     cfg = AvoiderConfig(detection_range=900.0, yaw_accel_limit=accel,
                         kappa_rate_max=planning.kappa_rate_max, bound_segment_rates=True)
     av = Avoider(cfg, planning)
-    path = plan_path([(0.0, 0.0, 0.0), (1500.0, 0.0, 0.0)], 0.01).path
-    obs = ObstacleSet([3], [[520.0, 15.0]], [[-30.0, 0.0]], [20.0])
-    out = None
-    for k in range(3):
-        t = 0.02 * k
-        out = av.step(UavState(t, speed * t, 0.0, 0.0, speed, 0.0), obs.at(t), path)
-        if out.interrupt is not None:
-            break
-    assert out.status is Status.AVOIDING and out.interrupt is not None, out.message
+    out, obs = _first_interrupt(av, speed, 0.0)
     rate = min(cfg.yaw_rate_limit, cfg.kappa_max * speed)
     assert out.bands.rate == pytest.approx(0.9 * rate, rel=1e-12)
     t = out.interrupt.stamp

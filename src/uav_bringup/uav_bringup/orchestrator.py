@@ -874,16 +874,14 @@ class Orchestrator:
         """
         if self.recorder is None:
             return
-        import re as _re
-
         from uav_bringup.cli_common import absolute_topic, records_topic
 
         rec = self.mission.recording
-        topics = tuple(absolute_topic(t) for t in rec.topics)
-        exclude = _re.compile(rec.exclude) if rec.exclude else None
+        chosen = tuple(absolute_topic(t) for t in rec.topics)
+        exclude = re.compile(rec.exclude) if rec.exclude else None
 
         def wants(topic):
-            return records_topic(topic, topics, not topics, exclude)
+            return records_topic(topic, chosen, not chosen, exclude)
         missing = watcher.unrecorded_topics(wants)
         while missing and time.monotonic() < deadline:
             if self.recorder.poll() is not None:

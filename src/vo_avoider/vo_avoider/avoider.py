@@ -648,8 +648,7 @@ class Avoider:
         rows = np.flatnonzero(ok)
         rows = rows[np.argsort(length[rows], kind='stable')][:REFINE]
         if rows.size:
-            radius = DUBINS_INFLATION * max(1.0 / self.config.kappa_max,
-                                            speed / self.config.yaw_rate_limit)
+            radius = self._dubins_radius(speed)
             c, ln = refine(cands, rows, bands, speed, near.positions - origin,
                            near.velocities, rad, np.append(goal[:2] - origin, goal[2]), radius)
             clearance[rows], length[rows] = c, ln
@@ -665,6 +664,11 @@ class Avoider:
             seen.add(key)
             yield int(j)
 
+    def _dubins_radius(self, speed, inflation=None):
+        """Radius [m] of Dubins turns: ``inflation`` (DUBINS_INFLATION) x the tightest turn."""
+        inflation = DUBINS_INFLATION if inflation is None else inflation
+        return inflation * max(1.0 / self.config.kappa_max, speed / self.config.yaw_rate_limit)
+
     def _realize(self, state, speed, near, rad, goal, bands, i, k, q,
                  inflation=None):
         """
@@ -676,9 +680,7 @@ class Avoider:
 
         """
         heading = float(bands.headings[i, k])
-        inflation = DUBINS_INFLATION if inflation is None else inflation
-        radius = inflation * max(1.0 / self.config.kappa_max,
-                                 speed / self.config.yaw_rate_limit)
+        radius = self._dubins_radius(speed, inflation)
         poses, where = route_poses([state.pose, (q[0], q[1], heading), goal], radius,
                                    return_index=True)
         via = poses[1:-1]
@@ -705,7 +707,7 @@ class Avoider:
             return None
         self._last_resume_try = state.t
         goal = path.end_pose()
-        radius = DUBINS_INFLATION * max(1.0 / cfg.kappa_max, speed / cfg.yaw_rate_limit)
+        radius = self._dubins_radius(speed)
         _, pieces = dubins_shortest(state.pose, goal, radius)
         if path.length - s_now <= RESUME_GAIN * sum(pieces):
             return None          # the path flown is already about as short as it gets

@@ -170,6 +170,7 @@ def test_selected_interpolant_has_the_smallest_rotation_index(start, goal, es, e
 
 @given(_pose(), _pose(), eps, eps)
 @example((0.0, 0.0, 5e-324), (0.0, 2.0, 0.0), 20.0, 20.0)   # subnormal heading: cmath.phase raised
+@example((0.0, 0.0, 0.0), (487.96484375, 296.85546875, -0.99999), 406.3515625, 179.203125)
 def test_total_turning_matches_the_integral_of_curvature(start, goal, es, eg):
     """The exact (unwrapped-argument) turning against quadrature of kappa * sigma."""
     assume(_chord(start, goal) > 1.0)
@@ -183,8 +184,13 @@ def test_total_turning_matches_the_integral_of_curvature(start, goal, es, eg):
     val, _ = quad(lambda t: float(c.curvature(t) * c.sigma(t)), 0, 1, limit=400,
                   epsabs=1e-11)
     assert c.total_turning == pytest.approx(val, abs=1e-5)
+    # |kappa| has a kink where kappa changes sign: split the quadrature there (sign changes
+    # found on a dense grid, independently of the implementation's roots; without the split
+    # quad missed 2e-4 rad on the example above)
+    tt = np.linspace(0.0, 1.0, 20001)
+    kinks = tt[1:][np.diff(np.sign(c.curvature(tt))) != 0]
     absolute, _ = quad(lambda t: float(abs(c.curvature(t)) * c.sigma(t)), 0, 1, limit=400,
-                       epsabs=1e-11)
+                       epsabs=1e-11, points=kinks[:50] if kinks.size else None)
     assert c.absolute_turning == pytest.approx(absolute, abs=1e-5)
     assert c.rotation_index == pytest.approx(absolute / (2 * math.pi), abs=1e-5)
 

@@ -8,3 +8,4 @@
     omega_max: 0.6                # = uav_sim yaw_rate_limit (plans need kappa_max v = 0.5)
     command_on_odom: true         # one command per odometry message, stamped like it
     step_topic: 'tracker/step'    # lockstep acknowledgements (uav_sim lockstep_wait_topics)
+    path_source: 'ph'             # only the planner's exact segments (deterministic start)

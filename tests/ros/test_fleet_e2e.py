@@ -113,7 +113,9 @@ def test_one_process_per_vehicle_flies_the_same_odometry(fleet_run, tmp_path):
         a = np.array(first['vehicles'][name]['trajectory'])
         b = np.array(res['vehicles'][name]['trajectory'])
         assert a.shape == b.shape and len(a) > 100
-        assert float(np.max(np.abs(a - b))) <= 1e-9
+        apart = np.flatnonzero(np.max(np.abs(a - b), axis=1) > 1e-9)
+        assert apart.size == 0, (f'{name} parts at t = {a[apart[0], 0]:.2f} s; lockstep '
+                                 f"{first['lockstep']} vs {res['lockstep']}")
     assert res['min_pair_separation_m'] == first['min_pair_separation_m']
 
 

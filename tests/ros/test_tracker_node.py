@@ -109,6 +109,44 @@ def test_command_on_every_odometry_message_with_its_stamp(start_node, probe):
     assert probe.spin_until(all_answered, 10.0)
 
 
+def test_path_source_ph_flies_only_the_exact_segments(start_node, probe):
+    """
+    ``path_source: ph``: a planned_path alone is never flown (it only stamps the segments).
+
+    With 'auto' the tracker follows the circle polyline as soon as it arrives (the tests above);
+    here it gives the safe command (zero yaw rate) until the segments come, then follows them
+    and acknowledges the path with the planned_path's stamp.
+    """
+    from std_msgs.msg import Header
+
+    from ph_planner.path import plan_path
+    from uav_common.convert_ros import segments_to_msg
+    start_node('backstep_tracker_node', '--ros-args', '-p', 'path_source:=ph')
+    node = probe.node
+    acks = []
+    node.create_subscription(Header, topics.TRACKER_STEP, acks.append, LATCHED_QOS)
+    cmds, status, _errors, odom_pub = _setup(probe)
+    _wait_for_tracker(probe, odom_pub, cmds)
+
+    def kind():
+        vals = [{kv.key: kv.value for kv in m.status[0].values} for m in status if m.status]
+        return vals[-1].get('path_kind') if vals else None
+    assert probe.spin_until(lambda: kind() is not None, 10.0)
+    assert kind() == 'none'
+    assert all(m.twist.angular.z == 0.0 for _, m in cmds)
+    assert not [a for a in acks if a.frame_id == 'path']
+    # a left turn of 300 m radius from the odometry pose: the exact path is flown once it comes
+    plan = plan_path([(RADIUS, 0.0, 0.5 * math.pi), (0.0, RADIUS, math.pi)], 1.0 / 250.0)
+    ph_pub = node.create_publisher(Float64MultiArray, topics.PLANNED_PATH_PH, LATCHED_QOS)
+    ph_pub.publish(segments_to_msg(plan.path.control_points))
+    assert probe.spin_until(lambda: kind() == 'exact', 10.0)
+    assert probe.spin_until(lambda: any(a.frame_id == 'path' for a in acks), 10.0)
+    cmds.clear()
+    odom_pub.publish(_odom(RADIUS, 0.0, 0.5 * math.pi, 50.0, node.get_clock().now().to_msg()))
+    assert probe.spin_until(lambda: bool(cmds), 10.0)
+    assert cmds[-1][1].twist.angular.z > 0.05       # turning left onto the path
+
+
 def test_bad_law_is_refused_at_start(start_node):
     child = start_node('backstep_tracker_node', '--ros-args', '-p', 'law:=mpc')
     deadline = time.monotonic() + 30.0

@@ -14,6 +14,8 @@ from uav_common.topics import TRACKER_STEP
 LAWS = ('backstepping', 'backstepping_tuned', 'lsp', 'l1', 'pure_pursuit')
 #: Ways to obtain psi_d' in the paper's law (20).
 PSI_D_DOT_METHODS = ('solve', 'filter')
+#: Which of the planner's two path topics the node follows.
+PATH_SOURCES = ('auto', 'ph', 'polyline')
 
 
 def _param(default, lo, hi, doc, read_only=False):
@@ -80,6 +82,12 @@ class TrackerConfig:
     use_beta_dot: bool = _flag(False, 'feed the measured sideslip rate beta_dot forward')
     polyline_chord: float = _param(5.0, 0.1, 500.0,
                                    'chord h of the polyline curvature estimate [m]')
+    path_source: str = _choice('auto', PATH_SOURCES,
+                               "path followed: 'auto' the exact PH segments when a "
+                               "planned_path/ph publisher is seen, else the planned_path "
+                               "polyline; 'ph' only the exact segments (planned_path gives "
+                               "their stamp; deterministic start-up in lockstep); 'polyline' "
+                               "only planned_path", read_only=True)
     # Node.
     rate: float = _param(50.0, 1.0, 500.0, 'command rate of the timer [Hz]', read_only=True)
     odom_timeout: float = _param(0.5, 0.01, 60.0,

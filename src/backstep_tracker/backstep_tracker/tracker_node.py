@@ -19,7 +19,10 @@ been answered, so the command of step S is computed with the old path and every 
 the new path whatever the arrival order (lockstep determinism, docs/uav_bringup.md).
 The exact
 segments (``planned_path/ph``) carry no stamp: the n-th of them is paired with the n-th
-``planned_path``, which the planner publishes first.
+``planned_path``, which the planner publishes first. ``path_source`` 'auto' follows the
+segments once their publisher is seen; a mission sets 'ph', because at start-up the latched
+planned_path can arrive before the graph shows the segments' publisher, and the first steps
+would then be flown on the polyline in one run and on the exact path in the next.
 
 Timing: with ``command_on_odom`` (default) one command is published for every odometry
 message, stamped with its stamp (lockstep simulators wait for it), and the timer at ``rate``
@@ -155,7 +158,7 @@ class TrackerNode(Node):
 
     def _on_path(self, msg):
         self._path_stamps.append(msg.header.stamp)
-        if self._have_ph or self.count_publishers(topics.PLANNED_PATH_PH) > 0:
+        if self._follows_ph():
             # The exact segments of the same plan win; give them their stamp if they came first.
             if self._n_ph == len(self._path_stamps):
                 if self._pending is not None and self._pending[2] is None:
@@ -172,7 +175,15 @@ class TrackerNode(Node):
         except Exception as err:  # noqa: BLE001 - a callback must never end the spin
             self.get_logger().error(f'planned_path ignored: {err}', throttle_duration_sec=2.0)
 
+    def _follows_ph(self):
+        """Say whether the exact segments are followed (planned_path then only stamps them)."""
+        source = self._config.path_source
+        return source == 'ph' or (source == 'auto' and (
+            self._have_ph or self.count_publishers(topics.PLANNED_PATH_PH) > 0))
+
     def _on_ph(self, msg):
+        if self._config.path_source == 'polyline':
+            return
         try:
             cp = convert_ros.msg_to_segments(msg)
             if PHPath is None:

@@ -240,7 +240,7 @@ class SimNode(Node):
                     c.mode != 'lockstep' or (
                         self.count_publishers(s.topic(topics.CMD)) > 0 and s.have_path and all(
                             self.count_publishers(s.topic(t)) > 0
-                            for t in c.lockstep_wait_topics)))
+                            for t in c.lockstep_wait_topics) and self._listening(s)))
                     for s in self._slots)
                 if not (ready and self._go):
                     self._publish_clock()
@@ -262,6 +262,30 @@ class SimNode(Node):
                                                      clock=self._wall)
         except Exception as err:  # noqa: BLE001 - a callback must never raise
             self.get_logger().error(f'start failed: {err!r}', throttle_duration_sec=1.0)
+
+    def _listening(self, slot):
+        """
+        Say whether step 0 will reach every node the lockstep waits for.
+
+        A publisher seen in the graph does not mean that its node's odometry reader is matched
+        yet: a node answering a step it never heard makes the simulator fall back (a held
+        command) and the run differs from the next one. So every node that publishes the
+        commands or a waited-for acknowledgement must subscribe this vehicle's odometry, and
+        every reader the graph knows of the odometry and of the obstacle feed must be matched
+        by the simulator's writer.
+        """
+        odom = slot.topic(topics.ODOM)
+        readers = {(i.node_namespace, i.node_name)
+                   for i in self.get_subscriptions_info_by_topic(odom)}
+        for topic in (topics.CMD, *self._config.lockstep_wait_topics):
+            for info in self.get_publishers_info_by_topic(slot.topic(topic)):
+                if (info.node_namespace, info.node_name) not in readers:
+                    return False
+        writers = [(slot.odom_pub, odom), (self._obst_pub, topics.OBSTACLES)]
+        if slot.traffic_pub is not None:
+            writers.append((slot.traffic_pub, slot.topic(topics.OBSTACLES)))
+        return all(pub.get_subscription_count() >= self.count_subscribers(topic)
+                   for pub, topic in writers)
 
     def _on_realtime_tick(self):
         try:

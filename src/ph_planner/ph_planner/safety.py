@@ -427,3 +427,70 @@ def swept_clearance(path, speed, t0, positions, velocities, radii, s0=0.0, horiz
     t_best = float(tau[k, 0] + u[k, j] * (tau[k + 1, 0] - tau[k, 0]))
     return SweptClearance(float(per[j]), float(error), j, float(t0) + float(t_best),
                           s0 + speed * float(t_best), per)
+
+
+#: [s] time step of :func:`paths_clearance`: its proven error dt^2 (v_a^2 kappa_a + v_b^2
+#: kappa_b) / 8 is 0.2 m for two UAVs at 40 m/s on kappa_max = 0.01 1/m.
+PAIR_TIME_STEP = 0.25
+
+
+def paths_clearance(path_a, speed_a, s0_a, path_b, speed_b, s0_b, radius, horizon=math.inf,
+                    spacing=SWEPT_SPACING, dt=PAIR_TIME_STEP):
+    """
+    Lower bound of the clearance of two UAVs flying two paths at constant speeds (constraint 2).
+
+    At the same instant UAV a is at arc length ``s0_a`` of ``path_a`` and UAV b at ``s0_b`` of
+    ``path_b``; both fly on at ``speed_a``, ``speed_b`` [m/s]. Over the next ``horizon``
+    seconds, and only while both are on their paths (a UAV at the end of its path lands), the
+    return value's ``clearance`` is no larger than min |r_a - r_b| - ``radius`` (R_si + R_sj,
+    plus any margin). This is the prediction of cooperative traffic along its published path
+    (intent, issue 13) where :func:`swept_clearance` predicts a straight line.
+
+    Returns
+    -------
+    SweptClearance
+        ``worst`` 0 (-1 when no common flight time is left), ``time`` of the closest approach
+        from the given instant [s], ``s`` on path a there.
+
+    Notes
+    -----
+    Positions come from each path's cached arc-length samples, linearly interpolated (a chord of
+    length l deviates from the curve by at most l^2 max|kappa| / 8, the bound of
+    :func:`swept_clearance`), at times k dt. The offset d(t) = r_a(s0_a + v_a t) - r_b(s0_b +
+    v_b t) has |d''| <= v_a^2 max|kappa_a| + v_b^2 max|kappa_b|, so its piecewise-linear
+    interpolant between the time nodes is within dt^2 of that over 8; the distance from the
+    origin to each interpolating segment is closed form (:func:`segment_distances`). The error
+    subtracted is the sum of the three bounds. A test checks the bound against a dense exact
+    evaluation of both paths.
+
+    """
+    for name, v in (('speed_a', speed_a), ('speed_b', speed_b)):
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f'{name}={v!r} must be a finite value > 0 [m/s]')
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f'dt={dt!r} must be a finite value > 0 [s]')
+    s0_a = min(max(float(s0_a), 0.0), path_a.length)
+    s0_b = min(max(float(s0_b), 0.0), path_b.length)
+    t_end = min((path_a.length - s0_a) / speed_a, (path_b.length - s0_b) / speed_b,
+                float(horizon))
+    if not t_end > 0.0:
+        return SweptClearance(math.inf, 0.0, -1, 0.0, s0_a, np.zeros(0))
+    n = max(int(math.ceil(t_end / dt)), 1)
+    step = t_end / n
+    t = np.arange(n + 1) * step
+    ta, tb = path_a.samples(spacing), path_b.samples(spacing)
+    sa, sb = s0_a + speed_a * t, s0_b + speed_b * t
+    rx = np.interp(sa, ta[:, 0], ta[:, 1]) - np.interp(sb, tb[:, 0], tb[:, 1])
+    ry = np.interp(sa, ta[:, 0], ta[:, 2]) - np.interp(sb, tb[:, 0], tb[:, 2])
+    ax, ay, ex, ey = rx[:-1], ry[:-1], np.diff(rx), np.diff(ry)
+    ee = ex * ex + ey * ey
+    u = np.clip(-(ax * ex + ay * ey) / np.maximum(ee, 1e-300), 0.0, 1.0)
+    d = np.hypot(ax + u * ex, ay + u * ey)
+    ka, kb = path_a.max_abs_curvature(), path_b.max_abs_curvature()
+    error = (spacing * spacing * (ka + kb) / 8.0
+             + step * step * (speed_a ** 2 * ka + speed_b ** 2 * kb) / 8.0)
+    i = int(np.argmin(d))
+    clearance = float(d[i]) - float(radius) - error
+    t_best = float(t[i] + u[i] * step)
+    return SweptClearance(clearance, float(error), 0, t_best, s0_a + speed_a * t_best,
+                          np.array([clearance]))

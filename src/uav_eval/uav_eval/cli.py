@@ -81,6 +81,10 @@ def build_parser():
     p.add_argument('--no-traffic', action='store_true',
                    help='with --fleet: the avoiders do not see the other vehicles (only the '
                         'fleet plan separates them)')
+    p.add_argument('--no-intent', action='store_true',
+                   help='with --fleet: the avoiders predict the other vehicles in a straight '
+                        'line only, not along their current paths (vo_avoider '
+                        'traffic_intent false)')
     g = p.add_argument_group('stresses (none by default: the documented encounter set)')
     g.add_argument('--detection-range', type=float, default=None, metavar='R',
                    help="override every encounter's sensor range [m] (the paper's is 100)")
@@ -158,9 +162,9 @@ def _fleet(args, argv, progress):
 
     t0 = time.perf_counter()
     records = run_fleet_batch(args.n, args.seed, workers=args.workers, progress=progress,
-                              traffic=not args.no_traffic)
+                              traffic=not args.no_traffic, intent=not args.no_intent)
     meta = {'seed': args.seed, 'n': args.n, 'workers': args.workers,
-            'traffic': not args.no_traffic,
+            'traffic': not args.no_traffic, 'intent': not args.no_intent,
             'wall_time_s': time.perf_counter() - t0,
             'command': 'uav-eval ' + ' '.join(shlex.quote(a) for a in (
                 argv if argv is not None else sys.argv[1:]))}

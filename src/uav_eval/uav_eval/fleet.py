@@ -41,7 +41,7 @@ from backstep_tracker.laws import Tracker, VehicleState
 from backstep_tracker.paths import ExactPath
 from ph_planner.fleet import FleetPlanningError, Vehicle, plan_fleet
 from ph_planner.replan import Planner, PlanningConfig
-from uav_common.obstacles import OBSTACLE_DTYPE
+from uav_common.obstacles import OBSTACLE_DTYPE, TRAFFIC_ID_BASE
 from uav_sim.dynamics import VehicleModel
 from uav_sim.fleet import SeparationMonitor, traffic_rows
 from uav_sim.obstacles import (
@@ -142,7 +142,7 @@ def _obstacle_set(rows):
                                np.column_stack([rows['vx'], rows['vy']]), rows['radius'])
 
 
-def run_fleet_encounter(enc, dt=DT, traffic=True):
+def run_fleet_encounter(enc, dt=DT, traffic=True, intent=True):
     """
     Fly one fleet encounter (module docstring); return its figures as a dict.
 
@@ -153,7 +153,9 @@ def run_fleet_encounter(enc, dt=DT, traffic=True):
     intruder), ``min_intruder_clearance_m``, ``all_goals_reached``, ``max_curvature_ratio``
     (max |kappa| / kappa_max of every path published), ``interrupts``, ``refused_plans``,
     ``sim_time_s``, ``run_time_s`` (CPU). ``traffic=False`` hides the other vehicles from
-    each avoider (only the fleet plan separates them; the intruders are still avoided).
+    each avoider (only the fleet plan separates them; the intruders are still avoided);
+    ``intent=False`` predicts traffic in a straight line only (``traffic_intent`` of the
+    avoiders; with it, along the other vehicle's current path).
     """
     started = time.process_time()
     with_traffic = bool(traffic)
@@ -167,7 +169,8 @@ def run_fleet_encounter(enc, dt=DT, traffic=True):
     model = VehicleModel(yaw_rate_limit=YAW_RATE_LIMIT)
     acfg = AvoiderConfig(decision='bands', detection_range=DETECTION_RANGE,
                          safety_radius=SAFETY_RADIUS, kappa_max=KAPPA_MAX,
-                         yaw_rate_limit=YAW_RATE_LIMIT, speed=SPEED)
+                         yaw_rate_limit=YAW_RATE_LIMIT, speed=SPEED,
+                         traffic_intent=bool(intent))
     tracks = [constant_velocity(i, (x, y), (vx, vy), r)
               for i, (x, y, vx, vy, r) in enumerate(enc.intruders)]
     truth = obstacle_states(tracks, 0.0) if tracks else np.zeros(0, dtype=OBSTACLE_DTYPE)
@@ -196,6 +199,8 @@ def run_fleet_encounter(enc, dt=DT, traffic=True):
             break
         odom = [f['sim'].odometry() for f in fleet]
         traffic = traffic_rows([(o.x, o.y, o.vx, o.vy) for o in odom], flying, SAFETY_RADIUS)
+        # every vehicle's current path, by its traffic id (the avoiders' intent)
+        paths = {TRAFFIC_ID_BASE + i: f['planner'].path for i, f in enumerate(fleet)}
         for i, f in enumerate(fleet):
             if not flying[i]:
                 continue
@@ -205,7 +210,8 @@ def run_fleet_encounter(enc, dt=DT, traffic=True):
             feed = np.concatenate([truth, traffic[i]]) if with_traffic else truth
             step = f['avoider'].step(UavState(o.t, o.x, o.y, o.course, o.ground_speed,
                                               o.curvature), _obstacle_set(feed),
-                                     f['planner'].path, f['fresh'])
+                                     f['planner'].path, f['fresh'],
+                                     intent=paths if with_traffic else None)
             out = step.interrupt
             if out is not None:
                 interrupts += 1
@@ -244,16 +250,17 @@ def run_fleet_encounter(enc, dt=DT, traffic=True):
         'all_goals_reached': all(f['flight'].status.outcome == 'goal_reached' for f in fleet),
         'max_curvature_ratio': max_ratio, 'interrupts': interrupts, 'refused_plans': refused,
         'sim_time_s': float(t), 'run_time_s': time.process_time() - started,
-        'traffic': with_traffic,
+        'traffic': with_traffic, 'intent': bool(intent),
     }
 
 
-def run_fleet_chunk(seed, indices, traffic=True):
+def run_fleet_chunk(seed, indices, traffic=True, intent=True):
     """Fly fleet encounters (seed, i) for i in ``indices``; list of dict (a worker's task)."""
-    return [run_fleet_encounter(generate_fleet(seed, i), traffic=traffic) for i in indices]
+    return [run_fleet_encounter(generate_fleet(seed, i), traffic=traffic, intent=intent)
+            for i in indices]
 
 
-def run_fleet_batch(n, seed=0, workers=2, chunk=2, progress=None, traffic=True):
+def run_fleet_batch(n, seed=0, workers=2, chunk=2, progress=None, traffic=True, intent=True):
     """Fly fleet encounters 0 .. n-1 of ``seed`` (a local pool of ``workers``); sorted records."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
     import os
@@ -265,7 +272,7 @@ def run_fleet_batch(n, seed=0, workers=2, chunk=2, progress=None, traffic=True):
     records, done = [], 0
     if workers == 1:
         for part in parts:
-            records.extend(run_fleet_chunk(seed, part, traffic))
+            records.extend(run_fleet_chunk(seed, part, traffic, intent))
             done += len(part)
             if progress is not None:
                 progress(done, int(n))
@@ -273,7 +280,8 @@ def run_fleet_batch(n, seed=0, workers=2, chunk=2, progress=None, traffic=True):
         # no worker outlives the run, whatever ends it (uav_common.procs.die_with_parent)
         with ProcessPoolExecutor(max_workers=int(workers), initializer=die_with_parent,
                                  initargs=(os.getpid(),)) as pool:
-            futures = {pool.submit(run_fleet_chunk, seed, p, traffic): p for p in parts}
+            futures = {pool.submit(run_fleet_chunk, seed, p, traffic, intent): p
+                       for p in parts}
             for fut in as_completed(futures):
                 records.extend(fut.result())
                 done += len(futures[fut])

@@ -47,7 +47,7 @@ from ph_planner.design import TRANSITION_RATE_FRACTION
 from ph_planner.dubins import route_poses
 from ph_planner.dubins import shortest as dubins_shortest
 from ph_planner.replan import replan
-from ph_planner.safety import swept_clearance
+from ph_planner.safety import paths_clearance, swept_clearance
 from uav_common.obstacles import TRAFFIC_ID_BASE
 from vo_avoider.bands import SENSES, heading_bands, lookahead_for
 from vo_avoider.screening import refine, screen
@@ -384,6 +384,7 @@ class Avoider:
         self._last_resume_try = -math.inf
         self._next_try = -math.inf
         self._s_hint, self._hint_path = 0.0, None
+        self._intent_hints = {}        # traffic id -> (its path, its arc length last step)
 
     def configure(self, config, planning=None):
         """Apply new parameters (the history is kept)."""
@@ -395,7 +396,7 @@ class Avoider:
             self._alerts = deque(self._alerts, maxlen=config.alert_n)
 
     # -- the step ---------------------------------------------------------------------------
-    def step(self, state, obstacles, path, path_fresh=True):
+    def step(self, state, obstacles, path, path_fresh=True, intent=None):
         """
         Decide on one odometry sample.
 
@@ -409,6 +410,9 @@ class Avoider:
             The latest path the planner published.
         path_fresh : bool
             False between an issued interrupt and the arrival of its answer.
+        intent : mapping of int to PHPath, optional
+            The published path of cooperative traffic, by obstacle id (``traffic_intent``:
+            the re-check predicts that vehicle along it, :meth:`_recheck`).
 
         Returns
         -------
@@ -436,9 +440,8 @@ class Avoider:
         self._s_hint, self._hint_path = s_now, path
         px, py, _, _ = path.evaluate(s_now)
         offset = math.hypot(px - state.x, py - state.y)
-        check = swept_clearance(path, speed, state.t, near.positions, near.velocities, rad,
-                                s0=s_now, horizon=lookahead, stride=RECHECK_STRIDE)
-        clearance = check.clearance - offset
+        per = self._recheck(state, speed, near, rad, path, s_now, offset, lookahead, intent)
+        clearance = float(per.min())
         conflict = clearance < cfg.alert_margin
         self._alerts.append(conflict)
         alerts = int(sum(self._alerts))
@@ -454,18 +457,50 @@ class Avoider:
                         message=f'flown path clearance {clearance:.2f} m < alert_margin, '
                                 f'{alerts} of {cfg.alert_m} steps')
         goal = path.end_pose()
-        prefer = self._traffic_sense(state, speed, near, rad, path, s_now, offset, lookahead)
+        prefer = self._traffic_sense(near, per)
         return self._decide(state, speed, near, rad, goal, clearance, lookahead, alerts,
                             prefer)
 
-    def _traffic_sense(self, state, speed, near, rad, path, s_now, offset, lookahead):
+    def _recheck(self, state, speed, near, rad, path, s_now, offset, lookahead, intent):
+        """
+        Return the flown path's predicted clearance beyond R_i against each obstacle [m].
+
+        Every obstacle at constant velocity (:func:`ph_planner.safety.swept_clearance`, a
+        proven lower bound), less the UAV's offset from its path; with ``traffic_intent``, a
+        cooperative vehicle whose published path is known (``intent``) and that flies it
+        (:func:`intent_of`) is predicted along that path instead
+        (:func:`ph_planner.safety.paths_clearance`, less its offset too). A fleet plan keeps
+        two such paths apart while their straight-line predictions can cross (two vehicles
+        merging onto neighbouring lanes, issue 13): the straight line alerted, both turned and
+        then met.
+        """
+        along = intent_of(near, intent, self.config.min_speed, self._intent_hints) \
+            if intent and self.config.traffic_intent else {}
+        if not along:
+            check = swept_clearance(path, speed, state.t, near.positions, near.velocities,
+                                    rad, s0=s_now, horizon=lookahead, stride=RECHECK_STRIDE)
+            return check.per_obstacle - offset
+        per = np.empty(len(near))
+        rest = np.ones(len(near), dtype=bool)
+        for j, (other, s_other, v_other, off_other) in along.items():
+            rest[j] = False
+            per[j] = paths_clearance(path, speed, s_now, other, v_other, s_other, rad[j],
+                                     horizon=lookahead).clearance - off_other
+        if rest.any():
+            per[rest] = swept_clearance(path, speed, state.t, near.positions[rest],
+                                        near.velocities[rest], rad[rest], s0=s_now,
+                                        horizon=lookahead,
+                                        stride=RECHECK_STRIDE).per_obstacle
+        return per - offset
+
+    def _traffic_sense(self, near, per):
         """
         Return the turn sense the traffic rule asks for, or 0 (none).
 
         ``traffic_rule: right``: when cooperative traffic (ids >= TRAFFIC_ID_BASE) is itself in
-        conflict with the flown path (its predicted clearance below alert_margin), right
-        (clockwise) turns are tried first. Two vehicles of a fleet run the same rule, so in a
-        head-on both turn right and pass left side to left side, and in a converging pair
+        conflict with the flown path (its predicted clearance ``per`` below alert_margin),
+        right (clockwise) turns are tried first. Two vehicles of a fleet run the same rule, so
+        in a head-on both turn right and pass left side to left side, and in a converging pair
         both circle the conflict point the same way, like a roundabout: the mirror-symmetric
         choice of a rule without a convention (each turning towards the other's tail) is what
         it prevents (tests/vo_avoider/test_traffic_rule.py, and the crossing pair over DDS).
@@ -475,10 +510,7 @@ class Avoider:
         mine = np.asarray(near.ids) >= TRAFFIC_ID_BASE
         if not mine.any():
             return 0
-        check = swept_clearance(path, speed, state.t, near.positions[mine],
-                                near.velocities[mine], rad[mine], s0=s_now, horizon=lookahead,
-                                stride=RECHECK_STRIDE)
-        return -1 if check.clearance - offset < self.config.alert_margin else 0
+        return -1 if float(per[mine].min()) < self.config.alert_margin else 0
 
     def _current(self, t, path, path_fresh):
         """
@@ -792,6 +824,42 @@ def _roughness(result, planning):
 RATE_TOL = 1e-3
 
 
+def intent_of(near, intent, min_speed, hints=None):
+    """
+    Return the cooperative vehicles of ``near`` predicted along their published path.
+
+    ``intent`` maps obstacle ids to PH paths. A vehicle is taken as flying its path when it
+    moves faster than ``min_speed``, lies within INTENT_OFFSET_MAX of the path and its course
+    is within INTENT_COURSE_MAX of the path's tangent there; otherwise (it is leaving the path,
+    or its answer to a replan has not come) the straight line stays. Returns {index in near:
+    (path, its arc length, its speed, its offset from the path [m])}. ``hints`` (a dict kept
+    by the caller, updated here) holds each id's path and arc length of the previous call, so
+    the projection is local (PROJECT_WINDOW) while the path is the same.
+    """
+    out = {}
+    hints = {} if hints is None else hints
+    for j, oid in enumerate(near.ids.tolist()):
+        other = intent.get(oid)
+        if other is None:
+            continue
+        vx, vy = near.velocities[j]
+        speed = math.hypot(vx, vy)
+        if speed < max(min_speed, 1e-6):
+            continue
+        px, py = near.positions[j]
+        last = hints.get(oid)
+        s = other.project((px, py), s_hint=last[1] if last and last[0] is other else None,
+                          window=PROJECT_WINDOW)
+        hints[oid] = (other, s)
+        x, y, heading, _ = other.evaluate(s)
+        off = math.hypot(x - px, y - py)
+        if off <= INTENT_OFFSET_MAX and \
+                abs(math.remainder(math.atan2(vy, vx) - heading, 2 * math.pi)) \
+                <= INTENT_COURSE_MAX:
+            out[j] = (other, s, speed, off)
+    return out
+
+
 def _same_path(a, b, tol=1e-6):
     """Return whether two PH paths have the same control points (to ``tol`` metres)."""
     if a is b:
@@ -800,6 +868,11 @@ def _same_path(a, b, tol=1e-6):
     return pa.shape == pb.shape and float(np.max(np.abs(pa - pb))) <= tol
 
 
+#: [m] cooperative traffic farther than this from its published path is predicted in a
+#: straight line (:func:`intent_of`): ten times the tracking error's RMS.
+INTENT_OFFSET_MAX = 5.0
+#: [rad] ... or whose course differs from the path's tangent by more than this.
+INTENT_COURSE_MAX = math.radians(15.0)
 #: [m] half width of the local projection around the previous step's arc length.
 PROJECT_WINDOW = 20.0
 #: The per-step re-check uses every 3rd of the verification's samples (6 m apart: proven error

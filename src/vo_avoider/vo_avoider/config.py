@@ -108,6 +108,11 @@ class AvoiderConfig:
         "fleet) is in the conflict, 'right' tries right (clockwise) turns first, as the rules "
         "of the air have both aircraft of a head-on or converging pair alter course to the "
         "right; 'none' treats it as any obstacle")
+    traffic_intent: bool = _flag(
+        True, 'bands: the re-check of the flown path predicts cooperative traffic along its '
+        'published path (intent) where one is known and the vehicle flies it (within '
+        'INTENT_OFFSET_MAX of it and INTENT_COURSE_MAX of its tangent), not in a straight '
+        'line; the decision itself keeps the straight line (conservative)')
     q_heading: str = _choice('turned', Q_HEADINGS,
                              'paper: heading at Q, UAV heading rotated by alpha, or the chord '
                              'P_d->Q')

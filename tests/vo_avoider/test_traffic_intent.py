@@ -38,10 +38,11 @@ def _dense_min(path_a, va, sa, path_b, vb, sb, horizon, n=8001):
 
 
 angle = st.floats(-math.pi, math.pi)
-turn = st.floats(-1.0, 1.0)
-# a path: start near the origin, goal 300-800 m away in any direction, start and goal
-# headings within 1 rad of that bearing (one quintic within kappa_max: curved, not a loop)
-route = st.tuples(st.floats(-150, 150), st.floats(-150, 150), angle, st.floats(300, 800),
+turn = st.floats(-0.5, 0.5)
+# a path: start near the origin, goal 400-800 m away in any direction, start and goal
+# headings within 0.5 rad of that bearing (one quintic within kappa_max: 6 tan(0.5) / 400 m
+# is 0.0082 1/m for the S-shaped extreme; curved, not a loop)
+route = st.tuples(st.floats(-150, 150), st.floats(-150, 150), angle, st.floats(400, 800),
                   turn, turn)
 
 
@@ -140,3 +141,83 @@ def test_traffic_off_its_path_is_predicted_in_a_straight_line():
 
 def test_intent_is_a_documented_parameter_on_by_default():
     assert AvoiderConfig().traffic_intent is True
+
+
+@settings(max_examples=30, deadline=None)
+@given(route, st.floats(0.0, 1.0), st.floats(-20.0, 20.0), st.floats(-0.9, 0.9))
+def test_a_warm_started_projection_is_the_projection(r, f, offset, guess):
+    # the point at ``offset`` [m] beside arc f L: Newton from a guess within 0.9 m of the
+    # answer gives the table-and-Newton answer (the one the avoider's hint would give)
+    path = _route_path(r)
+    s_true = f * path.length
+    x, y, h, _ = path.evaluate(s_true)
+    q = (float(x - offset * math.sin(h)), float(y + offset * math.cos(h)))
+    cold = path.project(q)
+    warm = path.project(q, s_hint=cold, window=20.0, start=cold + guess)
+    assert abs(warm - cold) <= 1e-8
+    # and a guess that is no guess (past the end) still finds it, through the table
+    assert abs(path.project(q, start=path.length + 100.0) - cold) <= 1e-8
+
+
+def test_the_kept_pair_clearance_never_exceeds_a_fresh_one():
+    # the merging pair, flown with speed jitter and along-track error: at every step the
+    # avoider's kept value (less its deduction) is at most the fresh lower bound of that step
+    mine, other = _merging_pair()
+    av = Avoider(AvoiderConfig(detection_range=600.0, safety_radius=R_S, kappa_max=KAPPA,
+                               speed=SPEED))
+    rng = np.random.default_rng(3)
+    s_a = s_b = 0.0
+    kept, fresh, loss = 0, 0, []
+    dt = 0.02
+    for k in range(int(0.8 * min(mine.length, other.length) / SPEED / dt)):
+        t = k * dt
+        va, vb = SPEED + rng.normal(0, 0.002), SPEED + rng.normal(0, 0.002)
+        s_a += va * dt + rng.normal(0, 0.002)
+        s_b += vb * dt + rng.normal(0, 0.002)
+        lookahead = 30.0
+        got = av._intent_clearance(7, t, mine, va, s_a, other, vb, s_b, 2 * R_S, lookahead)
+        want = paths_clearance(mine, va, s_a, other, vb, s_b, 2 * R_S, horizon=lookahead)
+        assert got <= want.clearance + 1e-9, (t, got, want.clearance)
+        if av._intent_cache[7][2] == t:         # computed on this step
+            fresh += 1
+        else:
+            kept += 1
+            loss.append(want.clearance - got)
+    # kept most of the time, and not much more pessimistic than a fresh call
+    assert kept > 5 * fresh, (kept, fresh)
+    assert float(np.median(loss)) <= 0.5, float(np.median(loss))
+
+
+@pytest.mark.parametrize('case', ['crossing_with_drift', 'path_end_moves_later'])
+def test_the_kept_pair_clearance_holds_where_drift_and_path_ends_matter(case):
+    """
+    Straight paths whose clearance depends on where each vehicle is along its path.
+
+    crossing_with_drift: B crosses 20 m behind A, and flies 1.5 % faster than it reports, so
+    it is ahead of every kept prediction (the drift term). path_end_moves_later: A's path ends
+    while B comes head-on, and A is 1.5 % slower than it reports, so A's path end, where the
+    window ends, moves later (the term for the part of the window beyond the kept one).
+    """
+    if case == 'crossing_with_drift':
+        mine = plan_path([(0.0, 0.0, 0.0), (2000.0, 0.0, 0.0)], KAPPA).path
+        other = plan_path([(600.0, -620.0, math.pi / 2), (600.0, 1400.0, math.pi / 2)],
+                          KAPPA).path
+        rate_a, rate_b, v_b = 1.0, 1.015, SPEED
+    else:
+        # B at twice A's speed: what it closes in the later part outweighs A's own drift
+        mine = plan_path([(0.0, 0.0, 0.0), (600.0, 0.0, 0.0)], KAPPA).path
+        other = plan_path([(2000.0, 12.0, math.pi), (-700.0, 12.0, math.pi)], KAPPA).path
+        rate_a, rate_b, v_b = 0.985, 1.0, 2 * SPEED
+    av = Avoider(AvoiderConfig(detection_range=600.0, safety_radius=R_S, kappa_max=KAPPA,
+                               speed=SPEED))
+    s_a = s_b = 0.0
+    dt, kept = 0.02, 0
+    for k in range(int(14.0 / dt)):
+        t = k * dt
+        got = av._intent_clearance(7, t, mine, SPEED, s_a, other, v_b, s_b, 2 * R_S, 30.0)
+        want = paths_clearance(mine, SPEED, s_a, other, v_b, s_b, 2 * R_S, horizon=30.0)
+        assert got <= want.clearance + 1e-9, (t, got, want.clearance)
+        kept += av._intent_cache[7][2] < t
+        s_a += rate_a * SPEED * dt
+        s_b += rate_b * v_b * dt
+    assert kept > 200

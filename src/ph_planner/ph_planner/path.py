@@ -171,18 +171,20 @@ class PHPath:
             cache[key] = out
         return out
 
-    def project(self, xy, s_hint=None, window=50.0):
+    def project(self, xy, s_hint=None, window=50.0, start=None):
         """
         Return the arc length [m] of the point of the path nearest to ``xy``.
 
         The one projection of the stack (:func:`uav_common.pathgeom.project`): a 1 m table,
-        then Newton; local within ``s_hint +- window`` [m] when ``s_hint`` is given.
+        then Newton; local within ``s_hint +- window`` [m] when ``s_hint`` is given; Newton
+        from ``start`` first when a close guess is known.
 
         """
         table = self.__dict__.get('_table')
         if table is None:
             table = self._table = pathgeom.build_table(self.evaluate, self.length)
-        return pathgeom.project(self._evaluate_scalar, table[0], table[1], xy, s_hint, window)
+        return pathgeom.project(self._evaluate_scalar, table[0], table[1], xy, s_hint, window,
+                                start)
 
     def max_abs_curvature(self):
         """Exact max|kappa| over the whole path [1/m] (computed once)."""

@@ -35,7 +35,7 @@ def check_xy(xy):
     return q
 
 
-def project(evaluate, table_s, table_xy, xy, s_hint=None, window=50.0):
+def project(evaluate, table_s, table_xy, xy, s_hint=None, window=50.0, start=None):
     """
     Return the arc length [m] of the point of a path closest to ``xy``.
 
@@ -52,6 +52,10 @@ def project(evaluate, table_s, table_xy, xy, s_hint=None, window=50.0):
         ``[s_hint - window, s_hint + window]``. Global search when None.
     window : float
         Half width [m] of the local search, > 0.
+    start : float, optional
+        A close guess of the answer [m] (the previous answer moved on by the distance flown):
+        Newton starts there, inside one table cell on either side, and the table search runs
+        only when it does not converge there. The answer is the same within NEWTON_TOL.
 
     Returns
     -------
@@ -78,6 +82,13 @@ def project(evaluate, table_s, table_xy, xy, s_hint=None, window=50.0):
     if not (math.isfinite(window) and window > 0.0):
         raise ValueError(f'window must be > 0 [m], got {window!r}')
     ts, txy = table_s, table_xy
+    qx, qy = float(q[0]), float(q[1])
+    if start is not None and math.isfinite(start):
+        s0 = min(max(float(start), float(ts[0])), float(ts[-1]))
+        s = _newton(evaluate, qx, qy, s0, max(s0 - TABLE_STEP, float(ts[0])),
+                    min(s0 + TABLE_STEP, float(ts[-1])))
+        if s is not None:
+            return s
     if s_hint is None:
         lo, hi = 0, len(ts)
     else:
@@ -93,7 +104,19 @@ def project(evaluate, table_s, table_xy, xy, s_hint=None, window=50.0):
     a = float(ts[max(k - 1, 0)])
     b = float(ts[min(k + 1, len(ts) - 1)])
     s = float(ts[k])
-    qx, qy = float(q[0]), float(q[1])
+    out = _newton(evaluate, qx, qy, s, a, b, strict=False)
+    return s if out is None else out
+
+
+def _newton(evaluate, qx, qy, s, a, b, strict=True):
+    """
+    Newton on f(s) = (p(s) - q) . t(s) from ``s``, kept in [a, b] (:func:`project`, notes).
+
+    Returns the arc length once a step is shorter than NEWTON_TOL; otherwise (no convergence
+    within NEWTON_ITERATIONS, f' < 0.1 near a centre of curvature, or, ``strict``, stuck at
+    an end of the bracket that is not an end of the path) None with ``strict``, else the last
+    iterate.
+    """
     for _ in range(NEWTON_ITERATIONS):
         x, y, h, c = evaluate(s)
         dx, dy = float(x) - qx, float(y) - qy
@@ -101,10 +124,11 @@ def project(evaluate, table_s, table_xy, xy, s_hint=None, window=50.0):
         f = dx * ch + dy * sh
         fp = 1.0 + float(c) * (-dx * sh + dy * ch)
         if fp < 0.1:
-            break
+            return None if strict else s
         s_new = min(max(s - f / fp, a), b)
         if abs(s_new - s) < NEWTON_TOL:
-            s = s_new
-            break
+            if strict and s_new in (a, b) and abs(f) > NEWTON_TOL:
+                return None          # the minimum lies beyond the bracket
+            return s_new
         s = s_new
-    return s
+    return None if strict else s

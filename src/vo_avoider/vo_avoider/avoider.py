@@ -385,6 +385,7 @@ class Avoider:
         self._next_try = -math.inf
         self._s_hint, self._hint_path = 0.0, None
         self._intent_hints = {}        # traffic id -> (its path, its arc length last step)
+        self._intent_cache = {}        # traffic id -> the last paths_clearance and its state
 
     def configure(self, config, planning=None):
         """Apply new parameters (the history is kept)."""
@@ -474,7 +475,7 @@ class Avoider:
         merging onto neighbouring lanes, issue 13): the straight line alerted, both turned and
         then met.
         """
-        along = intent_of(near, intent, self.config.min_speed, self._intent_hints) \
+        along = intent_of(near, intent, self.config.min_speed, self._intent_hints, state.t) \
             if intent and self.config.traffic_intent else {}
         if not along:
             check = swept_clearance(path, speed, state.t, near.positions, near.velocities,
@@ -484,14 +485,51 @@ class Avoider:
         rest = np.ones(len(near), dtype=bool)
         for j, (other, s_other, v_other, off_other) in along.items():
             rest[j] = False
-            per[j] = paths_clearance(path, speed, s_now, other, v_other, s_other, rad[j],
-                                     horizon=lookahead).clearance - off_other
+            per[j] = self._intent_clearance(int(near.ids[j]), state.t, path, speed, s_now,
+                                            other, v_other, s_other, rad[j],
+                                            lookahead) - off_other
         if rest.any():
             per[rest] = swept_clearance(path, speed, state.t, near.positions[rest],
                                         near.velocities[rest], rad[rest], s0=s_now,
                                         horizon=lookahead,
                                         stride=RECHECK_STRIDE).per_obstacle
         return per - offset
+
+    def _intent_clearance(self, oid, t, path, speed, s_now, other, v_other, s_other, radius,
+                          lookahead):
+        """
+        Return a lower bound of the clearance of the flown path against traffic ``oid``'s.
+
+        :func:`ph_planner.safety.paths_clearance` over ``lookahead`` + INTENT_CACHE_S, kept
+        for the steps that follow while both paths are the same. Why the kept value less a
+        deduction bounds today's from below: at a time tau the prediction made at t_c differs
+        from today's by at most, per vehicle, |s - s_c - v_c (t - t_c)| + |v - v_c| lookahead
+        of arc length, hence of distance (the drift); the kept minimum is over [t_c, e_c]
+        (e_c: the window's end or the first path end, whichever is first), which holds today's
+        window up to e_c; a part of today's window beyond e_c (the window moved on, or a path
+        end moved later by the drift) is bounded by the distance at e_c less (v + v_other)
+        times its length. Deduction above INTENT_DRIFT_MAX, or another path: computed afresh
+        (tests/vo_avoider/test_traffic_intent.py checks the bound against fresh calls).
+        """
+        end_now = t + min(lookahead, (path.length - s_now) / speed,
+                          (other.length - s_other) / v_other)
+        cache = self._intent_cache.get(oid)
+        if cache is not None:
+            own, theirs, t_c, e_c, s_c, v_c, so_c, vo_c, clearance = cache
+            if own is path and theirs is other and t_c <= t:
+                deduction = (abs(s_now - s_c - v_c * (t - t_c)) + abs(speed - v_c) * lookahead
+                             + abs(s_other - so_c - vo_c * (t - t_c))
+                             + abs(v_other - vo_c) * lookahead
+                             + (speed + v_other) * max(0.0, end_now - e_c))
+                if deduction <= INTENT_DRIFT_MAX:
+                    return clearance - deduction
+        window = lookahead + INTENT_CACHE_S
+        result = paths_clearance(path, speed, s_now, other, v_other, s_other, radius,
+                                 horizon=window)
+        e_c = t + min(window, (path.length - s_now) / speed, (other.length - s_other) / v_other)
+        self._intent_cache[oid] = (path, other, t, e_c, s_now, speed, s_other, v_other,
+                                   result.clearance)
+        return result.clearance
 
     def _traffic_sense(self, near, per):
         """
@@ -824,7 +862,7 @@ def _roughness(result, planning):
 RATE_TOL = 1e-3
 
 
-def intent_of(near, intent, min_speed, hints=None):
+def intent_of(near, intent, min_speed, hints=None, t=0.0):
     """
     Return the cooperative vehicles of ``near`` predicted along their published path.
 
@@ -833,8 +871,8 @@ def intent_of(near, intent, min_speed, hints=None):
     is within INTENT_COURSE_MAX of the path's tangent there; otherwise (it is leaving the path,
     or its answer to a replan has not come) the straight line stays. Returns {index in near:
     (path, its arc length, its speed, its offset from the path [m])}. ``hints`` (a dict kept
-    by the caller, updated here) holds each id's path and arc length of the previous call, so
-    the projection is local (PROJECT_WINDOW) while the path is the same.
+    by the caller, updated here) holds each id's path, arc length and time ``t`` [s] of the
+    previous call, so the projection starts where the vehicle should be now.
     """
     out = {}
     hints = {} if hints is None else hints
@@ -848,9 +886,13 @@ def intent_of(near, intent, min_speed, hints=None):
             continue
         px, py = near.positions[j]
         last = hints.get(oid)
-        s = other.project((px, py), s_hint=last[1] if last and last[0] is other else None,
-                          window=PROJECT_WINDOW)
-        hints[oid] = (other, s)
+        if last is not None and last[0] is other:
+            # Newton from where it was, moved on by what it flew since (same answer, 1e-9 m)
+            s = other.project((px, py), s_hint=last[1], window=PROJECT_WINDOW,
+                              start=last[1] + speed * (t - last[2]))
+        else:
+            s = other.project((px, py))
+        hints[oid] = (other, s, t)
         x, y, heading, _ = other.evaluate(s)
         off = math.hypot(x - px, y - py)
         if off <= INTENT_OFFSET_MAX and \
@@ -873,6 +915,13 @@ def _same_path(a, b, tol=1e-6):
 INTENT_OFFSET_MAX = 5.0
 #: [rad] ... or whose course differs from the path's tangent by more than this.
 INTENT_COURSE_MAX = math.radians(15.0)
+#: [s] the pair clearance along the intent is computed this much beyond the lookahead and
+#: kept for the steps that follow (:meth:`Avoider._intent_clearance`): one computation per
+#: second and traffic vehicle instead of one per step.
+INTENT_CACHE_S = 1.0
+#: [m] ... while the two vehicles drift from the cached prediction by at most this much in
+#: all (arc length, and speed change times the lookahead), subtracted from the kept value.
+INTENT_DRIFT_MAX = 0.5
 #: [m] half width of the local projection around the previous step's arc length.
 PROJECT_WINDOW = 20.0
 #: The per-step re-check uses every 3rd of the verification's samples (6 m apart: proven error

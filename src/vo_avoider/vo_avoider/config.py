@@ -112,7 +112,8 @@ class AvoiderConfig:
         True, 'bands: the re-check of the flown path predicts cooperative traffic along its '
         'published path (intent) where one is known and the vehicle flies it (within '
         'INTENT_OFFSET_MAX of it and INTENT_COURSE_MAX of its tangent), not in a straight '
-        'line; the decision itself keeps the straight line (conservative)')
+        'line; the decision itself keeps the straight line (conservative). The evaluation '
+        'passes the paths; the node has no source of them yet (docs/uav_bringup.md, intent)')
     q_heading: str = _choice('turned', Q_HEADINGS,
                              'paper: heading at Q, UAV heading rotated by alpha, or the chord '
                              'P_d->Q')

@@ -404,11 +404,8 @@ def swept_clearance(path, speed, t0, positions, velocities, radii, s0=0.0, horiz
     s_end = min(path.length, s0 + speed * horizon) if math.isfinite(horizon) else path.length
     i0 = int(np.searchsorted(s_all, s0, side='right'))
     i1 = int(np.searchsorted(s_all, s_end, side='left'))
-    # the head and the tail on the chords of the samples around them: each is part of that
-    # chord's interpolant, so the bound below holds for it as for every other chord
-    ends = np.array([s0, s_end])
-    hx, tx = np.interp(ends, s_all, smp[:, 1])
-    hy, ty = np.interp(ends, s_all, smp[:, 2])
+    hx, hy, _, _ = path.evaluate(s0)
+    tx, ty, _, _ = path.evaluate(s_end)
     s = np.concatenate(([s0], s_all[i0:i1], [s_end]))
     x = np.concatenate(([hx], smp[i0:i1, 1], [tx]))
     y = np.concatenate(([hy], smp[i0:i1, 2], [ty]))
@@ -418,17 +415,9 @@ def swept_clearance(path, speed, t0, positions, velocities, radii, s0=0.0, horiz
     ax, ay = rx[:-1], ry[:-1]
     ex, ey = rx[1:] - ax, ry[1:] - ay
     ee = ex * ex + ey * ey
-    np.maximum(ee, 1e-300, out=ee)
-    u = ax * ex
-    u += ay * ey
-    u /= ee
-    np.clip(-u, 0.0, 1.0, out=u)
-    ex *= u
-    ex += ax
-    ey *= u
-    ey += ay
-    seg = np.hypot(ex, ey)
-    seg -= rad                                                       # (m - 1, n)
+    u = -(ax * ex + ay * ey) / np.maximum(ee, 1e-300)
+    np.clip(u, 0.0, 1.0, out=u)
+    seg = np.sqrt((ax + u * ex) ** 2 + (ay + u * ey) ** 2) - rad    # (m - 1, n)
     step = spacing * max(int(stride), 1)
     error = step * step * path.max_abs_curvature() / 8.0
     i = seg.argmin(axis=0)

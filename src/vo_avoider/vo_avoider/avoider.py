@@ -384,7 +384,7 @@ class Avoider:
         self._last_resume_try = -math.inf
         self._next_try = -math.inf
         self._s_hint, self._hint_path = 0.0, None
-        self._intent_hints = {}        # traffic id -> (its path, its arc length last step)
+        self._intent_hints = {}        # traffic id -> (its path, arc length, time) last step
         self._intent_cache = {}        # traffic id -> the last paths_clearance and its state
 
     def configure(self, config, planning=None):

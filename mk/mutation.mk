@@ -43,7 +43,8 @@ MUTATION_TESTS_interrupt := tests/vo_avoider/test_vo_decision.py \
 MUTATION_SRC_design := src/ph_planner/ph_planner/design.py
 MUTATION_TESTS_design := tests/ph_planner/test_design.py tests/ph_planner/test_g2_transition.py
 MUTATION_SRC_bands := src/vo_avoider/vo_avoider/bands.py
-MUTATION_TESTS_bands := tests/vo_avoider/test_bands.py tests/vo_avoider/test_bands_roll_in.py
+MUTATION_TESTS_bands := tests/vo_avoider/test_bands.py tests/vo_avoider/test_bands_roll_in.py \
+	tests/vo_avoider/test_bands_mutation.py
 
 # <pkg> of src/<pkg>/<pkg>/<module>.py, and <pkg>/<module>.py
 mutation_pkg = $(word 2,$(subst /, ,$(MUTATION_SRC_$(1))))

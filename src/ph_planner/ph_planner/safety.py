@@ -480,12 +480,10 @@ def paths_clearance(path_a, speed_a, s0_a, path_b, speed_b, s0_b, radius, horizo
     t = np.arange(n + 1) * step
     ta, tb = path_a.samples(spacing), path_b.samples(spacing)
     sa, sb = s0_a + speed_a * t, s0_b + speed_b * t
-    rx = np.interp(sa, ta[:, 0], ta[:, 1]) - np.interp(sb, tb[:, 0], tb[:, 1])
-    ry = np.interp(sa, ta[:, 0], ta[:, 2]) - np.interp(sb, tb[:, 0], tb[:, 2])
-    ax, ay, ex, ey = rx[:-1], ry[:-1], np.diff(rx), np.diff(ry)
-    ee = ex * ex + ey * ey
-    u = np.clip(-(ax * ex + ay * ey) / np.maximum(ee, 1e-300), 0.0, 1.0)
-    d = np.hypot(ax + u * ex, ay + u * ey)
+    rel = np.stack([np.interp(sa, ta[:, 0], ta[:, 1]) - np.interp(sb, tb[:, 0], tb[:, 1]),
+                    np.interp(sa, ta[:, 0], ta[:, 2]) - np.interp(sb, tb[:, 0], tb[:, 2])],
+                   axis=1)
+    d, u = segment_distances(rel[:-1], rel[1:])
     ka, kb = path_a.max_abs_curvature(), path_b.max_abs_curvature()
     error = (spacing * spacing * (ka + kb) / 8.0
              + step * step * (speed_a ** 2 * ka + speed_b ** 2 * kb) / 8.0)

@@ -149,6 +149,55 @@ def test_sigkilled_node_is_reported_and_the_rest_stopped(tmp_path):
     assert not (_orphans() - before)
 
 
+
+def _bag_bytes(bag):
+    return sum(f.stat().st_size for f in bag.glob('*.mcap'))
+
+
+def test_a_killed_recorder_fails_the_mission_and_its_bag_is_reindexed(tmp_path):
+    """Issue 14: the recorder is supervised; the bag of a killed recorder still opens."""
+    from rosbags.rosbag2 import Reader
+
+    from uav_bringup.bag_info import summarize
+
+    before = _orphans()
+    run_dir, bag = tmp_path / 'run', tmp_path / 'bag'
+    orch = Child('uav-mission', [str(BIN / 'uav-mission'), '--record', str(bag), '--log-dir',
+                                 str(run_dir), '--no-progress', '--lockstep'],
+                 env=dict(os.environ), log_path=tmp_path / 'orchestrator.log')
+    try:
+        line = orch.wait_for_line(lambda s: 'started uav_bag (pid' in s, 60.0)
+        assert line, orch.output()
+        pid = int(re.search(r'\(pid (\d+)\)', line).group(1))
+        assert orch.wait_for_line(lambda s: 'starting the clock' in s, 60.0), orch.output()
+        # kill it mid-flight: the flight is ~1.3 MB of bag, the start-up ~50 kB (flushed each 1 s)
+        deadline = time.monotonic() + 60.0
+        while _bag_bytes(bag) < 200_000 and time.monotonic() < deadline \
+                and orch.poll() is None:
+            time.sleep(0.05)
+        assert _bag_bytes(bag) >= 200_000, orch.output()
+        os.kill(pid, signal.SIGKILL)
+        assert orch.proc.wait(timeout=60.0) == 4, orch.output()
+    finally:
+        code = orch.stop()
+    assert code == 4
+    res = json.loads((run_dir / 'result.json').read_text())
+    assert res['outcome'] == 'node_failed', res['reason']
+    assert res['failed_node']['name'] == 'uav_bag'
+    assert res['failed_node']['exit_code'] == -signal.SIGKILL
+    assert 'node uav_bag died' in orch.output()
+    assert res['bag'] == str(bag)
+    repair = res['bag_repair']
+    assert repair['reindexed'] is True and repair['messages'] > 0, repair
+    # the bag opens without any help, and holds what the repair says
+    assert (bag / 'metadata.yaml').is_file()
+    assert summarize(bag).message_count == repair['messages']
+    with Reader(bag) as reader:
+        odom = sum(1 for c, _, _ in reader.messages() if c.topic == '/uav/odom')
+    assert 0 < odom <= res['steps'], (odom, res['steps'])   # not empty
+    assert not (_orphans() - before)
+
+
 # ---- the mission's bag (issue 7) ------------------------------------------------------------
 
 def _bag(paper_run):
@@ -185,6 +234,7 @@ def test_mission_bag_opens_in_rosbags_and_mcap_and_every_message_decodes(paper_r
     # every odometry message the simulator stepped is in the bag (reliable, loopback)
     _, res = paper_run
     assert counts['/uav/odom'] == res['steps']
+    assert res['bag_repair'] is None         # the recorder finished its bag itself
 
 
 def test_plot_of_the_mission_bag_draws_what_the_bag_holds(paper_run, tmp_path):

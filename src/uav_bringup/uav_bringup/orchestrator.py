@@ -642,6 +642,8 @@ class Orchestrator:
         self.failed = None
         self.startup_failed = False
         self.bag_dir = None
+        self.recorder_exit = None
+        self.bag_repair = None
         self.stopping = False
         self.bin = Path(sys.executable).parent
 
@@ -709,6 +711,8 @@ class Orchestrator:
         self.bag_dir = out
         self.recorder = Child('uav_bag', argv, env=self.env, echo=self.term.echo,
                               log_path=self.run_dir / 'logs' / 'uav_bag.log')
+        self.term.say(f'[uav-mission] started uav_bag (pid {self.recorder.pid}): '
+                      f'{" ".join(argv)}')
         return self.recorder
 
     def _start_viewer(self):
@@ -736,10 +740,40 @@ class Orchestrator:
         for t in threads:
             t.join(timeout=30.0)
         if self.recorder is not None:
-            self.recorder.stop(grace=10.0)
+            self.recorder_exit = self.recorder.stop(grace=10.0)
+            self._finalize_bag()
         if self.viewer is not None:
             self.viewer.stop()
         clean_orphan_shm()
+
+    def _finalize_bag(self):
+        """
+        Make sure the bag opens: reindex it when the recorder did not finish it.
+
+        A recorder that was killed (or crashed) leaves its .mcap without a summary and no
+        metadata.yaml; ``uav-bag reindex``'s function rebuilds both from the complete records,
+        so the result never points at a bag ``uav-bag info`` cannot open.
+        """
+        bag = self.bag_dir
+        if bag is None or not bag.is_dir():
+            return
+        if self.recorder_exit == 0 and (bag / 'metadata.yaml').is_file():
+            return
+        if not any(bag.glob('*.mcap')):
+            return
+        from uav_bringup.bag_info import BagError, reindex
+        try:
+            done = reindex(bag)
+        except (BagError, OSError, ValueError) as exc:
+            self.bag_repair = {'reindexed': False, 'error': str(exc)}
+            self.term.say(f'[uav-mission] warning: the recorder exited with '
+                          f'{self.recorder_exit} and its bag {bag} could not be reindexed: {exc}')
+            return
+        self.bag_repair = {'reindexed': True, 'messages': done.message_count,
+                           'truncated': done.truncated}
+        self.term.say(f'[uav-mission] the recorder exited with {self.recorder_exit}; bag {bag} '
+                      f'reindexed ({done.message_count} messages'
+                      f'{", the last record was cut" if done.truncated else ""})')
 
     def _check_children(self):
         """Return a failure dict for a node that exited, after a respawn if allowed."""
@@ -762,6 +796,14 @@ class Orchestrator:
             return {'name': name, 'exit_code': code, 'last_lines': tail,
                     'nodes': [n.label for n in specs],
                     'log': str(self.run_dir / 'logs' / f'{name}.log')}
+        rec = self.recorder
+        if rec is not None and not self.stopping and rec.poll() is not None:
+            # the recorder is supervised like a node: a mission whose bag stopped is failed
+            from uav_bringup.cli_common import RECORDER_NODE
+            rec.wait_for_line(lambda _line: False, 0.5)
+            return {'name': 'uav_bag', 'exit_code': rec.poll(),
+                    'last_lines': rec.tail(CRASH_TAIL), 'nodes': [RECORDER_NODE],
+                    'log': str(self.run_dir / 'logs' / 'uav_bag.log')}
         return None
 
     def _report_failure(self, failure):
@@ -951,6 +993,7 @@ class Orchestrator:
             if child is not None:
                 res['pids'][name] = int(child.pid)
         res['bag'] = str(self.bag_dir) if self.recorder is not None else None
+        res['bag_repair'] = self.bag_repair
         res['wall_time_s'] = wall
         code = EXIT_CODES['startup_failed'] if res['startup_failed'] else \
             EXIT_CODES.get(res['outcome'], EXIT_CODES['node_failed'])

@@ -122,7 +122,8 @@ def test_colcon_builds_every_package_into_an_install_space(tmp_path):
             exe = ws / 'install' / pkg / 'lib' / pkg / script
             assert exe.is_file(), f'{exe} missing'
     # the Fast DDS profiles file is installed beside uav_common's modules
-    assert list((ws / 'install' / 'uav_common').rglob('uav_common/fastdds_profiles.xml'))
+    for name in ('fastdds_profiles.xml', 'fastdds_profiles_any.xml'):
+        assert list((ws / 'install' / 'uav_common').rglob(f'uav_common/{name}')), name
 
 
 def test_a_process_started_by_hand_defaults_to_loopback():
@@ -137,19 +138,41 @@ def test_a_process_started_by_hand_defaults_to_loopback():
     assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == 'mine'
 
 
-def test_the_fast_dds_profile_lets_service_replies_wait_one_second():
+def test_the_fast_dds_profiles_restrict_udp_to_loopback_and_let_service_replies_wait():
     import xml.etree.ElementTree as ET
 
-    from uav_common.ros_env import FASTDDS_PROFILES
+    from uav_common.ros_env import FASTDDS_PROFILES, FASTDDS_PROFILES_ANY, profiles_file
 
     ns = {'d': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    for path in (FASTDDS_PROFILES, FASTDDS_PROFILES_ANY):
+        root = ET.parse(path).getroot()
+        [pub] = root.findall('d:profiles/d:publisher', ns)
+        assert pub.get('profile_name') == 'service'        # the name rmw_fastrtps looks up
+        assert pub.find('d:qos/d:reliability/d:max_blocking_time/d:sec', ns).text == '1'
+    # the loopback file: one UDPv4 transport on 127.0.0.1, in the default participant profile
     root = ET.parse(FASTDDS_PROFILES).getroot()
-    [pub] = root.findall('d:profiles/d:publisher', ns)
-    assert pub.get('profile_name') == 'service'        # the name rmw_fastrtps looks up
-    assert pub.find('d:qos/d:reliability/d:max_blocking_time/d:sec', ns).text == '1'
-    # only that: no participant or transport profile that could change discovery
+    [desc] = root.findall('d:profiles/d:transport_descriptors/d:transport_descriptor', ns)
+    assert desc.find('d:type', ns).text == 'UDPv4'
+    assert [a.text for a in desc.findall('d:interfaceWhiteList/d:address', ns)] == ['127.0.0.1']
+    [part] = root.findall('d:profiles/d:participant', ns)
+    assert part.get('is_default_profile') == 'true'
+    assert [t.text for t in part.findall('d:rtps/d:userTransports/d:transport_id', ns)] == \
+        [desc.find('d:transport_id', ns).text]
+    assert part.find('d:rtps/d:useBuiltinTransports', ns).text == 'false'
+    # the other file changes no transport or participant (a subnet must stay reachable)
+    root = ET.parse(FASTDDS_PROFILES_ANY).getroot()
     assert [child.tag.split('}')[1] for child in root.find('d:profiles', ns)] == ['publisher']
     assert ros_environment({})['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(FASTDDS_PROFILES)
+    assert profiles_file('LOCALHOST') == FASTDDS_PROFILES
+    for other in ('SUBNET', 'OFF', 'SYSTEM_DEFAULT', None):
+        assert profiles_file(other) == FASTDDS_PROFILES_ANY
+    # a child asked for a subnet gets the other file, even from a loopback parent's environment
+    env = ros_environment({}, discovery_range='subnet')
+    assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(FASTDDS_PROFILES_ANY)
+    env = ros_environment(ros_environment({}), discovery_range='subnet')
+    assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(FASTDDS_PROFILES_ANY)
+    mine = {'FASTRTPS_DEFAULT_PROFILES_FILE': '/etc/mine.xml'}   # the caller's own file stays
+    assert ros_environment(mine)['FASTRTPS_DEFAULT_PROFILES_FILE'] == '/etc/mine.xml'
 
 
 ALL_SCRIPTS = [s for pkg in PACKAGES if (ROOT / 'src' / pkg / 'setup.py').exists() and

@@ -1,5 +1,6 @@
 """Mission files of uav-mission: the paper's loads; every kind of mistake is named before start."""
 
+import os
 from pathlib import Path
 
 import pytest
@@ -184,6 +185,34 @@ def test_orchestrator_hands_loopback_discovery_to_its_children(tmp_path, monkeyp
                                                '--discovery-range', 'subnet'])
     orch = orch_mod.Orchestrator(args, mission, orch_mod.Terminal(quiet=True, progress=False))
     assert orch.env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SUBNET'
+
+
+def test_the_domain_is_the_option_then_the_environment_then_random(tmp_path, capsys):
+    """Issue 14: uav-mission honours ROS_DOMAIN_ID when it is set."""
+    pick = orchestrator.mission_domain
+    assert pick(7, {'ROS_DOMAIN_ID': '42'}) == 7
+    assert pick(None, {'ROS_DOMAIN_ID': ' 42 '}) == 42
+    assert pick(None, {'ROS_DOMAIN_ID': '0'}) == 0
+    for env in ({}, {'ROS_DOMAIN_ID': ''}):
+        assert 10 <= pick(None, env) <= 99
+    for bad in ('abc', '102', '-1', '1.5'):
+        with pytest.raises(ValueError, match=f"ROS_DOMAIN_ID='{bad}'"):
+            pick(None, {'ROS_DOMAIN_ID': bad})
+    with pytest.raises(ValueError, match='--domain-id 300'):
+        pick(300, {})
+    mission = orchestrator.load_mission(orchestrator.find_mission(None))
+    args = orchestrator.build_parser().parse_args(['--log-dir', str(tmp_path), '--no-record'])
+    orch = orchestrator.Orchestrator(args, mission,
+                                     orchestrator.Terminal(quiet=True, progress=False))
+    assert orch.domain_id == int(os.environ['ROS_DOMAIN_ID'])   # the suite's own domain
+    assert orch.env['ROS_DOMAIN_ID'] == os.environ['ROS_DOMAIN_ID']
+
+
+def test_a_bad_domain_in_the_environment_is_a_usage_error(monkeypatch, capsys):
+    monkeypatch.setenv('ROS_DOMAIN_ID', 'twelve')
+    assert orchestrator.main(['--no-record', '--no-progress']) == 2
+    err = capsys.readouterr().err
+    assert "ROS_DOMAIN_ID='twelve'" in err and 'Traceback' not in err
 
 
 @pytest.mark.parametrize('text, match', [

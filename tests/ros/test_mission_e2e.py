@@ -1,8 +1,9 @@
 """
 uav-mission end to end over DDS: the paper's mission in lockstep, four node processes.
 
-Each run lets uav-mission pick its own random ROS_DOMAIN_ID (not the session's), so that a
-concurrent test session on the same machine is less likely to share its graph.
+Each run inherits the session's ROS_DOMAIN_ID (uav-mission honours the environment's), a
+random one per test session (tests/conftest.py), so that a concurrent test session on the same
+machine is unlikely to share its graph; the missions of one session run one after another.
 
 One session-scoped run is shared by the outcome, replan and clearance tests; a second one, its
 output cut by a closed pipe, checks determinism; one flies the paper's own decision; one has a
@@ -156,7 +157,9 @@ def _bag_bytes(bag):
 
 def test_a_killed_recorder_fails_the_mission_and_its_bag_is_reindexed(tmp_path):
     """Issue 14: the recorder is supervised; the bag of a killed recorder still opens."""
+    import numpy as np
     from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
 
     from uav_bringup.bag_info import summarize
 
@@ -192,10 +195,73 @@ def test_a_killed_recorder_fails_the_mission_and_its_bag_is_reindexed(tmp_path):
     # the bag opens without any help, and holds what the repair says
     assert (bag / 'metadata.yaml').is_file()
     assert summarize(bag).message_count == repair['messages']
+    store = get_typestore(Stores.ROS2_JAZZY)
     with Reader(bag) as reader:
-        odom = sum(1 for c, _, _ in reader.messages() if c.topic == '/uav/odom')
-    assert 0 < odom <= res['steps'], (odom, res['steps'])   # not empty
+        conns = [c for c in reader.connections if c.topic == '/uav/odom']
+        stamps = [(m.header.stamp.sec, m.header.stamp.nanosec)
+                  for m in (store.deserialize_cdr(raw, c.msgtype)
+                            for c, _, raw in reader.messages(connections=conns))]
+    # the flight up to the last flush before the kill: steps 0, 1, ... n-1, none missing
+    assert len(stamps) > 10, len(stamps)
+    t = np.array([sec + 1e-9 * nsec for sec, nsec in stamps])
+    assert t[0] == 0.0 and np.max(np.abs(np.diff(t) - 0.02)) < 1e-6, t[:5]
     assert not (_orphans() - before)
+
+
+
+def _paper_mission_with(tmp_path, **node_keys):
+    """Write the paper mission file with extra keys per node (params files absolute)."""
+    import yaml
+
+    root = Path(__file__).resolve().parents[2] / 'config'
+    doc = yaml.safe_load((root / 'mission_paper.yaml').read_text())
+    for name, node in doc['nodes'].items():
+        node['params'] = [str(root / f) for f in node.get('params', [])]
+        node.update(node_keys.get(name, {}))
+    path = tmp_path / 'mission.yaml'
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def test_a_respawned_simulator_resumes_the_clock_and_the_mission_reaches_the_goal(
+        tmp_path, probe):
+    """Issue 14: a simulator killed mid-flight comes back where it was; the clock goes on."""
+    from nav_msgs.msg import Odometry
+    import numpy as np
+
+    from uav_common import topics
+    from uav_common.qos_ros import STATE_QOS
+
+    mission = _paper_mission_with(tmp_path, uav_sim={'respawn': True, 'respawn_max': 1})
+    heard = []
+    probe.node.create_subscription(
+        Odometry, topics.ODOM,
+        lambda m: heard.append(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec), STATE_QOS)
+    run_dir = tmp_path / 'run'
+    orch = Child('uav-mission', [str(BIN / 'uav-mission'), str(mission), '--no-record',
+                                 '--log-dir', str(run_dir), '--no-progress', '--lockstep'],
+                 env=dict(os.environ), log_path=tmp_path / 'orchestrator.log')
+    try:
+        line = orch.wait_for_line(lambda s: 'started uav_sim (pid' in s, 60.0)
+        assert line, orch.output()
+        pid = int(re.search(r'\(pid (\d+)\)', line).group(1))
+        # mid-flight, before the obstacle is detected (about t = 5 s)
+        assert probe.spin_until(lambda: len(heard) >= 100, 90.0), orch.output()
+        os.kill(pid, signal.SIGKILL)
+        assert orch.wait_for_line(lambda s: 'uav_sim resumes at step' in s, 30.0), \
+            orch.output()
+        assert probe.spin_until(lambda: orch.poll() is not None, RUN_TIMEOUT_S), orch.output()
+    finally:
+        code = orch.stop()
+    res = json.loads((run_dir / 'result.json').read_text())
+    assert code == 0 and res['outcome'] == 'goal_reached', (res['reason'], orch.output())
+    assert res['respawns'] == {'uav_sim': 1}
+    step = int(re.search(r'uav_sim resumes at step (\d+)', orch.output()).group(1))
+    assert step >= 100                  # after the 100 steps heard before the kill
+    # the clock went on: every stamp after the respawn is later than every one before it
+    times = [row[0] for row in res['trajectory']]
+    assert np.all(np.diff(times) > 0), 'the clock went back'
+    assert any(abs(t - 0.02 * step) < 1e-9 for t in times)       # it resumed there
 
 
 # ---- the mission's bag (issue 7) ------------------------------------------------------------

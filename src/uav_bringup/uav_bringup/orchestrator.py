@@ -35,7 +35,12 @@ from uav_bringup.mission import (
 )
 from uav_common import topics
 from uav_common.procs import Child, clean_orphan_shm
-from uav_common.ros_env import DEFAULT_DISCOVERY_RANGE, DISCOVERY_RANGES, ros_environment
+from uav_common.ros_env import (
+    DEFAULT_DISCOVERY_RANGE,
+    DISCOVERY_RANGES,
+    MAX_DOMAIN_ID,
+    ros_environment,
+)
 
 EXIT_CODES = {'goal_reached': 0, 'collision': 1, 'usage': 2, 'timeout': 3, 'node_failed': 4,
               'startup_failed': 5, 'interrupted': 130}
@@ -99,7 +104,8 @@ def build_parser():
                    default=DEFAULT_DISCOVERY_RANGE,
                    help='ROS_AUTOMATIC_DISCOVERY_RANGE of every node (default: localhost)')
     p.add_argument('--domain-id', type=int, metavar='N',
-                   help='ROS_DOMAIN_ID (default: random in [10, 99], printed)')
+                   help="ROS_DOMAIN_ID (default: the environment's ROS_DOMAIN_ID if set, "
+                        'else random in [10, 99], printed)')
     p.add_argument('--log-dir', metavar='DIR',
                    help='run folder: node logs, generated params, result, bag (default: '
                         'runs/<timestamp>)')
@@ -301,6 +307,15 @@ class Watcher:
 
     def spin_once(self, timeout=POLL_S):
         self.executor.spin_once(timeout_sec=timeout)
+
+    def drain(self, quiet=0.3, limit=3.0):
+        """Take what is queued: spin until no odometry came for ``quiet`` s (at most ``limit``)."""
+        end = time.monotonic() + limit
+        count, since = len(self.stamps), time.monotonic()
+        while time.monotonic() < end and time.monotonic() - since < quiet:
+            self.spin_once(0.02)
+            if len(self.stamps) != count:
+                count, since = len(self.stamps), time.monotonic()
 
     def visible_nodes(self):
         return set(self.visible_node_list())
@@ -628,8 +643,7 @@ class Orchestrator:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         (self.run_dir / 'logs').mkdir(exist_ok=True)
         (self.run_dir / 'params').mkdir(exist_ok=True)
-        self.domain_id = args.domain_id if args.domain_id is not None else \
-            random.SystemRandom().randint(10, 99)
+        self.domain_id = mission_domain(args.domain_id, os.environ)
         self.env = ros_environment(domain_id=self.domain_id,
                                    discovery_range=args.discovery_range,
                                    log_dir=self.run_dir / 'ros_log')
@@ -643,6 +657,7 @@ class Orchestrator:
         self.startup_failed = False
         self.bag_dir = None
         self.recorder_exit = None
+        self.watcher = None
         self.bag_repair = None
         self.stopping = False
         self.bin = Path(sys.executable).parent
@@ -684,8 +699,13 @@ class Orchestrator:
              'args': self._node_args(n)} for n in specs]}, indent=1))
         return [str(self._exe('uav_bringup', 'uav-container')), str(f)]
 
-    def _start(self, label):
+    def _start(self, label, resume=None):
         argv = self._argv(label)
+        if resume:
+            # a respawn: parameters that pick the mission up where it was, last on the line
+            f = self.run_dir / 'params' / f'{label}_resume{self.respawns.get(label, 0)}.yaml'
+            f.write_text(overrides_yaml(resume))
+            argv += ['--ros-args', '--params-file', str(f)]
         child = Child(label, argv, env=self.env, echo=self.term.echo,
                       log_path=self.run_dir / 'logs' / f'{label}.log')
         self.children[label] = child
@@ -791,7 +811,10 @@ class Orchestrator:
                 self.term.say(f'[uav-mission] node {name} exited with {code}; respawning '
                               f'({self.respawns[name]}/{spec.respawn_max})')
                 child.stop()
-                self._start(name)
+                resume, note = self._resume_parameters(spec)
+                if note:
+                    self.term.say(f'[uav-mission] {name} resumes {note}')
+                self._start(name, resume)
                 continue
             return {'name': name, 'exit_code': code, 'last_lines': tail,
                     'nodes': [n.label for n in specs],
@@ -805,6 +828,50 @@ class Orchestrator:
                     'last_lines': rec.tail(CRASH_TAIL), 'nodes': [RECORDER_NODE],
                     'log': str(self.run_dir / 'logs' / 'uav_bag.log')}
         return None
+
+    def _resume_parameters(self, spec):
+        """
+        Return (parameters, note) a respawned node resumes the mission with (({}, '') if none).
+
+        Only once the flight has started (before it, a new start is the resume):
+
+        - the simulator: the clock must go on (the other nodes ignore a clock that goes back),
+          so it starts at the step after the last odometry the orchestrator heard, every
+          vehicle there, advanced one step along its heading at its speed;
+        - the planner: no new first plan (the tracker and the avoider hold the path being
+          flown; a first plan from the start would replace it); interrupts are planned as
+          before.
+
+        What is not taken over (a gust's state, a lagging yaw rate, the minimum clearance so
+        far, which the orchestrator keeps) is said in docs/uav_bringup.md.
+        """
+        m = self.mission
+        if self.watcher is None:
+            return {}, ''
+        self.watcher.drain()      # the last odometry the dead node sent is the one to go on from
+        rows = {ns: self.watcher.fleet[ns]['odom'] for ns in m.namespaces}
+        if not all(rows.values()):
+            return {}, ''
+        if spec.package == 'ph_planner':
+            return {'plan_on_start': False}, 'without a new first plan'
+        if spec.label != m.scenario.sim_node:
+            return {}, ''
+        dt = float(node_parameters(m, spec, self.mode).get('dt', 0.02))
+        last = max(r[-1][0] for r in rows.values())
+
+        def ahead(row):
+            _t, x, y, yaw, speed = row[:5]
+            return x + speed * dt * math.cos(yaw), y + speed * dt * math.sin(yaw), yaw
+        step = int(round(last / dt)) + 1
+        out = {'start_step': step}
+        poses = [ahead(rows[ns][-1]) for ns in m.namespaces]
+        if m.vehicles:
+            out['fleet.x0'] = [p[0] for p in poses]
+            out['fleet.y0'] = [p[1] for p in poses]
+            out['fleet.yaw0'] = [p[2] for p in poses]
+        else:
+            out['x0'], out['y0'], out['yaw0'] = poses[0]
+        return out, f'at step {step} (t = {step * dt:.2f} s)'
 
     def _report_failure(self, failure):
         self.term.say(f'[uav-mission] node {failure["name"]} died (exit code '
@@ -834,6 +901,7 @@ class Orchestrator:
                       f'ROS_DOMAIN_ID={self.domain_id}, discovery {self.args.discovery_range}, '
                       f'run folder {self.run_dir}')
         watcher = Watcher(goal3, detection, avoider_cfg, m.namespaces)
+        self.watcher = watcher
         t0 = time.monotonic()
         outcome, reason = None, ''
         try:
@@ -1009,6 +1077,37 @@ class Orchestrator:
         return res
 
 
+def mission_domain(option, environ):
+    """
+    Return the ROS_DOMAIN_ID of a run: ``--domain-id``, else the environment's, else random.
+
+    A random id in [10, 99] (printed by the run) keeps two runs started from shells without
+    ROS_DOMAIN_ID apart; a shell that sets it gets its own domain, so its ``uav-topic`` and
+    ``uav-param`` see the mission without options.
+
+    Raises
+    ------
+    ValueError
+        The option or the environment's value is not an integer in [0, 101].
+
+    """
+    if option is not None:
+        if not 0 <= int(option) <= MAX_DOMAIN_ID:
+            raise ValueError(f'--domain-id {option} is outside [0, {MAX_DOMAIN_ID}]')
+        return int(option)
+    text = environ.get('ROS_DOMAIN_ID', '').strip()
+    if not text:
+        return random.SystemRandom().randint(10, 99)
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= MAX_DOMAIN_ID:
+        raise ValueError(f'ROS_DOMAIN_ID={text[:40]!r} in the environment is not an integer in '
+                         f'[0, {MAX_DOMAIN_ID}]; unset it or pass --domain-id')
+    return value
+
+
 def _json_default(obj):
     raise TypeError(f'not JSON serializable: {obj!r}')
 
@@ -1073,9 +1172,10 @@ def main(argv=None):
     except MissionError as err:
         print(f'uav-mission: error: {err}', file=sys.stderr)
         return EXIT_CODES['usage']
-    if args.domain_id is not None and not 0 <= args.domain_id <= 101:
-        print(f'uav-mission: error: --domain-id {args.domain_id} is outside [0, 101]',
-              file=sys.stderr)
+    try:
+        mission_domain(args.domain_id, os.environ)
+    except ValueError as err:
+        print(f'uav-mission: error: {err}', file=sys.stderr)
         return EXIT_CODES['usage']
     if args.check:
         print(f'{path}: valid mission {mission.name!r}, nodes: '

@@ -20,9 +20,12 @@ DEFAULT_DISCOVERY_RANGE = 'localhost'
 
 #: Highest ROS_DOMAIN_ID that Fast DDS maps to valid ports on Linux.
 MAX_DOMAIN_ID = 101
-#: The stack's Fast DDS profiles (service replies wait 1 s for the client's reader; the XML
-#: says why), used unless the caller names its own file.
+#: The stack's Fast DDS profiles on loopback discovery (the XML says why): listening sockets
+#: bound to 127.0.0.1 only, and service replies wait 1 s for the client's reader. Used unless
+#: the caller names its own file.
 FASTDDS_PROFILES = Path(__file__).with_name('fastdds_profiles.xml')
+#: The same without the loopback transport, for the other discovery ranges (subnet, ...).
+FASTDDS_PROFILES_ANY = Path(__file__).with_name('fastdds_profiles_any.xml')
 PROFILES_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
 
 
@@ -73,22 +76,40 @@ def ros_environment(base=None, *, domain_id=None, discovery_range=DEFAULT_DISCOV
     return env
 
 
+def profiles_file(discovery_range):
+    """
+    Return the stack's Fast DDS profiles file for a ``ROS_AUTOMATIC_DISCOVERY_RANGE`` value.
+
+    :data:`FASTDDS_PROFILES` (loopback transport) for ``LOCALHOST``, else
+    :data:`FASTDDS_PROFILES_ANY`: a transport restricted to 127.0.0.1 would cut a subnet off
+    (an unset range is rcl's default, SUBNET; our processes always set one).
+    """
+    local = str(discovery_range or '').upper() == 'LOCALHOST'
+    return FASTDDS_PROFILES if local else FASTDDS_PROFILES_ANY
+
+
 def _default_profiles(environ):
-    if not environ.get(PROFILES_ENV) and FASTDDS_PROFILES.is_file():
-        environ[PROFILES_ENV] = str(FASTDDS_PROFILES)
+    """Set the profiles file for the range in ``environ``, unless the caller chose another."""
+    current = environ.get(PROFILES_ENV)
+    if current and current not in (str(FASTDDS_PROFILES), str(FASTDDS_PROFILES_ANY)):
+        return
+    path = profiles_file(environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE'))
+    if path.is_file():
+        environ[PROFILES_ENV] = str(path)
 
 
 def default_to_loopback(environ=None):
     """
     Set ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` in ``environ`` unless it is set already.
 
-    The stack's Fast DDS profiles file is set the same way (:data:`FASTDDS_PROFILES`).
+    The stack's Fast DDS profiles file is set for the range in force (:func:`profiles_file`).
     Called by every node's and tool's ``main()`` before rclpy starts, so that a process started
     by hand from a shell without the variable still stays on loopback; an explicit value (for
     example ``SUBNET``) is respected. Returns the value in force.
 
     """
     environ = os.environ if environ is None else environ
+    value = environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE',
+                               DISCOVERY_RANGES[DEFAULT_DISCOVERY_RANGE])
     _default_profiles(environ)
-    return environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE',
-                              DISCOVERY_RANGES[DEFAULT_DISCOVERY_RANGE])
+    return value

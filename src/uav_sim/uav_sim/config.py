@@ -115,6 +115,10 @@ class SimConfig:
                                                 'message [-]')
     # Timing.
     dt: float = _param(0.02, 1e-4, 1.0, 'simulation step [s]', read_only=True)
+    start_step: int = _param(0, 0, 10**9, 'index k0 of the first step: the clock starts at '
+                                          'k0 dt with the vehicles at x0, y0, yaw0 (a '
+                                          'respawned simulator resumes there; 0 = a new '
+                                          'mission)', read_only=True)
     mode: str = _other('realtime', "'realtime' (wall timer at dt) or 'lockstep'",
                        read_only=True)
     lockstep_timeout: float = _param(0.5, 1e-3, 60.0, 'lockstep: wall time to wait for the '

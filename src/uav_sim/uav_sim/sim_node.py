@@ -150,19 +150,22 @@ class SimNode(Node):
         gust_seq, feed_seq = np.random.SeedSequence(c.seed).spawn(2)
         self._gust_rng = np.random.default_rng(gust_seq)
         self._feed_rng = np.random.default_rng(feed_seq)
-        self._k = 0
-        self._truth = obstacle_states(self._tracks, 0.0)
+        self._k = int(c.start_step)
+        t0 = self._time()
+        self._truth = obstacle_states(self._tracks, t0)
         self._slots = []
         for name, pose, speed, spec in c.vehicles():
             vehicle = Vehicle(self._model, pose, speed, c.dt, (c.wind_x, c.wind_y), c.gust_std,
                               c.gust_tau, self._gust_rng)
-            slot = _Slot(name, vehicle, MissionMonitor(spec, 0.0, vehicle.state[:2],
+            slot = _Slot(name, vehicle, MissionMonitor(spec, t0, vehicle.state[:2],
                                                        self._truth))
-            slot.have_path = not c.lockstep_path_topic
+            # a resumed mission (start_step > 0) is flying a path already; the ack of its
+            # first path is no longer in the ack topic's history (step acks came after it)
+            slot.have_path = not c.lockstep_path_topic or c.start_step > 0
             self._slots.append(slot)
         self._fleet = bool(c.fleet_names)
         self._separation = SeparationMonitor(
-            [s.name for s in self._slots], c.safety_radius, 0.0,
+            [s.name for s in self._slots], c.safety_radius, t0,
             [s.vehicle.state[:2] for s in self._slots]) if self._fleet else None
         self._status = self._aggregate()
         self._counts = {'lockstep_matched': 0, 'lockstep_fallbacks': 0, 'stale_commands': 0,
@@ -433,7 +436,8 @@ class SimNode(Node):
         if self._wall_start is None:
             return 0.0
         wall = time.monotonic() - self._wall_start
-        return self._time() / wall if wall > 0.0 else 0.0
+        flown = (self._k - self._config.start_step) * self._config.dt
+        return flown / wall if wall > 0.0 else 0.0
 
     # -- publishing ---------------------------------------------------------------------------
 

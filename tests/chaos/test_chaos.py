@@ -1,0 +1,131 @@
+"""
+Chaos suite (issue 14): kill one process of a running lockstep mission at a seeded step.
+
+Each seeded run flies the paper mission, recorded, and SIGKILLs one of its processes (the four
+nodes in turn, and the recorder) once a probe has heard a seeded number of odometry messages.
+With ``respawn`` (even seeds; never for the recorder, which is not respawned) the mission must
+reach the goal as it does untouched; without, it must end with exit 4 naming the process.
+After every run: no process of the run alive, no Fast DDS segment left in /dev/shm whose owner
+is dead, and the bag opens.
+
+``UAV_CHAOS_RUNS`` runs (default 3, seeds 0, 1, 2, so about 40 s in the default suite);
+``UAV_CHAOS_RUNS=20 .venv/bin/python -m pytest tests/chaos`` runs the issue's twenty.
+"""
+
+import json
+import os
+from pathlib import Path
+import random
+import re
+import signal
+import sys
+import time
+
+import pytest
+import yaml
+
+from uav_common.procs import Child
+
+pytestmark = pytest.mark.ros
+
+BIN = Path(sys.executable).parent
+CONFIG = Path(__file__).resolve().parents[2] / 'config'
+RUNS = int(os.environ.get('UAV_CHAOS_RUNS', '3'))
+VICTIMS = ('uav_sim', 'backstep_tracker', 'vo_avoider', 'ph_planner', 'uav_bag')
+STEPS = 703                  # steps of the paper mission untouched (its result JSON)
+RUN_TIMEOUT_S = 240.0        # [s] wall: generous bound for one run with a respawn
+
+
+def _plan(seed):
+    """(victim, kill after this many odometry messages, respawn) of one seeded run."""
+    rng = random.Random(seed)
+    victim = VICTIMS[seed % len(VICTIMS)]
+    respawn = seed % 2 == 0 and victim != 'uav_bag'
+    return victim, rng.randint(20, STEPS - 150), respawn
+
+
+def _mission(tmp_path, victim, respawn):
+    doc = yaml.safe_load((CONFIG / 'mission_paper.yaml').read_text())
+    for name, node in doc['nodes'].items():
+        node['params'] = [str(CONFIG / f) for f in node.get('params', [])]
+        if name == victim and respawn:
+            node.update(respawn=True, respawn_max=1)
+    path = tmp_path / 'mission.yaml'
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:                                # a zombie is dead too
+        return Path(f'/proc/{pid}/stat').read_text().split()[2] != 'Z'
+    except OSError:
+        return False
+
+
+def _dead_owner_segments():
+    """Fast DDS segments in /dev/shm whose lock no live process holds (not removed here)."""
+    import fcntl
+    out = set()
+    for lock in Path('/dev/shm').glob('fastrtps_*_el'):
+        try:
+            with open(lock, 'rb') as fh:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                fcntl.flock(fh, fcntl.LOCK_UN)
+                out.add(lock.name)
+        except OSError:
+            continue
+    return out
+
+
+@pytest.mark.parametrize('seed', range(RUNS))
+def test_a_killed_process_is_resumed_or_named(seed, tmp_path, probe):
+    from nav_msgs.msg import Odometry
+
+    from uav_bringup.bag_info import summarize
+    from uav_common import topics
+    from uav_common.qos_ros import STATE_QOS
+
+    victim, after, respawn = _plan(seed)
+    before = _dead_owner_segments()
+    heard = []
+    probe.node.create_subscription(Odometry, topics.ODOM, heard.append, STATE_QOS)
+    run_dir, bag = tmp_path / 'run', tmp_path / 'bag'
+    orch = Child('uav-mission', [str(BIN / 'uav-mission'), str(_mission(tmp_path, victim,
+                                                                       respawn)),
+                                 '--record', str(bag), '--log-dir', str(run_dir),
+                                 '--no-progress', '--lockstep'],
+                 env=dict(os.environ), log_path=tmp_path / 'orchestrator.log')
+    pids = []
+    try:
+        assert orch.wait_for_line(lambda s: 'starting the clock' in s, 90.0), orch.output()
+        pids = [int(p) for p in re.findall(r'started \w+ \(pid (\d+)\)', orch.output())]
+        pid = int(re.search(rf'started {victim} \(pid (\d+)\)', orch.output()).group(1))
+        assert probe.spin_until(lambda: len(heard) >= after or orch.poll() is not None,
+                                RUN_TIMEOUT_S), orch.output()
+        assert orch.poll() is None, f'the mission ended before step {after}'
+        os.kill(pid, signal.SIGKILL)
+        assert probe.spin_until(lambda: orch.poll() is not None, RUN_TIMEOUT_S), orch.output()
+    finally:
+        code = orch.stop()
+        pids += [int(p) for p in re.findall(r'started \w+ \(pid (\d+)\)', orch.output())]
+    res = json.loads((run_dir / 'result.json').read_text())
+    what = f'seed {seed}: {victim} killed after {after} steps, respawn {respawn}'
+    if respawn:
+        assert code == 0 and res['outcome'] == 'goal_reached', (what, res['reason'],
+                                                                 orch.output()[-3000:])
+        assert res['respawns'] == {victim: 1}, what
+    else:
+        assert code == 4 and res['outcome'] == 'node_failed', (what, res['reason'])
+        assert res['failed_node']['name'] == victim, what
+        assert f'node {victim} died' in orch.output(), what
+    # nothing of the run is left: processes, shared memory; and its bag opens
+    deadline = time.monotonic() + 10.0
+    while any(_alive(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [p for p in pids if _alive(p)], what
+    assert not (_dead_owner_segments() - before), what
+    assert summarize(bag).message_count > 0, what

@@ -403,3 +403,49 @@ def test_a_closed_output_pipe_is_no_error_and_lockstep_repeats_composed(paper_ru
                                                                                 strict=True))
     assert worst <= ATOL_TRAJECTORY, worst
     assert first['outcome'] == res['outcome']
+
+
+#: A stranger's message on every lockstep topic (issue 14): topic, type, YAML fields.
+STRAYS = (('planned_path', 'nav_msgs/msg/Path', '{}', 'transient_local'),
+          ('uav/odom', 'nav_msgs/msg/Odometry', '{}', None),
+          ('uav/cmd', 'geometry_msgs/msg/TwistStamped', '{}', None),
+          ('tracker/step', 'std_msgs/msg/Header', '{}', 'transient_local'),
+          ('vo_avoider/step', 'std_msgs/msg/Header', '{}', None))
+
+
+def test_strangers_on_every_lockstep_topic_change_nothing(paper_run, tmp_path,
+                                                        tmp_path_factory):
+    """
+    The paper mission with a stray publisher on each lockstep topic flies the same trajectory.
+
+    The strays publish empty messages at 10 Hz for the whole run (the issue's reproduction:
+    ``uav-topic pub planned_path nav_msgs/msg/Path '{}' --qos-durability transient_local``
+    used to cost a lockstep fallback at each interrupt). They are refused (no frame, no
+    poses, no matching stamp) and counted; no fallback, the same odometry as ``paper_run``.
+    """
+    strays = []
+    try:
+        for topic, kind, fields, durability in STRAYS:
+            argv = [str(BIN / 'uav-topic'), 'pub', topic, kind, fields, '-r', '10']
+            if durability:
+                argv += ['--qos-durability', durability]
+            strays.append(Child(f'stray {topic}', argv, env=dict(os.environ),
+                                log_path=tmp_path / f'stray_{topic.replace("/", "_")}.log'))
+        for child in strays:
+            assert child.wait_for_line(lambda s: 'publishing #2' in s, 60.0), child.output()
+        out, res = _run(tmp_path_factory, 'strays')
+    finally:
+        for child in strays:
+            child.stop()
+    assert res['outcome'] == 'goal_reached', out.stdout[-2000:]
+    assert res['lockstep']['lockstep_fallbacks'] == 0, res['lockstep']
+    assert res['ignored_planned_paths'] > 0 and res['ignored_odometry'] > 0
+    _, first = paper_run
+    a, b = first['trajectory'], res['trajectory']
+    assert len(a) == len(b) == first['steps']
+    worst = max(abs(u - v) for ra, rb in zip(a, b, strict=True) for u, v in zip(ra, rb,
+                                                                                strict=True))
+    assert worst <= ATOL_TRAJECTORY, worst
+    logs = Path(res['run_dir']) / 'logs'
+    assert 'planned_path ignored' in (logs / 'backstep_tracker.log').read_text()
+    assert 'odometry ignored' in (logs / 'vo_avoider.log').read_text()

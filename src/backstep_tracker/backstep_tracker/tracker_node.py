@@ -103,6 +103,9 @@ class TrackerNode(Node):
         self._warning = ''
         self._ticks = 0
         self._path_stamps = []      # header stamps of the planned_path messages, in order
+        self._path_frame = None     # frame of the first planned_path taken
+        self._odom_frame = None     # frame of the first odometry taken
+        self._ignored = {}          # topic -> messages refused (convert_ros.refusal)
         self._n_ph = 0              # planned_path/ph messages received
         self._pending = None        # (path, kind, stamp) waiting for the odometry stamped so
         self._odom_ns = None        # stamp of the last odometry answered [ns]
@@ -157,6 +160,13 @@ class TrackerNode(Node):
         return self._path_stamps[n - 1] if 0 < n <= len(self._path_stamps) else None
 
     def _on_path(self, msg):
+        # a stranger's message (no poses, another frame) must not shift the pairing with the
+        # exact segments below; the stamp is not checked (a new mission starts its clock at 0)
+        why = convert_ros.refusal(msg, min_poses=2, frame=self._path_frame)
+        if why:
+            self._refuse('planned_path', why)
+            return
+        self._path_frame = msg.header.frame_id
         self._path_stamps.append(msg.header.stamp)
         if self._follows_ph():
             # The exact segments of the same plan win; give them their stamp if they came first.
@@ -175,6 +185,12 @@ class TrackerNode(Node):
         except Exception as err:  # noqa: BLE001 - a callback must never end the spin
             self.get_logger().error(f'planned_path ignored: {err}', throttle_duration_sec=2.0)
 
+    def _refuse(self, topic, why):
+        """Count and warn about a message of ``topic`` refused by ``convert_ros.refusal``."""
+        self._ignored[topic] = self._ignored.get(topic, 0) + 1
+        self.get_logger().warn(f'{topic} ignored: {why} ({self._ignored[topic]} so far)',
+                               throttle_duration_sec=2.0)
+
     def _follows_ph(self):
         """Say whether the exact segments are followed (planned_path then only stamps them)."""
         source = self._config.path_source
@@ -191,14 +207,19 @@ class TrackerNode(Node):
                 self._take_path(PolylinePath(pts, chord=self._config.polyline_chord),
                                 'PH control-polygon (no ph_planner.path)')
                 return
-            self._n_ph += 1
-            self._take_path(ExactPath(PHPath.from_control_points(cp)), 'exact PH',
-                            self._ph_stamp())
+            path = ExactPath(PHPath.from_control_points(cp))
+            self._n_ph += 1             # counted once valid: a refused one pairs with nothing
+            self._take_path(path, 'exact PH', self._ph_stamp())
             self._have_ph = True
         except Exception as err:  # noqa: BLE001 - a callback must never end the spin
             self.get_logger().error(f'planned_path/ph ignored: {err}', throttle_duration_sec=2.0)
 
     def _on_odom(self, msg):
+        why = convert_ros.refusal(msg, frame=self._odom_frame)
+        if why:
+            self._refuse('odometry', why)
+            return
+        self._odom_frame = msg.header.frame_id
         try:
             prev = None if self._odom_t is None else (self._odom_t, self._beta)
             t, state, beta = odometry_to_vehicle(msg, prev)
@@ -291,6 +312,8 @@ class TrackerNode(Node):
                   'odom_stale': str(bool(stale)).lower(),
                   'path_kind': 'exact' if self._have_ph else (
                       'polyline' if self._tracker.path is not None else 'none')}
+        for topic, n in self._ignored.items():
+            values[f'ignored_{topic}'] = str(n)
         if cmd is not None:
             values.update({'saturated': str(cmd.saturated).lower(), 's': f'{cmd.s:.3f}',
                            'y_e': f'{cmd.y_e:.4f}'})

@@ -252,6 +252,8 @@ class Watcher:
         self.by_stamp = {}        # stamp ns -> [odom row or None, obstacle rows or None]
         self.interrupts = []      # (stamp ns, x, y, yaw, wall, vehicle namespace)
         self.paths = []           # (stamp ns, wall, n poses, first xy, last xy, namespace)
+        self.ignored_paths = 0    # planned_path messages refused (convert_ros.refusal)
+        self.ignored_odometry = 0  # odometry messages refused (no or another frame)
         self.planner_status = []
         self.avoider_status = []
         self.status = None        # latest mission status values
@@ -363,7 +365,10 @@ class Watcher:
         return out
 
     def _on_odom(self, msg, ns=''):
-        from uav_common.convert_ros import odometry_to_state
+        from uav_common.convert_ros import odometry_to_state, refusal
+        if refusal(msg, frame=topics.MAP_FRAME):
+            self.ignored_odometry += 1       # a stranger's message, not the simulator's
+            return
         row = tuple(float(v) for v in odometry_to_state(msg))
         self.stamps.add(_ns(msg.header.stamp))
         self.fleet[ns]['odom'].append(row)
@@ -451,6 +456,10 @@ class Watcher:
             self.interrupts.append((*key, yaw, time.monotonic(), ns))
 
     def _on_path(self, msg, ns=''):
+        from uav_common.convert_ros import refusal
+        if refusal(msg, min_poses=2):
+            self.ignored_paths += 1      # a stranger's message: the tracker refuses it too
+            return
         poses = msg.poses
         first = [poses[0].pose.position.x, poses[0].pose.position.y] if poses else None
         last = [poses[-1].pose.position.x, poses[-1].pose.position.y] if poses else None
@@ -530,6 +539,8 @@ class Watcher:
             'event_time_s': num('event_time'),
             'steps': len(self.odom),
             'planned_paths': len(self.paths),
+            'ignored_planned_paths': self.ignored_paths,
+            'ignored_odometry': self.ignored_odometry,
             'path_changed': len({(p[0], tuple(p[4] or ())) for p in self.paths}) > 1,
             'lockstep': {k: _count(s.get(k)) for k in ('lockstep_matched', 'lockstep_fallbacks',
                                                         'stale_commands', 'acks', 'stale_acks',
@@ -962,8 +973,9 @@ class Orchestrator:
                                        f'{m.scenario.startup_timeout} s: {sorted(missing)}')
             self.term.progress(f'waiting for nodes: {", ".join(sorted(missing))}')
         seen = watcher.visible_node_list()
-        twice = sorted({n for n in seen if seen.count(n) > 1} | (
-            {'/uav_mission'} if seen.count('/uav_mission') > 1 else set()))
+        # another mission on this domain shows our node names twice; other nodes (a user's
+        # uav-topic processes, all named uav_topic) are no conflict
+        twice = sorted(n for n in want | {'/uav_mission'} if seen.count(n) > 1)
         if twice:
             self.startup_failed = True
             return 'node_failed', (f'another ROS graph shares ROS_DOMAIN_ID={self.domain_id} '

@@ -166,6 +166,30 @@ def path_message(samples, stamp, frame_id='map'):
     return msg
 
 
+def refusal(msg, last_ns=None, min_poses=None, frame=None):
+    """
+    Return why a stamped message is not taken as the next one of its stream, or ''.
+
+    A lockstep stream comes from one publisher; a stranger's message, such as
+    ``uav-topic pub planned_path nav_msgs/msg/Path '{}'``, breaks the pairing of the streams
+    (the tracker pairs each planned_path with its exact segments) unless it is refused.
+    Refused: no frame_id, a frame other than ``frame`` (None: any), a stamp older than
+    ``last_ns`` (ns; None: no stamp rule), fewer than ``min_poses`` poses (a path).
+    """
+    stamp = msg.header.stamp
+    ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+    if last_ns is not None and ns < last_ns:
+        return f'stamp {ns * 1e-9:.3f} s is older than the last one taken ({last_ns * 1e-9:.3f} s)'
+    if min_poses is not None and len(msg.poses) < min_poses:
+        return f'{len(msg.poses)} poses (at least {min_poses} expected)'
+    have = msg.header.frame_id
+    if not have:
+        return 'no frame_id'
+    if frame is not None and have != frame:
+        return f'frame {have!r} is not {frame!r}'
+    return ''
+
+
 def path_to_array(msg):
     """Return the (N, 3) array of x, y, yaw of a nav_msgs/Path."""
     out = np.empty((len(msg.poses), 3))

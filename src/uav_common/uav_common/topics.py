@@ -6,6 +6,8 @@ plain data so that pure code and the README can use it; :mod:`uav_common.qos_ros
 entry into an ``rclpy`` ``QoSProfile``.
 """
 
+#: Frame of the simulator's odometry, the planned paths and the obstacle feed.
+MAP_FRAME = 'map'
 PLANNED_PATH = 'planned_path'            # nav_msgs/Path, latched
 PLANNED_PATH_PH = 'planned_path/ph'      # std_msgs/Float64MultiArray, latched (exact segments)
 PLANNER_STATUS = 'ph_planner/status'     # diagnostic_msgs/DiagnosticArray

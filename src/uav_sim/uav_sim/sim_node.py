@@ -88,11 +88,12 @@ from uav_sim.stepper import Vehicle
 CLOCK_QOS = STATE_QOS
 #: Mission status is latched so a late subscriber (the orchestrator) gets the final outcome.
 MISSION_STATUS_QOS = LATCHED_QOS
-MAP_FRAME = 'map'
+MAP_FRAME = topics.MAP_FRAME
 #: Step acknowledgements: reliable volatile for the wait topics (compatible with any reliable
 #: publisher), transient-local for the path topic so that the first path ack, sent before the
 #: sim's reader matched, is not lost (the tracker publishes it transient-local).
 ACK_QOS = STATE_QOS
+START_REPORT_PERIOD = 5.0    # [s] wall: how often a waiting start says what it waits for
 PATH_ACK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -239,13 +240,14 @@ class SimNode(Node):
                 self._publish_clock()
                 return
             if c.start_when_subscribed:
-                ready = all(self.count_subscribers(s.topic(topics.ODOM)) > 0 and (
-                    c.mode != 'lockstep' or (
-                        self.count_publishers(s.topic(topics.CMD)) > 0 and s.have_path and all(
-                            self.count_publishers(s.topic(t)) > 0
-                            for t in c.lockstep_wait_topics) and self._listening(s)))
-                    for s in self._slots)
-                if not (ready and self._go):
+                missing = [why for s in self._slots for why in self._not_ready(s)]
+                if missing or not self._go:
+                    # say what the start waits for, every few seconds (a silent wait is a
+                    # mission that looks hung)
+                    self.get_logger().info(
+                        'start waits for: ' + ', '.join(
+                            missing + ([] if self._go else [f'the go on {c.start_topic}'])),
+                        throttle_duration_sec=START_REPORT_PERIOD)
                     self._publish_clock()
                     return
             self.destroy_timer(self._start_timer)
@@ -266,24 +268,43 @@ class SimNode(Node):
         except Exception as err:  # noqa: BLE001 - a callback must never raise
             self.get_logger().error(f'start failed: {err!r}', throttle_duration_sec=1.0)
 
+    def _not_ready(self, slot):
+        """Return what the start of ``slot``'s vehicle still waits for (empty: ready)."""
+        c = self._config
+        odom = slot.topic(topics.ODOM)
+        if self.count_subscribers(odom) == 0:
+            return [f'a subscriber of {odom}']
+        if c.mode != 'lockstep':
+            return []
+        out = [f'a publisher of {slot.topic(t)}' for t in (topics.CMD, *c.lockstep_wait_topics)
+               if self.count_publishers(slot.topic(t)) == 0]
+        if not slot.have_path:
+            out.append(f'the path acknowledgement on {slot.topic(c.lockstep_path_topic)}')
+        if not out and not self._listening(slot):
+            out.append(f'the readers of {odom} and of the obstacle feed to be matched')
+        return out
+
     def _listening(self, slot):
         """
         Say whether step 0 will reach every node the lockstep waits for.
 
         A publisher seen in the graph does not mean that its node's odometry reader is matched
         yet: a node answering a step it never heard makes the simulator fall back (a held
-        command) and the run differs from the next one. So every node that publishes the
-        commands or a waited-for acknowledgement must subscribe this vehicle's odometry, and
-        every reader the graph knows of the odometry and of the obstacle feed must be matched
-        by the simulator's writer.
+        command) and the run differs from the next one. So the commands and every waited-for
+        acknowledgement must have a publisher whose node subscribes this vehicle's odometry,
+        and every reader the graph knows of the odometry and of the obstacle feed must be
+        matched by the simulator's writer. (Publishers that read no odometry are strangers,
+        such as ``uav-topic pub``; they are not waited for.)
         """
         odom = slot.topic(topics.ODOM)
         readers = {(i.node_namespace, i.node_name)
                    for i in self.get_subscriptions_info_by_topic(odom)}
         for topic in (topics.CMD, *self._config.lockstep_wait_topics):
-            for info in self.get_publishers_info_by_topic(slot.topic(topic)):
-                if (info.node_namespace, info.node_name) not in readers:
-                    return False
+            # a publisher that does not read the odometry is a stranger (``uav-topic pub``):
+            # it answers no step, so it is not waited for; at least one must read it
+            if not any((info.node_namespace, info.node_name) in readers
+                       for info in self.get_publishers_info_by_topic(slot.topic(topic))):
+                return False
         writers = [(slot.odom_pub, odom), (self._obst_pub, topics.OBSTACLES)]
         if slot.traffic_pub is not None:
             writers.append((slot.traffic_pub, slot.topic(topics.OBSTACLES)))

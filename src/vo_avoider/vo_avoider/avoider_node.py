@@ -32,6 +32,7 @@ from uav_common.convert_ros import (
     interrupt_message,
     msg_to_segments,
     odometry_course,
+    refusal,
     stamp_to_seconds,
 )
 from uav_common.node_main_ros import run_node
@@ -76,7 +77,8 @@ class AvoiderNode(Node):
         self._path = None
         self._path_fresh = True      # False from an interrupt until its path arrives
         self._dropped = {'non_finite': 0, 'bad_radius': 0, 'unknown_frame': 0,
-                         'malformed': 0}
+                         'malformed': 0, 'odometry': 0}
+        self._odom_frame = None      # frame of the first odometry taken
         self._last_status = -math.inf
         self._issued = 0
         self._last_step = None
@@ -140,6 +142,13 @@ class AvoiderNode(Node):
         self._path_fresh = True
 
     def _on_odom(self, msg):
+        why = refusal(msg, frame=self._odom_frame)
+        if why:                     # a stranger's message must not become a decision step
+            self._dropped['odometry'] += 1
+            self.get_logger().warn(f'odometry ignored: {why}',
+                                   throttle_duration_sec=self._config.warn_period)
+            return
+        self._odom_frame = msg.header.frame_id
         self._pending.append((self._wall.now().nanoseconds * 1e-9, msg))
         self._run_pending(timeout=False)
 

@@ -158,13 +158,17 @@ def test_bad_goals_keep_the_old_path_and_report_the_error(planner, probe):
     assert int(values['plans']) == 1
 
 
-def test_bad_parameter_refuses_to_start(start_node):
-    child = start_node('ph_planner_node', '--ros-args', '-p', 'kappa_max:=-1.0')
+@pytest.mark.parametrize('override, named', [
+    ('kappa_max:=-1.0', 'kappa_max'),                       # out of range
+    ('kapa_max:=0.01', 'unknown parameter(s) kapa_max'),     # a typo: not silently ignored
+])
+def test_bad_parameter_refuses_to_start(start_node, override, named):
+    child = start_node('ph_planner_node', '--ros-args', '-p', override)
     deadline = time.monotonic() + 30.0
     while child.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert child.poll() == 2
-    assert 'kappa_max' in child.output()
+    assert named in child.output() and 'Traceback' not in child.output()
 
 
 def test_a_goal_from_a_volatile_publisher_as_rviz_sends_it_is_planned_to(planner, probe):

@@ -60,6 +60,7 @@ class _Recorder:
         if self._respond:
             cmd = TwistStamped()
             cmd.header.stamp = msg.header.stamp
+            cmd.header.frame_id = 'base_link'       # a lockstep command names its frame
             cmd.twist.linear.x = V
             cmd.twist.angular.z = OMEGA
             self.cmd_pub.publish(cmd)

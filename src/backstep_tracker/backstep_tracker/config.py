@@ -97,8 +97,9 @@ class TrackerConfig:
     plain_twist: bool = _flag(False, 'publish geometry_msgs/Twist instead of TwistStamped',
                               read_only=True)
     step_topic: str = _text(TRACKER_STEP, "lockstep acknowledgement topic (std_msgs/Header: "
-                                            "stamp of each odometry answered; frame_id 'path' "
-                                            "with a new path's stamp); '' = none",
+                                            "stamp of each odometry answered, frame_id 'step'; "
+                                            "frame_id 'path' with a new path's stamp); '' = "
+                                            "none",
                             read_only=True)
 
     def __post_init__(self):

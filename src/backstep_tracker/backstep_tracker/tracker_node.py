@@ -12,8 +12,8 @@ Topics (names from :mod:`uav_common.topics`):
 
 Lockstep acknowledgement (``step_topic``, default ``tracker/step``; '' turns it off): a
 std_msgs/Header, reliable and transient-local (depth 10). After each command answering an
-odometry message it carries that odometry's stamp (frame_id ''); when the tracker has taken a
-new path it carries the path's header stamp with frame_id ``'path'``. A path stamped S (a
+odometry message it carries that odometry's stamp (frame_id ``'step'``); when the tracker has
+taken a new path it carries the path's header stamp with frame_id ``'path'``. A path stamped S (a
 replan answers an interrupt detected at S) is applied only once the odometry stamped S has
 been answered, so the command of step S is computed with the old path and every later one with
 the new path whatever the arrival order (lockstep determinism, docs/uav_bringup.md).
@@ -55,7 +55,7 @@ ERROR_NAMES = ('t', 'x_e', 'y_e', 'psi_e', 's', 'omega')
 STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
-PATH_FRAME = 'path'
+PATH_FRAME = topics.PATH_FRAME
 
 try:  # the exact PH path of the planner, when that package provides it
     from ph_planner.path import PHPath
@@ -231,7 +231,7 @@ class TrackerNode(Node):
         if self._config.command_on_odom:
             self._publish(self._compute(t), msg.header.stamp)
             if self._step_pub is not None:
-                self._step_pub.publish(Header(stamp=msg.header.stamp))
+                self._step_pub.publish(Header(stamp=msg.header.stamp, frame_id=topics.STEP_FRAME))
         self._odom_ns = _ns(msg.header.stamp)
         pending = self._pending
         if pending is not None:

@@ -58,7 +58,7 @@ def node_help(name, description, schema=None):
                          + (f' {list(extra)}' if extra and None not in extra else ''))
         lines.append('')
     lines.append('Stop with SIGINT (Ctrl-C) or SIGTERM. Exit status 2 when a parameter is '
-                 'refused at start.')
+                 'refused at start (out of range, or not a parameter of this node).')
     return '\n'.join(lines)
 
 

@@ -31,7 +31,8 @@ def declare_from_schema(node, schema, ros_name=None):
     ``declare_parameter`` raise, so a bad parameters file stops the node at start with a
     message naming the parameter. ``ros_name`` maps a field name to its ROS name (for example
     ``obstacles_x`` -> ``obstacles.x``); returned values are keyed by field name, arrays as
-    tuples.
+    tuples. An override (``-p`` or a params file) of a parameter the schema does not declare
+    raises ValueError naming it.
 
     """
     from dataclasses import MISSING, fields
@@ -81,4 +82,13 @@ def declare_from_schema(node, schema, ros_name=None):
         else:
             values[f.name] = node.declare_parameter(name, default,
                                                     ParameterDescriptor(**kwargs)).value
+    # a parameter this node does not have (``-p spede:=40``, a typo in a params file) is an
+    # error, not a silent no-op; rclpy keeps the overrides in a private attribute only
+    overrides = getattr(node, '_parameter_overrides', None) or {}
+    unknown = sorted(n for n in overrides if not node.has_parameter(n))
+    if unknown:
+        known = sorted(ros_name(f.name) if ros_name is not None else f.name
+                       for f in fields(schema))
+        raise ValueError(f'unknown parameter(s) {", ".join(unknown)} for {node.get_name()} '
+                         f'(its parameters: {", ".join(known)})')
     return values

@@ -8,6 +8,12 @@ entry into an ``rclpy`` ``QoSProfile``.
 
 #: Frame of the simulator's odometry, the planned paths and the obstacle feed.
 MAP_FRAME = 'map'
+#: Lockstep acknowledgements (std_msgs/Header, uav_sim.sim_node): frame_id of a step answered,
+#: of a step on which an interrupt point was issued, and of a new path held. An ack or a
+#: lockstep command without a frame_id is a stranger's and is not counted as an answer.
+STEP_FRAME = 'step'
+INTERRUPT_FRAME = 'interrupt'
+PATH_FRAME = 'path'
 PLANNED_PATH = 'planned_path'            # nav_msgs/Path, latched
 PLANNED_PATH_PH = 'planned_path/ph'      # std_msgs/Float64MultiArray, latched (exact segments)
 PLANNER_STATUS = 'ph_planner/status'     # diagnostic_msgs/DiagnosticArray

@@ -15,12 +15,14 @@ Modes
   stale and ignored.
 - lockstep handshake across nodes (``lockstep_wait_topics``, ``lockstep_path_topic``): every
   node that acts on the odometry publishes a std_msgs/Header acknowledgement stamped with the
-  odometry stamp it processed. Step k -> k+1 happens when the command stamped t_k *and* one ack
-  stamped t_k on every wait topic have arrived. An ack with frame_id ``'interrupt'`` (the
-  avoider issued an interrupt point on step k) makes the step also wait for an ack with frame_id
-  ``'path'`` stamped t_k on ``lockstep_path_topic`` (the tracker holds the replanned path, whose
-  stamp is the interrupt's), so that the command of step k+1 deterministically uses the new
-  path. The same ``lockstep_timeout`` bounds the whole wait (a counted fallback).
+  odometry stamp it processed, with frame_id ``'step'``. Step k -> k+1 happens when the command
+  stamped t_k *and* one ack stamped t_k on every wait topic have arrived. A command or an ack
+  without a frame_id is a stranger's (an unset stamp is step 0's) and is counted ``foreign``.
+  An ack with frame_id ``'interrupt'`` (the avoider issued an interrupt point on step k) makes
+  the step also wait for an ack with frame_id ``'path'`` stamped t_k on
+  ``lockstep_path_topic`` (the tracker holds the replanned path, whose stamp is the
+  interrupt's), so that the command of step k+1 deterministically uses the new path. The
+  same ``lockstep_timeout`` bounds the whole wait (a counted fallback).
 
 Start: with ``start_when_subscribed`` the clock is held at 0 until ``uav/odom`` has a
 subscriber (and, in lockstep, ``uav/cmd`` a publisher, every wait topic a publisher and, with
@@ -97,8 +99,8 @@ START_REPORT_PERIOD = 5.0    # [s] wall: how often a waiting start says what it 
 PATH_ACK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
-INTERRUPT_FRAME = 'interrupt'
-PATH_FRAME = 'path'
+INTERRUPT_FRAME = topics.INTERRUPT_FRAME
+PATH_FRAME = topics.PATH_FRAME
 BASE_FRAME = 'base_link'
 START_POLL_PERIOD = 0.05   # [s] wall, while waiting for subscribers
 FINAL_STATUS_PERIOD = 1.0  # [s] wall, after the mission ended
@@ -170,7 +172,8 @@ class SimNode(Node):
             [s.vehicle.state[:2] for s in self._slots]) if self._fleet else None
         self._status = self._aggregate()
         self._counts = {'lockstep_matched': 0, 'lockstep_fallbacks': 0, 'stale_commands': 0,
-                        'commands': 0, 'acks': 0, 'stale_acks': 0, 'interrupt_steps': 0}
+                        'commands': 0, 'acks': 0, 'stale_acks': 0, 'interrupt_steps': 0,
+                        'foreign': 0}
         self._go = not c.start_topic
         self._started = False
         self._wall_start = None
@@ -342,6 +345,10 @@ class SimNode(Node):
             self._counts['commands'] += 1
             c = self._config
             if c.mode == 'lockstep':
+                if not msg.header.frame_id:
+                    # a stranger's (uav-topic pub uav/cmd ... '{}'): its unset stamp is step 0's
+                    self._counts['foreign'] += 1
+                    return
                 if not self._started or not slot.active or \
                         _ns(msg.header.stamp) != self._stamp_ns():
                     self._counts['stale_commands'] += 1
@@ -365,6 +372,9 @@ class SimNode(Node):
     def _on_ack(self, slot, topic, msg):
         try:
             c = self._config
+            if not msg.frame_id:
+                self._counts['foreign'] += 1   # a stranger's: its unset stamp is step 0's
+                return
             if msg.frame_id == PATH_FRAME and topic == c.lockstep_path_topic:
                 if not self._started:
                     slot.have_path = True

@@ -50,7 +50,7 @@ _SIDE_NAME = {1: 'anticlockwise', -1: 'clockwise', 0: 'none'}
 PATH_WAIT_S = 5.0
 #: Obstacle clouds kept to pair with odometry.
 CLOUD_HISTORY = 50
-INTERRUPT_FRAME = 'interrupt'
+INTERRUPT_FRAME = topics.INTERRUPT_FRAME
 
 
 def _kv(key, value):
@@ -184,7 +184,8 @@ class AvoiderNode(Node):
                 self.get_logger().error(f'decision skipped: {err!r}',
                                         throttle_duration_sec=self._config.warn_period)
             self._step_pub.publish(Header(stamp=msg.header.stamp,
-                                          frame_id=INTERRUPT_FRAME if issued else ''))
+                                          frame_id=INTERRUPT_FRAME if issued
+                                          else topics.STEP_FRAME))
 
     # -- decision -----------------------------------------------------------------------
     def _decide(self, msg, cloud):

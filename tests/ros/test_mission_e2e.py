@@ -449,3 +449,47 @@ def test_strangers_on_every_lockstep_topic_change_nothing(paper_run, tmp_path,
     logs = Path(res['run_dir']) / 'logs'
     assert 'planned_path ignored' in (logs / 'backstep_tracker.log').read_text()
     assert 'odometry ignored' in (logs / 'vo_avoider.log').read_text()
+
+
+def test_sigterm_while_a_large_message_is_taken_gives_a_clean_result(tmp_path, probe):
+    """
+    Issue 14: SIGTERM at any moment, here while the orchestrator takes a 300k-pose path.
+
+    The signal used to raise inside rclpy's conversion of the message ("Unable to convert call
+    argument", exit 1, no result JSON); it now only sets a flag that the main loop reads
+    between callbacks.
+    """
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path as PathMsg
+
+    from uav_common import topics
+    from uav_common.qos_ros import LATCHED_QOS
+
+    big = PathMsg()
+    big.header.frame_id = 'map'
+    pose = PoseStamped()
+    pose.header.frame_id = 'map'
+    big.poses = [pose] * 300_000
+    pub = probe.node.create_publisher(PathMsg, topics.PLANNED_PATH, LATCHED_QOS)
+    run_dir = tmp_path / 'run'
+    # real time (14 s of flight): the signal comes mid-flight, whatever the machine's speed
+    orch = Child('uav-mission', [str(BIN / 'uav-mission'), '--no-record', '--log-dir',
+                                 str(run_dir), '--no-progress', '--realtime'],
+                 env=dict(os.environ), log_path=tmp_path / 'orchestrator.log')
+    pids = []
+    try:
+        assert orch.wait_for_line(lambda s: 'starting the clock' in s, 90.0), orch.output()
+        pids = [int(p) for p in re.findall(r'started \w+ \(pid (\d+)\)', orch.output())]
+        for _ in range(3):                  # large messages on their way to the watcher
+            pub.publish(big)
+        assert orch.poll() is None, 'the mission ended before the signal'
+        orch.proc.send_signal(signal.SIGTERM)
+        assert probe.spin_until(lambda: orch.poll() is not None, 120.0), orch.output()
+    finally:
+        code = orch.stop()
+    out = orch.output()
+    assert code == 130, out[-3000:]
+    assert 'Traceback' not in out and 'RuntimeError' not in out, out[-3000:]
+    res = json.loads((run_dir / 'result.json').read_text())
+    assert res['outcome'] == 'interrupted' and res['reason'] == 'SIGTERM', res['reason']
+    assert _wait_gone(pids, 30.0), [p for p in pids if _alive(p)]

@@ -214,6 +214,19 @@ def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
+class _Stop(threading.Event):
+    """The stop asked by a signal (which one is ``reason``), checked between callbacks."""
+
+    reason = ''
+
+    def set_from_signal(self, signum, _frame):
+        self.reason = self.reason or signal.Signals(signum).name
+        self.set()
+
+
+STOP = _Stop()
+
+
 class Watcher:
     """
     The orchestrator's own rclpy node: graph checks, the start signal, and what the result needs.
@@ -252,6 +265,7 @@ class Watcher:
         self.by_stamp = {}        # stamp ns -> [odom row or None, obstacle rows or None]
         self.interrupts = []      # (stamp ns, x, y, yaw, wall, vehicle namespace)
         self.paths = []           # (stamp ns, wall, n poses, first xy, last xy, namespace)
+        self.raise_on_stop = True  # spin_once ends the run once SIGINT/SIGTERM came (STOP)
         self.ignored_paths = 0    # planned_path messages refused (convert_ros.refusal)
         self.ignored_odometry = 0  # odometry messages refused (no or another frame)
         self.planner_status = []
@@ -308,7 +322,10 @@ class Watcher:
     # -- graph and start ------------------------------------------------------------------
 
     def spin_once(self, timeout=POLL_S):
+        """Spin once; raise KeyboardInterrupt here, between callbacks, once a stop was asked."""
         self.executor.spin_once(timeout_sec=timeout)
+        if STOP.is_set() and self.raise_on_stop:
+            raise KeyboardInterrupt
 
     def drain(self, quiet=0.3, limit=3.0):
         """Take what is queued: spin until no odometry came for ``quiet`` s (at most ``limit``)."""
@@ -924,8 +941,9 @@ class Orchestrator:
             if outcome is None:
                 outcome, reason = self._supervise(watcher)
         except KeyboardInterrupt:
-            outcome, reason = 'interrupted', 'Ctrl-C or SIGTERM'
+            outcome, reason = 'interrupted', STOP.reason or 'Ctrl-C'
         finally:
+            watcher.raise_on_stop = False     # a second signal must not cut the way out short
             self.term.done()
             self.term.say(f'[uav-mission] stopping ({reason or outcome})')
             try:
@@ -1193,8 +1211,11 @@ def main(argv=None):
         print(f'{path}: valid mission {mission.name!r}, nodes: '
               f'{", ".join(n.label for n in mission.nodes)}')
         return 0
-    # SIGTERM behaves like Ctrl-C: a KeyboardInterrupt in the main loop, then a clean stop.
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    # SIGINT and SIGTERM only set a flag; the main loop stops at its next poll (a signal raised
+    # inside rclpy's C++ code, taking a large message, ended the run with a RuntimeError and
+    # no result JSON). Then a clean stop, and the result.
+    signal.signal(signal.SIGTERM, STOP.set_from_signal)
+    signal.signal(signal.SIGINT, STOP.set_from_signal)
     orch = Orchestrator(args, mission, term)
     return orch.run()
 

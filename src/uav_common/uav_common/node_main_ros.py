@@ -176,15 +176,17 @@ def _spin(make, args, name):
     """rclpy.init, ``make()`` the nodes, spin them on one executor, clean up; exit status."""
     default_to_loopback()
     try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGINT)
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as err:  # noqa: BLE001 - rcl's argument parser: one line, exit 2
         print(f'[{name}] cannot start: bad --ros-args: {err}', file=sys.stderr, flush=True)
         return 2
     stop = []
-    # SIGTERM only sets a flag that the spin loop checks (within SIGNAL_POLL_S): raising from
-    # the handler would land inside whatever callback runs, and the events executor logs that
-    # as a fatal callback error.
-    signal.signal(signal.SIGTERM, lambda signum, frame: stop.append(signum))
+    # SIGINT and SIGTERM only set a flag that the spin loop checks (within SIGNAL_POLL_S):
+    # raising from the handler would land inside whatever runs, a callback (the events
+    # executor logs that as a fatal callback error) or rclpy's conversion of a large message
+    # ("RuntimeError: Unable to convert call argument", exit 1; issue 14).
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.append(signum))
     nodes = []
     try:
         nodes = make()

@@ -33,6 +33,9 @@ from uav_common.node_main_ros import run_node
 from uav_common.params_ros import check_parameters, declare_from_schema
 from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS
 
+#: [m] odometry farther from the origin is dropped: the range of start_x, goal_x (config.py).
+POSITION_LIMIT = 1e7
+
 
 class PlannerNode(Node):
 
@@ -88,6 +91,12 @@ class PlannerNode(Node):
             t, x, y, course, _, _ = odometry_course(msg)
             if not np.all(np.isfinite([t, x, y, course])):
                 self.get_logger().warn('odometry with non-finite values dropped',
+                                       throttle_duration_sec=2.0)
+                return
+            if max(abs(x), abs(y)) > POSITION_LIMIT:
+                # a start no planning call would accept (the range of start_x / goal_x)
+                self.get_logger().warn(f'odometry at ({x:.3g}, {y:.3g}) m dropped: beyond '
+                                       f'{POSITION_LIMIT:g} m of the origin',
                                        throttle_duration_sec=2.0)
                 return
             first = self._pose is None

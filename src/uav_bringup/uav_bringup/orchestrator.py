@@ -876,14 +876,17 @@ class Orchestrator:
         m = self.mission
         if self.watcher is None:
             return {}, ''
-        self.watcher.drain()      # the last odometry the dead node sent is the one to go on from
-        rows = {ns: self.watcher.fleet[ns]['odom'] for ns in m.namespaces}
-        if not all(rows.values()):
+
+        def heard():
+            return {ns: self.watcher.fleet[ns]['odom'] for ns in m.namespaces}
+        if not all(heard().values()):
             return {}, ''
         if spec.package == 'ph_planner':
             return {'plan_on_start': False}, 'without a new first plan'
         if spec.label != m.scenario.sim_node:
             return {}, ''
+        self.watcher.drain()      # the last odometry the dead simulator sent: go on from there
+        rows = heard()
         dt = float(node_parameters(m, spec, self.mode).get('dt', 0.02))
         last = max(r[-1][0] for r in rows.values())
 

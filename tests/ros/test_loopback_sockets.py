@@ -20,37 +20,14 @@ import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from uav_common import topics
+from uav_common.procs import process_sockets
 
 pytestmark = pytest.mark.ros
 
 
 def _udp_sockets(pid):
     """(address, port) of every UDP socket (IPv4 and IPv6) process ``pid`` holds."""
-    inodes = set()
-    for fd in Path(f'/proc/{pid}/fd').iterdir():
-        try:
-            target = os.readlink(fd)
-        except OSError:
-            continue
-        if target.startswith('socket:['):
-            inodes.add(target[8:-1])
-    out = []
-    for table, width in (('/proc/net/udp', 8), ('/proc/net/udp6', 32)):
-        try:
-            lines = Path(table).read_text().splitlines()[1:]
-        except OSError:
-            continue
-        for line in lines:
-            fields = line.split()
-            if fields[9] not in inodes:
-                continue
-            addr_hex, port_hex = fields[1].split(':')
-            raw = bytes.fromhex(addr_hex)
-            # /proc prints each 32-bit word in host (little-endian) order
-            raw = b''.join(raw[i:i + 4][::-1] for i in range(0, len(raw), 4))
-            family = socket.AF_INET if width == 8 else socket.AF_INET6
-            out.append((socket.inet_ntop(family, raw), int(port_hex, 16)))
-    return out
+    return [(a, p) for proto, a, p, _ in process_sockets(pid) if proto == 'udp']
 
 
 def _ephemeral_range():

@@ -17,6 +17,7 @@ import pytest
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from uav_common import topics
+from uav_common.procs import TCP_LISTEN, process_sockets
 
 pytestmark = pytest.mark.ros
 
@@ -66,6 +67,12 @@ def test_bridge_forwards_raw_cdr_with_ros2msg_schemas_and_a_scene(start_node, pr
     view = start_node('uav-view', '--port', port)
     assert view.wait_for_line(lambda line: f'ws://127.0.0.1:{port}' in line, 30.0), \
         view.output()
+    # it binds loopback unless --host says otherwise (issue 15): every listening TCP socket of
+    # the bridge (the public port and the SDK's own server behind it) is on 127.0.0.1
+    listening = [(a, p) for proto, a, p, state in process_sockets(view.pid)
+                 if proto == 'tcp' and state == TCP_LISTEN]
+    assert (('127.0.0.1', int(port)) in listening and
+            all(a == '127.0.0.1' for a, _ in listening)), listening
     node = probe.node
     odom_pub = node.create_publisher(Odometry, topics.ODOM, 10)
     path_pub = node.create_publisher(PathMsg, topics.PLANNED_PATH, 10)

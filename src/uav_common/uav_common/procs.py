@@ -9,6 +9,7 @@ import fcntl
 import os
 from pathlib import Path
 import signal
+import socket
 import subprocess
 import threading
 import time
@@ -224,3 +225,45 @@ def _clean_unmapped(shm_dir, now, min_age):
         except OSError:
             continue
     return removed
+
+
+#: /proc/net tables: (protocol, file, address width in hex digits)
+_NET_TABLES = (('udp', 'udp', 8), ('udp', 'udp6', 32), ('tcp', 'tcp', 8), ('tcp', 'tcp6', 32))
+#: TCP state of a listening socket in /proc/net/tcp
+TCP_LISTEN = 0x0A
+
+
+def process_sockets(pid, proc=Path('/proc')):
+    """
+    Return the internet sockets process ``pid`` holds: [(protocol, address, port, state)].
+
+    Read from /proc (no ``ss`` needed): the process's socket inodes from ``fd/``, their local
+    address from ``net/{udp,udp6,tcp,tcp6}``. ``state`` is the kernel's (``TCP_LISTEN`` for a
+    listening TCP socket). Used by the tests that prove the stack binds loopback only.
+    """
+    inodes = set()
+    for fd in (proc / str(pid) / 'fd').iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith('socket:['):
+            inodes.add(target[8:-1])
+    out = []
+    for proto, table, width in _NET_TABLES:
+        try:
+            lines = (proc / 'net' / table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            fields = line.split()
+            if len(fields) < 10 or fields[9] not in inodes:
+                continue
+            addr_hex, port_hex = fields[1].split(':')
+            raw = bytes.fromhex(addr_hex)
+            # /proc prints each 32-bit word in host (little-endian) order
+            raw = b''.join(raw[i:i + 4][::-1] for i in range(0, len(raw), 4))
+            family = socket.AF_INET if width == 8 else socket.AF_INET6
+            out.append((proto, socket.inet_ntop(family, raw), int(port_hex, 16),
+                        int(fields[3], 16)))
+    return out

@@ -24,7 +24,7 @@ import time
 import pytest
 import yaml
 
-from uav_common.procs import Child
+from uav_common.procs import Child, clean_orphan_shm
 
 pytestmark = pytest.mark.ros
 
@@ -90,6 +90,7 @@ def test_a_killed_process_is_resumed_or_named(seed, tmp_path, probe):
     from uav_common.qos_ros import STATE_QOS
 
     victim, after, respawn = _plan(seed)
+    clean_orphan_shm()                  # what earlier tests left is not this run's
     before = _dead_owner_segments()
     heard = []
     probe.node.create_subscription(Odometry, topics.ODOM, heard.append, STATE_QOS)

@@ -957,6 +957,9 @@ class Orchestrator:
             self.stop_all()
             res = watcher.result()
             watcher.close()
+            # the segments the children shared with the watcher's participant are unmapped
+            # only now (a normal mission left 2-6 fastrtps_port* files in /dev/shm)
+            clean_orphan_shm()
         res = self._finish(res, outcome, reason, time.monotonic() - t0)
         return res['exit_code']
 

@@ -114,9 +114,10 @@ def _scene(rng):
 @example(52)
 @example(5)
 @example(17)
-# derandomized: seed 44129 (found by a fresh clone's random examples) gives a zero-amount turn
-# time of 3.6e-4 s where this dense reference says 0; not yet judged (code or reference), see
-# the closing note of stop 24. The fixed examples keep CI deterministic meanwhile.
+# derandomized: with seed 44129 (a fresh clone's random example) the turn from rate0 = 7.7e-5
+# rad/s, ramped the other way, first dips the wrong way for 2 rate0 / accel = 0.36 ms; bands
+# gives that time for the zero-amount turn (right), but the dip is shorter than DT, so this
+# reference says 0. Until _fly solves the wrong-way return in closed form, fixed examples.
 @settings(max_examples=12, deadline=None, derandomize=True)
 @given(st.integers(0, 2**31 - 1))
 def test_every_output_matches_a_dense_flight_with_position_wind_and_ramps(seed):

@@ -24,7 +24,6 @@ import time
 import pytest
 import yaml
 
-from tests.ros.conftest import alive, orphan_locks
 from uav_common.procs import Child, clean_orphan_shm
 
 pytestmark = pytest.mark.ros
@@ -56,6 +55,32 @@ def _mission(tmp_path, victim, respawn):
     return path
 
 
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:                                # a zombie is dead too
+        return Path(f'/proc/{pid}/stat').read_text().split()[2] != 'Z'
+    except OSError:
+        return False
+
+
+def _dead_owner_segments():
+    """Fast DDS segments in /dev/shm whose lock no live process holds (not removed here)."""
+    import fcntl
+    out = set()
+    for lock in Path('/dev/shm').glob('fastrtps_*_el'):
+        try:
+            with open(lock, 'rb') as fh:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                fcntl.flock(fh, fcntl.LOCK_UN)
+                out.add(lock.name)
+        except OSError:
+            continue
+    return out
+
+
 @pytest.mark.parametrize('seed', range(RUNS))
 def test_a_killed_process_is_resumed_or_named(seed, tmp_path, probe):
     from nav_msgs.msg import Odometry
@@ -66,7 +91,7 @@ def test_a_killed_process_is_resumed_or_named(seed, tmp_path, probe):
 
     victim, after, respawn = _plan(seed)
     clean_orphan_shm()                  # what earlier tests left is not this run's
-    before = orphan_locks()
+    before = _dead_owner_segments()
     heard = []
     probe.node.create_subscription(Odometry, topics.ODOM, heard.append, STATE_QOS)
     run_dir, bag = tmp_path / 'run', tmp_path / 'bag'
@@ -100,8 +125,8 @@ def test_a_killed_process_is_resumed_or_named(seed, tmp_path, probe):
         assert f'node {victim} died' in orch.output(), what
     # nothing of the run is left: processes, shared memory; and its bag opens
     deadline = time.monotonic() + 10.0
-    while any(alive(p) for p in pids) and time.monotonic() < deadline:
+    while any(_alive(p) for p in pids) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert not [p for p in pids if alive(p)], what
-    assert not (orphan_locks() - before), what
+    assert not [p for p in pids if _alive(p)], what
+    assert not (_dead_owner_segments() - before), what
     assert summarize(bag).message_count > 0, what

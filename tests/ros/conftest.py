@@ -15,7 +15,7 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from uav_common.procs import SHM_DIR, Child, clean_orphan_shm
+from uav_common.procs import Child, clean_orphan_shm
 
 BIN = Path(sys.executable).parent
 ROOT = Path(__file__).resolve().parents[2]
@@ -105,30 +105,3 @@ def probe():
         yield p
     finally:
         p.close()
-
-
-def alive(pid):
-    """Say whether process ``pid`` runs (a zombie is dead too)."""
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    try:
-        return Path(f'/proc/{pid}/stat').read_text().split()[2] != 'Z'
-    except OSError:
-        return False
-
-
-def orphan_locks():
-    """Fast DDS segments whose lock no live process holds (without removing them)."""
-    import fcntl
-    out = set()
-    for lock in SHM_DIR.glob('fastrtps_*_el'):
-        try:
-            with open(lock, 'rb') as fh:
-                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                fcntl.flock(fh, fcntl.LOCK_UN)
-                out.add(lock.name)
-        except OSError:
-            continue
-    return out

@@ -21,8 +21,7 @@ import time
 
 import pytest
 
-from tests.ros.conftest import alive, orphan_locks
-from uav_common.procs import Child, clean_orphan_shm
+from uav_common.procs import SHM_DIR, Child, clean_orphan_shm
 
 pytestmark = pytest.mark.ros
 
@@ -106,8 +105,23 @@ def test_bands_turns_before_the_paper_method_detects(paper_run, paper_method_run
     assert not bands['paper_method']['needed']
 
 
+def _orphans():
+    """Fast DDS segments whose lock no live process holds (without removing them)."""
+    import fcntl
+    out = set()
+    for lock in SHM_DIR.glob('fastrtps_*_el'):
+        try:
+            with open(lock, 'rb') as fh:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                fcntl.flock(fh, fcntl.LOCK_UN)
+                out.add(lock.name)
+        except OSError:
+            continue
+    return out
+
+
 def test_sigkilled_node_is_reported_and_the_rest_stopped(tmp_path):
-    before = orphan_locks()
+    before = _orphans()
     run_dir = tmp_path / 'crash'
     orch = Child('uav-mission', [str(BIN / 'uav-mission'), '--no-record', '--log-dir',
                                  str(run_dir), '--no-progress', '--lockstep'],
@@ -133,7 +147,7 @@ def test_sigkilled_node_is_reported_and_the_rest_stopped(tmp_path):
     for p in pids:   # every other node is gone
         assert not Path(f'/proc/{p}').exists() or 'zombie' in Path(
             f'/proc/{p}/status').read_text()
-    assert not (orphan_locks() - before)
+    assert not (_orphans() - before)
 
 
 
@@ -149,7 +163,7 @@ def test_a_killed_recorder_fails_the_mission_and_its_bag_is_reindexed(tmp_path):
 
     from uav_bringup.bag_info import summarize
 
-    before = orphan_locks()
+    before = _orphans()
     run_dir, bag = tmp_path / 'run', tmp_path / 'bag'
     orch = Child('uav-mission', [str(BIN / 'uav-mission'), '--record', str(bag), '--log-dir',
                                  str(run_dir), '--no-progress', '--lockstep'],
@@ -191,7 +205,7 @@ def test_a_killed_recorder_fails_the_mission_and_its_bag_is_reindexed(tmp_path):
     assert len(stamps) > 10, len(stamps)
     t = np.array([sec + 1e-9 * nsec for sec, nsec in stamps])
     assert t[0] == 0.0 and np.max(np.abs(np.diff(t) - 0.02)) < 1e-6, t[:5]
-    assert not (orphan_locks() - before)
+    assert not (_orphans() - before)
 
 
 
@@ -319,17 +333,28 @@ def test_plot_of_the_mission_bag_draws_what_the_bag_holds(paper_run, tmp_path):
                                rtol=0, atol=1e-9)
 
 
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:                                # a zombie is dead too
+        return Path(f'/proc/{pid}/stat').read_text().split()[2] != 'Z'
+    except OSError:
+        return False
+
+
 def _wait_gone(pids, timeout):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        if not any(alive(p) for p in pids):
+        if not any(_alive(p) for p in pids):
             return True
         time.sleep(0.1)
     return False
 
 
 def test_no_child_outlives_a_sigkilled_orchestrator(tmp_path):
-    before = orphan_locks()
+    before = _orphans()
     orch = Child('uav-mission', [str(BIN / 'uav-mission'), '--no-record', '--log-dir',
                                  str(tmp_path / 'run'), '--no-progress', '--lockstep'],
                  env=dict(os.environ), log_path=tmp_path / 'orchestrator.log')
@@ -337,17 +362,17 @@ def test_no_child_outlives_a_sigkilled_orchestrator(tmp_path):
     try:
         assert orch.wait_for_line(lambda s: 'starting the clock' in s, 60.0), orch.output()
         pids = [int(m) for m in re.findall(r'started \w+ \(pid (\d+)\)', orch.output())]
-        assert len(pids) == 4 and all(alive(p) for p in pids)
+        assert len(pids) == 4 and all(_alive(p) for p in pids)
         os.kill(orch.pid, signal.SIGKILL)
         # the kernel signals every node (parent-death signal): all gone, whatever the load
-        assert _wait_gone(pids, 30.0), [p for p in pids if alive(p)]
+        assert _wait_gone(pids, 30.0), [p for p in pids if _alive(p)]
     finally:
         for p in pids:
-            if alive(p):
+            if _alive(p):
                 os.kill(p, signal.SIGKILL)
         orch.stop()
         clean_orphan_shm()
-    assert orphan_locks() <= before
+    assert _orphans() <= before
 
 
 def test_a_closed_output_pipe_is_no_error_and_lockstep_repeats_composed(paper_run, tmp_path):
@@ -357,7 +382,7 @@ def test_a_closed_output_pipe_is_no_error_and_lockstep_repeats_composed(paper_ru
     It flies the same trajectory as the run with one process per node: lockstep makes the
     result independent of the process layout (and of a closed terminal).
     """
-    before = orphan_locks()
+    before = _orphans()
     cmd = (f'set -o pipefail; "{BIN / "uav-mission"}" --no-record --log-dir "{tmp_path}/run" '
            f'--no-progress --lockstep --compose | head -1')
     run = subprocess.run(['bash', '-c', cmd], env=dict(os.environ), capture_output=True,
@@ -369,9 +394,9 @@ def test_a_closed_output_pipe_is_no_error_and_lockstep_repeats_composed(paper_ru
     assert res['processes'] == {'container': ['uav_sim', 'ph_planner', 'vo_avoider',
                                               'backstep_tracker']}
     pids = list(res['pids'].values())
-    assert len(pids) == 1 and _wait_gone(pids, 30.0), [p for p in pids if alive(p)]
+    assert len(pids) == 1 and _wait_gone(pids, 30.0), [p for p in pids if _alive(p)]
     clean_orphan_shm()
-    assert orphan_locks() <= before
+    assert _orphans() <= before
     # two lockstep runs of one mission fly the same trajectory (determinism)
     _, first = paper_run
     a, b = first['trajectory'], res['trajectory']
@@ -469,4 +494,4 @@ def test_sigterm_while_a_large_message_is_taken_gives_a_clean_result(tmp_path, p
     assert 'Traceback' not in out and 'RuntimeError' not in out, out[-3000:]
     res = json.loads((run_dir / 'result.json').read_text())
     assert res['outcome'] == 'interrupted' and res['reason'] == 'SIGTERM', res['reason']
-    assert _wait_gone(pids, 30.0), [p for p in pids if alive(p)]
+    assert _wait_gone(pids, 30.0), [p for p in pids if _alive(p)]

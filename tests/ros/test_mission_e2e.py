@@ -54,6 +54,11 @@ def test_paper_mission_reaches_the_goal_without_collision(paper_run):
     assert out.returncode == 0
     assert res['exit_code'] == 0
     assert res['lockstep']['lockstep_fallbacks'] == 0
+    # uav-mission managed the four lifecycle nodes: all active for the flight, then each
+    # deactivated and cleaned up on the way out
+    life = res['lifecycle']
+    assert life['active_at_start'] is True and len(life['managed']) == 4
+    assert life['at_end'] == dict.fromkeys(life['managed'], 'unconfigured')
     # the documented result keys are there
     for key in ('interrupt_points', 'turn_angles_deg', 'paper_method', 'min_center_distance_m',
                 'min_clearance_m', 'cross_track_rms_m', 'cross_track_max_m',
@@ -221,6 +226,27 @@ def _paper_mission_with(tmp_path, **node_keys):
     path = tmp_path / 'mission.yaml'
     path.write_text(yaml.safe_dump(doc))
     return path
+
+
+def test_a_refused_configure_ends_the_mission_with_the_nodes_reason(tmp_path):
+    """Issue 14: uav-mission is the lifecycle manager; a refused transition is reported."""
+    mission = _paper_mission_with(
+        tmp_path, ph_planner={'args': ['--ros-args', '-p', 'kapa_max:=0.01']})
+    run_dir = tmp_path / 'run'
+    out = subprocess.run([str(BIN / 'uav-mission'), str(mission), '--no-record',
+                          '--log-dir', str(run_dir), '--no-progress', '--lockstep'],
+                         env=dict(os.environ), capture_output=True, text=True,
+                         timeout=RUN_TIMEOUT_S)
+    res = json.loads((run_dir / 'result.json').read_text())
+    assert out.returncode == 4 and res['outcome'] == 'node_failed', out.stdout[-3000:]
+    fail = res['failed_node']
+    assert fail['node'] == '/ph_planner' and fail['transition'] == 'configure'
+    assert 'unknown parameter(s) kapa_max' in fail['reason']
+    assert 'refused the lifecycle transition configure: unknown parameter(s) kapa_max' \
+        in out.stdout
+    # the others were configured and are cleaned up on the way out; nothing was activated
+    assert res['lifecycle']['active_at_start'] is False
+    assert set(res['lifecycle']['at_end'].values()) == {'unconfigured'}
 
 
 def test_a_respawned_simulator_resumes_the_clock_and_the_mission_reaches_the_goal(

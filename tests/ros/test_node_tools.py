@@ -98,3 +98,19 @@ def test_node_info_lists_the_documented_topics(nodes, name):
 def test_unknown_node_is_one_line_and_exit_1():
     out = _tool('uav-param', '--spin-time', '1', 'list', 'no_such_node')
     assert out.returncode == 1 and 'not found' in out.stderr and 'Traceback' not in out.stderr
+
+
+def test_node_lifecycle_reads_and_drives_a_node(nodes):
+    def run(*args):
+        return _tool('uav-node', '--spin-time', '30', 'lifecycle', 'backstep_tracker', *args)
+
+    out = run()
+    assert out.returncode == 0 and out.stdout.strip() == 'active', out.stderr
+    out = run('deactivate')
+    assert out.returncode == 0 and 'deactivate: active -> inactive' in out.stdout, out.stderr
+    refused = run('deactivate')           # not a transition of the inactive state
+    assert refused.returncode == 1 and 'refused in state inactive' in refused.stderr
+    assert 'Traceback' not in refused.stderr
+    out = run('activate')
+    assert out.returncode == 0 and 'activate: inactive -> active' in out.stdout, out.stderr
+    assert run().stdout.strip() == 'active'

@@ -36,7 +36,6 @@ import math
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, Header
 
@@ -45,6 +44,7 @@ from backstep_tracker.frenet import wrap_angle
 from backstep_tracker.laws import Tracker, VehicleState
 from backstep_tracker.paths import ExactPath, PolylinePath
 from uav_common import convert_ros, topics
+from uav_common.managed_ros import ManagedNode
 from uav_common.node_main_ros import run_node
 from uav_common.params_ros import check_parameters, declare_from_schema
 from uav_common.qos_ros import COMMAND_PUB_QOS, LATCHED_QOS, STATE_QOS, STATUS_QOS
@@ -84,15 +84,17 @@ def _ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-class TrackerNode(Node):
+class TrackerNode(ManagedNode):
+    """The tracker node: a lifecycle node (:mod:`uav_common.managed_ros`)."""
 
-    def __init__(self, **node_options):
+    def __init__(self, autostart=None, **node_options):
         # node_options (cli_args, context, ...) let uav-container compose several nodes in one
         # process, each with its own ROS arguments
-        super().__init__('backstep_tracker', **node_options)
+        super().__init__('backstep_tracker', autostart=autostart, **node_options)
+
+    def _configure(self):
         self._config = TrackerConfig(**declare_from_schema(self, TrackerConfig))
-        self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._watch_parameters(self._check_parameters, self._apply_parameters)
         self._tracker = Tracker(self._config)
         self._have_ph = False
         self._state = None          # latest VehicleState
@@ -111,17 +113,20 @@ class TrackerNode(Node):
         self._odom_ns = None        # stamp of the last odometry answered [ns]
         self._unacked = False       # a path was taken before its stamp was known
         cmd_type = Twist if self._config.plain_twist else TwistStamped
-        self._cmd_pub = self.create_publisher(cmd_type, topics.CMD, COMMAND_PUB_QOS)
-        self._err_pub = self.create_publisher(Float64MultiArray, topics.TRACKING_ERROR,
-                                              COMMAND_PUB_QOS)
-        self._status_pub = self.create_publisher(DiagnosticArray, topics.TRACKER_STATUS,
-                                                 STATUS_QOS)
+        self._cmd_pub = self.create_lifecycle_publisher(cmd_type, topics.CMD, COMMAND_PUB_QOS)
+        self._err_pub = self.create_lifecycle_publisher(Float64MultiArray,
+                                                        topics.TRACKING_ERROR, COMMAND_PUB_QOS)
+        self._status_pub = self.create_lifecycle_publisher(DiagnosticArray,
+                                                           topics.TRACKER_STATUS, STATUS_QOS)
+        self._step_pub = (self.create_lifecycle_publisher(Header, self._config.step_topic,
+                                                          STEP_QOS)
+                          if self._config.step_topic else None)
+
+    def _activate(self):
         self.create_subscription(Path, topics.PLANNED_PATH, self._on_path, LATCHED_QOS)
         self.create_subscription(Float64MultiArray, topics.PLANNED_PATH_PH, self._on_ph,
                                  LATCHED_QOS)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, STATE_QOS)
-        self._step_pub = (self.create_publisher(Header, self._config.step_topic, STEP_QOS)
-                          if self._config.step_topic else None)
         self.create_timer(1.0 / self._config.rate, self._on_timer)
 
     # --- parameters -----------------------------------------------------------------------

@@ -15,7 +15,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
-from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
 from ph_planner.config import PlannerConfig
@@ -29,6 +28,7 @@ from uav_common.convert_ros import (
     pose_stamped_to_array,
     segments_to_msg,
 )
+from uav_common.managed_ros import ManagedNode
 from uav_common.node_main_ros import run_node
 from uav_common.params_ros import check_parameters, declare_from_schema
 from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS
@@ -37,15 +37,17 @@ from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS
 POSITION_LIMIT = 1e7
 
 
-class PlannerNode(Node):
+class PlannerNode(ManagedNode):
+    """The planner node: a lifecycle node (:mod:`uav_common.managed_ros`)."""
 
-    def __init__(self, **node_options):
+    def __init__(self, autostart=None, **node_options):
         # node_options (cli_args, context, ...) let uav-container compose several nodes in one
         # process, each with its own ROS arguments
-        super().__init__('ph_planner', **node_options)
+        super().__init__('ph_planner', autostart=autostart, **node_options)
+
+    def _configure(self):
         self._config = PlannerConfig(**declare_from_schema(self, PlannerConfig))
-        self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._watch_parameters(self._check_parameters, self._apply_parameters)
         cfg = self._config
         nominal = (cfg.nominal_eps_start, cfg.nominal_eps_goal) \
             if cfg.nominal_eps_start > 0 else None
@@ -54,18 +56,22 @@ class PlannerNode(Node):
                                 start_curvature=0.0 if cfg.first_plan_g2 else None)
         self._pose = None             # latest odometry pose (x, y, course)
         self._last_error = ''
-        self._path_pub = self.create_publisher(Path, topics.PLANNED_PATH, LATCHED_QOS)
-        self._ph_pub = self.create_publisher(Float64MultiArray, topics.PLANNED_PATH_PH,
-                                             LATCHED_QOS)
-        self._status_pub = self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS,
-                                                 LATCHED_QOS)
+        self._path_pub = self.create_lifecycle_publisher(Path, topics.PLANNED_PATH, LATCHED_QOS)
+        self._ph_pub = self.create_lifecycle_publisher(Float64MultiArray, topics.PLANNED_PATH_PH,
+                                                       LATCHED_QOS)
+        self._status_pub = self.create_lifecycle_publisher(DiagnosticArray,
+                                                           topics.PLANNER_STATUS, LATCHED_QOS)
+
+    def _activate(self):
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, STATE_QOS)
         # reliable volatile: matches RViz's and uav-topic's volatile publishers as well as a
         # latched one (a transient-local subscription would refuse the volatile ones)
         self.create_subscription(PoseStamped, topics.GOAL_POSE, self._on_goal, COMMAND_QOS)
         self.create_subscription(Path, topics.INTERRUPT_POINT, self._on_interrupt,
                                  LATCHED_QOS)
-        if self._config.plan_on_start and not self._config.start_from_odom:
+        if self._planner.path is not None:
+            self._publish_status(DiagnosticStatus.OK, 'active again; holding the last path')
+        elif self._config.plan_on_start and not self._config.start_from_odom:
             self._publish(self._planner.plan(self._config.start, self._config.goal),
                           'initial plan')
         else:

@@ -66,8 +66,9 @@ SCHEMAS = {'uav_sim': ('uav_sim.config', 'SimConfig'),
            'backstep_tracker': ('backstep_tracker.config', 'TrackerConfig'),
            'ph_planner': ('ph_planner.config', 'PlannerConfig'),
            'vo_avoider': ('vo_avoider.config', 'AvoiderConfig')}
-#: Parameters every rclpy node has, besides its schema.
-COMMON_PARAMETERS = {'use_sim_time'}
+#: Parameters every node of the stack has, besides its schema (``autostart``: the lifecycle
+#: nodes', uav_common.managed_ros; uav-mission sets it false and manages them).
+COMMON_PARAMETERS = {'use_sim_time', 'autostart'}
 #: Planning parameters the planner and the avoider must share (ph_planner.replan.PlanningConfig).
 SHARED_PLANNING = ('kappa_max', 'objective', 'eps_min_ratio', 'eps_max_ratio', 'g2_replan',
                    'kappa_rate_max', 'g2_join_cost', 'bound_segment_rates', 'safety_radius')

@@ -9,7 +9,9 @@ ros2cli has no wheels (../shared/TOOLCHAIN.md), so these two commands cover what
   applies at start) and exits 1; the old value stays. ``dump`` writes a parameters file in the
   ROS format (``<node>: ros__parameters: ...``) that the node accepts as ``--params-file``.
 - ``uav-node list`` and ``uav-node info NODE``: the nodes of the graph; a node's publishers,
-  subscribers and services with their types.
+  subscribers and services with their types. ``uav-node lifecycle NODE [TRANSITION]`` prints a
+  lifecycle node's state, or applies configure/activate/deactivate/cleanup (``ros2
+  lifecycle get``/``set``).
 
 VALUE is YAML (``0.02``, ``true``, ``bands``, ``[1.0, 2.0]``). Every command waits for
 discovery up to ``--spin-time`` seconds (no daemon).
@@ -210,6 +212,31 @@ def param_main(argv=None):
 
 # -- uav-node ----------------------------------------------------------------------------------
 
+#: Transitions ``uav-node lifecycle NODE TRANSITION`` applies (uav_bringup.lifecycle).
+TRANSITION_NAMES = ('configure', 'activate', 'deactivate', 'cleanup')
+
+
+def _lifecycle(node, executor, fqn, transition, timeout):
+    """Print a lifecycle node's state, or apply ``transition`` and print the new state."""
+    from uav_bringup.lifecycle import LifecycleManager
+
+    manager = LifecycleManager(node, lambda t: executor.spin_once(timeout_sec=t))
+    state = manager.states([fqn], timeout)[fqn]
+    if state is None:
+        raise ToolError(f'node {fqn} answers no {fqn}/get_state: not a lifecycle node?')
+    if transition is None:
+        print(state)
+        return 0
+    done = manager.change([fqn], transition, timeout)[fqn]
+    after = manager.states([fqn], timeout)[fqn]
+    if not done:
+        print(f'{fqn}: {transition} ' + ('refused' if done is False else 'not answered') +
+              f' in state {state}; now {after} (the node logs why)', file=sys.stderr)
+        return 1
+    print(f'{fqn}: {transition}: {state} -> {after}')
+    return 0
+
+
 def node_main(argv=None):
     p = argparse.ArgumentParser(prog='uav-node', description='Nodes of the ROS graph, and '
                                 "one node's publishers, subscribers and services.")
@@ -219,6 +246,11 @@ def node_main(argv=None):
     sub.add_parser('list', help='the nodes of the graph')
     i = sub.add_parser('info', help="a node's publishers, subscribers and services")
     i.add_argument('node')
+    lc = sub.add_parser('lifecycle', help="a lifecycle node's state, or apply a transition "
+                        '(like ros2 lifecycle get/set)')
+    lc.add_argument('node')
+    lc.add_argument('transition', nargs='?', choices=TRANSITION_NAMES,
+                    help='apply this transition; without: print the state')
     args = p.parse_args(argv)
 
     def body():
@@ -235,6 +267,9 @@ def node_main(argv=None):
                 return 0
             fqn = _fqn(args.node)
             _wait_for_node(node, executor, fqn, max(args.spin_time, DEFAULT_SPIN_TIME))
+            if args.verb == 'lifecycle':
+                return _lifecycle(node, executor, fqn, args.transition,
+                                  max(args.spin_time, DEFAULT_SPIN_TIME))
             spin_until(executor, lambda: False, timeout=0.5)     # let the endpoints arrive
             base, _, name = fqn.rpartition('/')
             ns = base or '/'

@@ -654,8 +654,10 @@ def result_table(res):
                         f'{_fmt(res.get("min_pair_separation_m"), " m", 2)} '
                         f'({" / ".join(res.get("closest_pair") or [])})'))
     if res.get('failed_node'):
-        rows.insert(1, ('failed node', f'{res["failed_node"]["name"]} (exit '
-                                       f'{res["failed_node"]["exit_code"]})'))
+        fn = res['failed_node']
+        rows.insert(1, ('failed node', f'{fn["name"]} (refused {fn["transition"]}: '
+                        f'{fn["reason"]})' if fn.get('transition') else
+                        f'{fn["name"]} (exit {fn["exit_code"]})'))
     width = max(len(k) for k, _ in rows)
     return '\n'.join(f'  {k:<{width}}  {v}' for k, v in rows)
 
@@ -689,6 +691,9 @@ class Orchestrator:
         self.bag_repair = None
         self.stopping = False
         self.bin = Path(sys.executable).parent
+        self.lifecycle = None       # LifecycleManager, once the watcher is up
+        self.brought_up = False     # every managed node was configured and activated
+        self.lifecycle_end = None   # {fqn: state} after the way out
 
     # -- processes ------------------------------------------------------------------------
 
@@ -709,6 +714,8 @@ class Orchestrator:
         """Return the ROS arguments of a node: its own, then the mission's overrides file."""
         extra = []
         values = node_overrides(self.mission, spec, self.mode)
+        if spec.package in mission_mod.SCHEMAS:
+            values['autostart'] = False         # a lifecycle node: uav-mission manages it
         if values:
             f = self.run_dir / 'params' / f'{spec.label}_mission.yaml'
             f.write_text(overrides_yaml(values))
@@ -843,6 +850,10 @@ class Orchestrator:
                 if note:
                     self.term.say(f'[uav-mission] {name} resumes {note}')
                 self._start(name, resume)
+                if self.brought_up:         # configure and activate it again, now
+                    refused = self._bring_up(specs)
+                    if refused:
+                        return refused
                 continue
             return {'name': name, 'exit_code': code, 'last_lines': tail,
                     'nodes': [n.label for n in specs],
@@ -904,7 +915,56 @@ class Orchestrator:
             out['x0'], out['y0'], out['yaw0'] = poses[0]
         return out, f'at step {step} (t = {step * dt:.2f} s)'
 
+    def _managed(self, specs=None):
+        """Return the fully qualified names of the lifecycle nodes (of ``specs``; all)."""
+        specs = self.mission.nodes if specs is None else specs
+        return [n.fqn for n in specs if n.package in mission_mod.SCHEMAS]
+
+    def _bring_up(self, specs=None):
+        """
+        Configure and activate the lifecycle nodes (of ``specs``; all): None, or the failure.
+
+        The failure names the node, the transition and the node's reason (the line it logs
+        when it refuses, e.g. ``configure failed: ... kappa_max out of range``).
+        """
+        fqns = self._managed(specs)
+        if not fqns:
+            return None
+        refused = self.lifecycle.bring_up(fqns, self.mission.scenario.startup_timeout)
+        if refused is None:
+            return None
+        fqn, transition, answer = refused
+        label = next(n.label for n in self.mission.nodes if n.fqn == fqn)
+        group = next(g for g, members in self.groups.items()
+                     if any(n.fqn == fqn for n in members))
+        child = self.children[group]
+        name = fqn.rsplit('/', 1)[-1]
+        mark = f'{transition} failed: '
+        line = child.wait_for_line(lambda ln: mark in ln and name in ln, 1.0) \
+            if answer is False else None
+        reason = line.split(mark, 1)[1].strip() if line else (
+            f'no answer to {transition} within {self.mission.scenario.startup_timeout} s'
+            if answer is None else 'refused (no reason logged)')
+        return {'name': label, 'exit_code': child.poll(), 'transition': transition,
+                'reason': reason, 'node': fqn, 'last_lines': child.tail(CRASH_TAIL),
+                'nodes': [n.label for n in self.groups[group]],
+                'log': str(self.run_dir / 'logs' / f'{group}.log')}
+
+    def _bring_down(self):
+        """Deactivate and clean up every lifecycle node still alive (the way out)."""
+        if self.lifecycle is None:
+            return
+        alive = [n for g, members in self.groups.items() for n in members
+                 if g in self.children and self.children[g].poll() is None]
+        fqns = self._managed(alive)
+        if fqns:
+            self.lifecycle_end = self.lifecycle.bring_down(fqns)
+
     def _report_failure(self, failure):
+        if failure.get('transition'):
+            self.term.say(f'[uav-mission] node {failure["node"]} refused the lifecycle '
+                          f'transition {failure["transition"]}: {failure["reason"]}')
+            return
         self.term.say(f'[uav-mission] node {failure["name"]} died (exit code '
                       f'{failure["exit_code"]}); its last log lines:')
         for line in failure['last_lines']:
@@ -933,6 +993,8 @@ class Orchestrator:
                       f'run folder {self.run_dir}')
         watcher = Watcher(goal3, detection, avoider_cfg, m.namespaces)
         self.watcher = watcher
+        from uav_bringup.lifecycle import LifecycleManager
+        self.lifecycle = LifecycleManager(watcher.node, watcher.spin_once)
         t0 = time.monotonic()
         outcome, reason = None, ''
         try:
@@ -954,6 +1016,10 @@ class Orchestrator:
                     watcher.spin_once(0.01)   # take what is already queued
             except Exception:  # noqa: BLE001 - shutting down anyway
                 pass
+            try:
+                self._bring_down()
+            except Exception as err:  # noqa: BLE001 - the processes are stopped anyway
+                self.term.say(f'[uav-mission] warning: lifecycle shutdown: {err}')
             self.stop_all()
             res = watcher.result()
             watcher.close()
@@ -1004,8 +1070,15 @@ class Orchestrator:
             self.startup_failed = True
             return 'node_failed', (f'another ROS graph shares ROS_DOMAIN_ID={self.domain_id} '
                                    f'(nodes seen twice: {twice}); use another --domain-id')
+        refused = self._bring_up()
+        if refused:
+            self.failed = refused
+            self._report_failure(refused)
+            return 'node_failed', (f'{refused["node"]} refused {refused["transition"]}: '
+                                   f'{refused["reason"]}')
+        self.brought_up = True
         self._wait_for_recorder(watcher, deadline)
-        self.term.say(f'[uav-mission] all {len(want)} nodes are up after '
+        self.term.say(f'[uav-mission] all {len(want)} nodes are up and active after '
                       f'{time.monotonic() - t0:.1f} s; starting the clock')
         watcher.send_start()
         return None, ''
@@ -1051,6 +1124,9 @@ class Orchestrator:
                 self.failed = fail
                 self.term.done()
                 self._report_failure(fail)
+                if fail.get('transition'):     # a respawned node that refused to come back
+                    return 'node_failed', (f'{fail["node"]} refused {fail["transition"]} '
+                                           f'after its respawn: {fail["reason"]}')
                 return 'node_failed', f'{fail["name"]} died'
             if watcher.finished():
                 # Take the backlog: every odometry up to the final step (0..step) is on its way.
@@ -1083,6 +1159,8 @@ class Orchestrator:
         res['reason'] = reason
         res['startup_failed'] = self.startup_failed
         res['failed_node'] = self.failed
+        res['lifecycle'] = {'managed': self._managed(), 'active_at_start': self.brought_up,
+                            'at_end': self.lifecycle_end}
         res['respawns'] = dict(self.respawns)
         res['mission'] = str(self.mission.path)
         res['mode'] = self.mode

@@ -56,6 +56,9 @@ def node_help(name, description, schema=None):
             extra = f.metadata.get('range') or f.metadata.get('choices')
             lines.append(f'  {f.name} = {default!r}: {f.metadata.get("doc", "")}'
                          + (f' {list(extra)}' if extra and None not in extra else ''))
+        lines.append('  autostart = True: configure and activate at start; false: stay '
+                     'unconfigured for a lifecycle manager (uav-mission), lifecycle services '
+                     '~/change_state, ~/get_state')
         lines.append('')
     lines.append('Stop with SIGINT (Ctrl-C) or SIGTERM. Exit status 2 when a parameter is '
                  'refused at start (out of range, or not a parameter of this node).')

@@ -19,6 +19,16 @@ def check_parameters(config, params):
     return SetParametersResult(successful=True)
 
 
+def _current(node, name):
+    """Return the value of a declared parameter (None when declared by type only, unset)."""
+    from rclpy.exceptions import ParameterUninitializedException
+
+    try:
+        return node.get_parameter(name).value
+    except ParameterUninitializedException:
+        return None
+
+
 def declare_from_schema(node, schema, ros_name=None):
     """
     Declare a node's ROS parameters from its config dataclass and return their values.
@@ -32,7 +42,8 @@ def declare_from_schema(node, schema, ros_name=None):
     message naming the parameter. ``ros_name`` maps a field name to its ROS name (for example
     ``obstacles_x`` -> ``obstacles.x``); returned values are keyed by field name, arrays as
     tuples. An override (``-p`` or a params file) of a parameter the schema does not declare
-    raises ValueError naming it.
+    raises ValueError naming it. A parameter already declared (a lifecycle node configured
+    again after a cleanup) keeps its declaration and current value.
 
     """
     from dataclasses import MISSING, fields
@@ -75,10 +86,13 @@ def declare_from_schema(node, schema, ros_name=None):
                               else ParameterType.PARAMETER_DOUBLE_ARRAY)
             kind = Parameter.Type.STRING_ARRAY if strings else Parameter.Type.DOUBLE_ARRAY
             # declared by type when empty: an empty list cannot carry a type in rclpy
-            value = node.declare_parameter(name, list(default) if default else kind,
-                                           ParameterDescriptor(**kwargs)).value
+            value = _current(node, name) if node.has_parameter(name) else \
+                node.declare_parameter(name, list(default) if default else kind,
+                                       ParameterDescriptor(**kwargs)).value
             cast = str if strings else float
             values[f.name] = tuple(cast(v) for v in (value if value is not None else ()))
+        elif node.has_parameter(name):      # configured again after a cleanup
+            values[f.name] = _current(node, name)
         else:
             values[f.name] = node.declare_parameter(name, default,
                                                     ParameterDescriptor(**kwargs)).value

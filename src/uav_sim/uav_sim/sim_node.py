@@ -53,7 +53,6 @@ from geometry_msgs.msg import Point, TwistStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import PointCloud2
@@ -62,6 +61,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from uav_common import topics
 from uav_common.convert_ros import seconds_to_stamp, yaw_to_quaternion
+from uav_common.managed_ros import ManagedNode
 from uav_common.node_main_ros import run_node
 from uav_common.obstacles_ros import obstacles_to_cloud
 from uav_common.params_ros import check_parameters, declare_from_schema
@@ -135,17 +135,19 @@ class _Slot:
         return not self.monitor.status.finished
 
 
-class SimNode(Node):
+class SimNode(ManagedNode):
+    """The simulator node: a lifecycle node (:mod:`uav_common.managed_ros`)."""
 
-    def __init__(self, **node_options):
+    def __init__(self, autostart=None, **node_options):
         # node_options (cli_args, context, ...) let uav-container compose several nodes in one
         # process, each with its own ROS arguments
-        super().__init__('uav_sim', **node_options)
+        super().__init__('uav_sim', autostart=autostart, **node_options)
+
+    def _configure(self):
         self._config = SimConfig(**declare_from_schema(self, SimConfig, ros_name=ros_name))
         if self.get_parameter('use_sim_time').value:
             self.get_logger().warn('use_sim_time is true: ignored, uav_sim drives /clock itself')
-        self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._watch_parameters(self._check_parameters, self._apply_parameters)
         c = self._config
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._model = c.vehicle_model()
@@ -181,21 +183,27 @@ class SimNode(Node):
         self._step_timer = None
         self._final_timer = None
 
-        self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK, CLOCK_QOS)
-        self._obst_pub = self.create_publisher(PointCloud2, topics.OBSTACLES, SENSOR_PUB_QOS)
-        self._marker_pub = self.create_publisher(MarkerArray, topics.MARKERS, STATE_QOS)
-        self._status_pub = self.create_publisher(DiagnosticArray, topics.MISSION_STATUS,
-                                                 MISSION_STATUS_QOS)
+        self._clock_pub = self.create_lifecycle_publisher(ClockMsg, topics.CLOCK, CLOCK_QOS)
+        self._obst_pub = self.create_lifecycle_publisher(PointCloud2, topics.OBSTACLES,
+                                                         SENSOR_PUB_QOS)
+        self._marker_pub = self.create_lifecycle_publisher(MarkerArray, topics.MARKERS,
+                                                           STATE_QOS)
+        self._status_pub = self.create_lifecycle_publisher(DiagnosticArray,
+                                                           topics.MISSION_STATUS,
+                                                           MISSION_STATUS_QOS)
+        for slot in self._slots:
+            slot.odom_pub = self.create_lifecycle_publisher(Odometry, slot.topic(topics.ODOM),
+                                                            STATE_PUB_QOS)
+            if self._fleet and c.fleet_traffic:
+                slot.traffic_pub = self.create_lifecycle_publisher(
+                    PointCloud2, slot.topic(topics.OBSTACLES), SENSOR_PUB_QOS)
+
+    def _activate(self):
+        c = self._config
         ack_topics = list(dict.fromkeys(c.lockstep_wait_topics))
         if c.lockstep_path_topic and c.lockstep_path_topic not in ack_topics:
             ack_topics.append(c.lockstep_path_topic)
         for slot in self._slots:
-            slot.odom_pub = self.create_publisher(Odometry, slot.topic(topics.ODOM),
-                                                  STATE_PUB_QOS)
-            if self._fleet and c.fleet_traffic:
-                slot.traffic_pub = self.create_publisher(PointCloud2,
-                                                         slot.topic(topics.OBSTACLES),
-                                                         SENSOR_PUB_QOS)
             self.create_subscription(TwistStamped, slot.topic(topics.CMD),
                                      lambda msg, slot=slot: self._on_cmd(slot, msg),
                                      COMMAND_QOS)
@@ -215,6 +223,13 @@ class SimNode(Node):
             f'mode {c.mode}, dt {c.dt} s, {len(self._tracks)} obstacle(s), {where}, timeout '
             f'{c.timeout} s; waiting for subscribers'
             if c.start_when_subscribed else f'mode {c.mode}, dt {c.dt} s')
+
+    def _deactivate(self):
+        # the timers are gone with the deactivation; activated again, the simulator waits for
+        # its subscribers (and the go) once more and goes on from the step it is at
+        self._started = self._started and self._status.finished
+        self._step_timer = self._final_timer = None
+        self._waiting_since = None
 
     # -- parameters ---------------------------------------------------------------------------
 

@@ -22,7 +22,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64MultiArray, Header
 
@@ -35,6 +34,7 @@ from uav_common.convert_ros import (
     refusal,
     stamp_to_seconds,
 )
+from uav_common.managed_ros import ManagedNode
 from uav_common.node_main_ros import run_node
 from uav_common.obstacles import OBSTACLE_FRAME, count_bad, split_valid
 from uav_common.obstacles_ros import cloud_to_obstacles
@@ -59,15 +59,17 @@ def _kv(key, value):
     return KeyValue(key=key, value=str(value))
 
 
-class AvoiderNode(Node):
+class AvoiderNode(ManagedNode):
+    """The avoider node: a lifecycle node (:mod:`uav_common.managed_ros`)."""
 
-    def __init__(self, **node_options):
+    def __init__(self, autostart=None, **node_options):
         # node_options (cli_args, context, ...) let uav-container compose several nodes in one
         # process, each with its own ROS arguments
-        super().__init__('vo_avoider', **node_options)
+        super().__init__('vo_avoider', autostart=autostart, **node_options)
+
+    def _configure(self):
         self._config = AvoiderConfig(**declare_from_schema(self, AvoiderConfig))
-        self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._watch_parameters(self._check_parameters, self._apply_parameters)
         self._avoider = Avoider(self._config)
         self._obstacles = None          # (good rows, stamp [s]) of the latest cloud
         self._clouds = {}               # stamp [ns] -> good rows
@@ -82,10 +84,12 @@ class AvoiderNode(Node):
         self._last_status = -math.inf
         self._issued = 0
         self._last_step = None
-        self._q_pub = self.create_publisher(Path, topics.INTERRUPT_POINT, LATCHED_QOS)
-        self._status_pub = self.create_publisher(DiagnosticArray, topics.AVOIDER_STATUS,
-                                                 STATUS_QOS)
-        self._step_pub = self.create_publisher(Header, topics.AVOIDER_STEP, STATE_QOS)
+        self._q_pub = self.create_lifecycle_publisher(Path, topics.INTERRUPT_POINT, LATCHED_QOS)
+        self._status_pub = self.create_lifecycle_publisher(DiagnosticArray,
+                                                           topics.AVOIDER_STATUS, STATUS_QOS)
+        self._step_pub = self.create_lifecycle_publisher(Header, topics.AVOIDER_STEP, STATE_QOS)
+
+    def _activate(self):
         # a steady-clock timer: sim time stands still while the simulator waits for our ack
         self.create_timer(0.01, self._on_pair_timeout, clock=self._wall)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, STATE_QOS)

@@ -210,19 +210,23 @@ def test_after_the_fuzzing_every_node_still_does_its_job(world):
     odom.twist.twist.linear.x = 50.0
     n0 = len(world.outputs)
 
+    def to_goal(m):
+        end = m.poses[-1].pose.position
+        return math.hypot(end.x - 400.0, end.y - 300.0) < 1e-6
+
     def planned():
         # the planner plans a new goal from the last odometry it took (a fuzzed one, maybe
-        # 1e6 m away): a valid odometry first, then the goal, until a path comes
+        # 1e6 m away): a valid odometry first, then the goal, until a path to it comes (a
+        # path that arrives meanwhile can be an earlier one: the latched first plan reaches a
+        # reader that matched late on a loaded machine)
         world.pubs[topics.ODOM].publish(odom)
         world.probe.spin_for(0.1)
         world.pubs[topics.GOAL_POSE].publish(pose_stamped(400.0, 300.0, 0.5,
                                                           seconds_to_stamp(0.0), 'map'))
         world.probe.spin_for(0.5)
-        return any(t == OUT + topics.PLANNED_PATH for t, _ in world.outputs[n0:])
+        return any(t == OUT + topics.PLANNED_PATH and to_goal(m)
+                   for t, m in world.outputs[n0:])
     assert world.probe.spin_until(planned, 60.0), world.children[2].output()[-3000:]
-    path = next(m for t, m in world.outputs[n0:] if t == OUT + topics.PLANNED_PATH)
-    end = path.poses[-1].pose.position
-    assert math.hypot(end.x - 400.0, end.y - 300.0) < 1e-6      # the valid goal, planned to
     n1 = len(world.outputs)
 
     def answered():

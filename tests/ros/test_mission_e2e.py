@@ -401,6 +401,43 @@ def test_no_child_outlives_a_sigkilled_orchestrator(tmp_path):
     assert _orphans() <= before
 
 
+def test_no_node_outlives_a_frozen_orchestrator(tmp_path):
+    """
+    The bond (issue 14): a stopped orchestrator is alive, so no parent-death signal comes.
+
+    Its nodes stop hearing its heartbeat and end themselves after ``heartbeat_timeout``.
+    """
+    import yaml
+
+    before = _orphans()
+    mission = _paper_mission_with(tmp_path)
+    doc = yaml.safe_load(mission.read_text())
+    doc['scenario']['heartbeat_timeout'] = 2.0
+    mission.write_text(yaml.safe_dump(doc))
+    orch = Child('uav-mission', [str(BIN / 'uav-mission'), str(mission), '--no-record',
+                                 '--log-dir', str(tmp_path / 'run'), '--no-progress',
+                                 '--lockstep'],
+                 env=dict(os.environ), log_path=tmp_path / 'orchestrator.log')
+    pids = []
+    try:
+        assert orch.wait_for_line(lambda s: 'starting the clock' in s, 60.0), orch.output()
+        pids = [int(m) for m in re.findall(r'started \w+ \(pid (\d+)\)', orch.output())]
+        assert len(pids) == 4 and all(_alive(p) for p in pids)
+        os.kill(orch.pid, signal.SIGSTOP)
+        assert _wait_gone(pids, 40.0), [p for p in pids if _alive(p)]
+    finally:
+        for p in pids:
+            if _alive(p):
+                os.kill(p, signal.SIGKILL)
+        os.kill(orch.pid, signal.SIGKILL)
+        orch.stop()
+        clean_orphan_shm()
+    # each node said why, in its own rcl log file (the frozen orchestrator read no pipe)
+    logs = ''.join(f.read_text() for f in (tmp_path / 'run' / 'ros_log').glob('*.log'))
+    assert logs.count('no heartbeat of the lifecycle manager') == 4, logs[-3000:]
+    assert _orphans() <= before
+
+
 def test_a_closed_output_pipe_is_no_error_and_lockstep_repeats_composed(paper_run, tmp_path):
     """
     A second run of the paper mission, composed in one process, its output cut by ``head -1``.

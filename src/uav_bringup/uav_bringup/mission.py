@@ -45,8 +45,9 @@ MODES = ('lockstep', 'realtime')
 #: Keys of a node entry and of the sections; anything else is a typo and an error.
 NODE_KEYS = {'package', 'executable', 'params', 'parameters', 'remaps', 'namespace', 'respawn',
              'respawn_max', 'args', 'enabled'}
-SCENARIO_KEYS = {'mode', 'timeout', 'wall_timeout', 'startup_timeout', 'seed', 'obstacles',
-                 'sim_node', 'lockstep_timeout', 'paper_scenario', 'fleet_plan', 'traffic'}
+SCENARIO_KEYS = {'mode', 'timeout', 'wall_timeout', 'startup_timeout', 'heartbeat_timeout',
+                 'seed', 'obstacles', 'sim_node', 'lockstep_timeout', 'paper_scenario',
+                 'fleet_plan', 'traffic'}
 VEHICLE_KEYS = {'name', 'start', 'goal', 'speed', 'parameters'}
 #: Margin [m] beyond 2 R_s that the fleet plan of a mission aims at (ph_planner.fleet); with
 #: traffic the avoider's clearance_margin is added, so that a plan the avoiders fly does not
@@ -68,7 +69,7 @@ SCHEMAS = {'uav_sim': ('uav_sim.config', 'SimConfig'),
            'vo_avoider': ('vo_avoider.config', 'AvoiderConfig')}
 #: Parameters every node of the stack has, besides its schema (``autostart``: the lifecycle
 #: nodes', uav_common.managed_ros; uav-mission sets it false and manages them).
-COMMON_PARAMETERS = {'use_sim_time', 'autostart'}
+COMMON_PARAMETERS = {'use_sim_time', 'autostart', 'heartbeat_timeout'}
 #: Planning parameters the planner and the avoider must share (ph_planner.replan.PlanningConfig).
 SHARED_PLANNING = ('kappa_max', 'objective', 'eps_min_ratio', 'eps_max_ratio', 'g2_replan',
                    'kappa_rate_max', 'g2_join_cost', 'bound_segment_rates', 'safety_radius')
@@ -158,6 +159,9 @@ class Scenario:
         The orchestrator gives up after this wall time [s].
     startup_timeout : float
         Wall time [s] allowed for every node to appear in the graph.
+    heartbeat_timeout : float
+        A node hearing no heartbeat of uav-mission for this wall time [s] shuts down (the
+        bond: a frozen or lost orchestrator leaves no node behind); 0 turns it off.
     seed : int or None
         Seed of the simulator's random streams; None keeps the params file.
     obstacles : dict
@@ -177,6 +181,7 @@ class Scenario:
     timeout: float = None
     wall_timeout: float = 600.0
     startup_timeout: float = 60.0
+    heartbeat_timeout: float = 10.0
     seed: int = None
     obstacles: dict = field(default_factory=dict)
     sim_node: str = 'uav_sim'
@@ -537,6 +542,8 @@ def _scenario(data, path, nodes):
                              1.0, 1e6),
         startup_timeout=_number(data.get('startup_timeout', 60.0), path,
                                 'scenario.startup_timeout', 1.0, 3600.0),
+        heartbeat_timeout=_number(data.get('heartbeat_timeout', 10.0), path,
+                                  'scenario.heartbeat_timeout', 0.0, 3600.0),
         seed=seed, obstacles=out_obst, sim_node=sim_node, lockstep_timeout=lockstep_timeout,
         paper_scenario=paper, fleet_plan=fleet_plan, traffic=traffic)
 

@@ -227,6 +227,10 @@ class _Stop(threading.Event):
 STOP = _Stop()
 
 
+#: [s] period of uav-mission's heartbeat on /uav_mission/heartbeat (scenario.heartbeat_timeout)
+HEARTBEAT_PERIOD_S = 0.5
+
+
 class Watcher:
     """
     The orchestrator's own rclpy node: graph checks, the start signal, and what the result needs.
@@ -318,6 +322,11 @@ class Watcher:
                               LATCHED_QOS)
         self._start_pub = n.create_publisher(Empty, START_TOPIC, LATCHED_QOS)
         self._empty = Empty
+        # the bond (uav_common.managed_ros): the nodes end themselves when these stop
+        from std_msgs.msg import Header
+        beat_pub = n.create_publisher(Header, topics.HEARTBEAT, STATE_QOS)
+        n.create_timer(HEARTBEAT_PERIOD_S, lambda: beat_pub.publish(
+            Header(stamp=n.get_clock().now().to_msg(), frame_id='uav_mission')))
 
     # -- graph and start ------------------------------------------------------------------
 
@@ -716,6 +725,7 @@ class Orchestrator:
         values = node_overrides(self.mission, spec, self.mode)
         if spec.package in mission_mod.SCHEMAS:
             values['autostart'] = False         # a lifecycle node: uav-mission manages it
+            values['heartbeat_timeout'] = self.mission.scenario.heartbeat_timeout
         if values:
             f = self.run_dir / 'params' / f'{spec.label}_mission.yaml'
             f.write_text(overrides_yaml(values))

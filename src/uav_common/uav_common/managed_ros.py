@@ -15,6 +15,12 @@ Every node is an ``rclpy.lifecycle.LifecycleNode`` with the standard lifecycle s
 - **deactivate**: every subscription and timer goes; the publishers are disabled.
 - **cleanup**: the publishers and the core go; a new configure reads the parameters again.
 
+**The bond.** With ``heartbeat_timeout`` > 0 (a read-only parameter, default 0: off; uav-mission
+sets it) the node watches the manager's heartbeat on ``/uav_mission/heartbeat``: once it has
+heard one, a silence longer than the timeout (a frozen, stopped or lost orchestrator, which the
+parent-death signal does not cover) makes the node log why and end its process with exit status
+3, as Nav2's bond ends a node whose manager is gone.
+
 ``autostart`` (a read-only parameter every node has, default true) makes the node configure and
 activate itself in its constructor, so it works on its own and in tests; a refused configure
 then raises :class:`~uav_common.node_main_ros.NodeStartError` (exit status 2). ``uav-mission``
@@ -31,6 +37,11 @@ from uav_common.node_main_ros import NodeStartError
 AUTOSTART = 'autostart'
 AUTOSTART_DOC = ('configure and activate at start (true), or wait for a lifecycle manager '
                  '(false: uav-mission starts its nodes so)')
+HEARTBEAT_TIMEOUT = 'heartbeat_timeout'
+HEARTBEAT_DOC = ("[s] wall time without the manager's heartbeat (/uav_mission/heartbeat) after "
+                 'which the node ends its process (exit status 3); 0: not watched')
+#: [s] how often the heartbeat is checked
+HEARTBEAT_CHECK_S = 0.25
 
 
 class ManagedNode(LifecycleNode):
@@ -54,6 +65,9 @@ class ManagedNode(LifecycleNode):
         value = self.declare_parameter(
             AUTOSTART, True, ParameterDescriptor(description=AUTOSTART_DOC,
                                                  read_only=True)).value
+        self.orphaned = ''           # why the node ends itself (the manager's heartbeat stopped)
+        self._beat = None            # steady time of the last heartbeat heard
+        self._watch_heartbeat()
         if autostart is None:
             autostart = value
         if not isinstance(autostart, bool):
@@ -64,6 +78,38 @@ class ManagedNode(LifecycleNode):
                     reason = self.failure or 'the node refused to start'
                     self.destroy_node()
                     raise NodeStartError(reason)
+
+    def _watch_heartbeat(self):
+        from rcl_interfaces.msg import FloatingPointRange
+        from rclpy.clock import Clock, ClockType
+        from std_msgs.msg import Header
+
+        from uav_common import topics
+        from uav_common.qos_ros import STATE_QOS
+
+        timeout = self.declare_parameter(
+            HEARTBEAT_TIMEOUT, 0.0, ParameterDescriptor(
+                description=HEARTBEAT_DOC, read_only=True, floating_point_range=[
+                    FloatingPointRange(from_value=0.0, to_value=3600.0)])).value
+        if not timeout > 0.0:
+            return
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+
+        def now():
+            return steady.now().nanoseconds * 1e-9
+
+        def on_beat(_msg):
+            self._beat = now()
+
+        def check():
+            if self._beat is not None and not self.orphaned and now() - self._beat > timeout:
+                self.orphaned = (f'no heartbeat of the lifecycle manager on {topics.HEARTBEAT} '
+                                 f'for {now() - self._beat:.1f} s (heartbeat_timeout '
+                                 f'{timeout:g} s): ending')
+                self.get_logger().error(self.orphaned)
+        # created before any configure: the bond holds in every lifecycle state
+        self.create_subscription(Header, topics.HEARTBEAT, on_beat, STATE_QOS)
+        self.create_timer(HEARTBEAT_CHECK_S, check, clock=steady)
 
     # -- what subclasses implement ------------------------------------------------------------
 

@@ -59,9 +59,12 @@ def node_help(name, description, schema=None):
         lines.append('  autostart = True: configure and activate at start; false: stay '
                      'unconfigured for a lifecycle manager (uav-mission), lifecycle services '
                      '~/change_state, ~/get_state')
+        lines.append('  heartbeat_timeout = 0.0: [s] end the process (exit status 3) when the '
+                     "manager's heartbeat on /uav_mission/heartbeat stops this long; 0: off")
         lines.append('')
     lines.append('Stop with SIGINT (Ctrl-C) or SIGTERM. Exit status 2 when a parameter is '
-                 'refused at start (out of range, or not a parameter of this node).')
+                 'refused at start (out of range, or not a parameter of this node), 3 when the '
+                 "lifecycle manager's heartbeat stopped.")
     return '\n'.join(lines)
 
 
@@ -198,7 +201,7 @@ def _spin(make, args, name):
             executor.add_node(node)
         # spin_once with a timeout, not spin(): a node with no timer would otherwise block in
         # the middleware wait forever and never see the SIGTERM flag.
-        _loop(executor, lambda: rclpy.ok() and not stop)
+        _loop(executor, lambda: rclpy.ok() and not stop and not _orphaned(nodes))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (NodeStartError, ParameterException, ValueError, TypeError,
@@ -208,7 +211,17 @@ def _spin(make, args, name):
         print(f'[{name}] cannot start: {err}', file=sys.stderr, flush=True)
         return 2
     finally:
+        orphaned = _orphaned(nodes)
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return ORPHAN_EXIT if orphaned else 0
+
+
+#: Exit status of a process whose node lost its lifecycle manager's heartbeat (managed_ros).
+ORPHAN_EXIT = 3
+
+
+def _orphaned(nodes):
+    """Return whether a node ends itself: its manager's heartbeat stopped (managed_ros)."""
+    return any(getattr(node, 'orphaned', '') for node in nodes)

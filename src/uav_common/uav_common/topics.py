@@ -32,6 +32,8 @@ CLOCK = '/clock'                         # rosgraph_msgs/Clock
 # Lockstep handshake (README, uav-mission): per-step acks and the orchestrator's go.
 TRACKER_STEP = 'tracker/step'            # std_msgs/Header, reliable transient local, depth 10
 START = 'uav_sim/start'                  # std_msgs/Empty, latched
+# The manager's bond (uav_common.managed_ros): uav-mission beats, its nodes watch.
+HEARTBEAT = '/uav_mission/heartbeat'     # std_msgs/Header, reliable volatile, every 0.5 s
 
 #: QoS kinds: reliability, durability, depth.
 LATCHED = {'reliability': 'reliable', 'durability': 'transient_local', 'depth': 1}

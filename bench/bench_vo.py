@@ -64,7 +64,13 @@ def main():
     ap.add_argument('--repeat', type=int, default=30, help='scenes per obstacle count')
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--counts', type=int, nargs='+', default=[1, 5, 10, 100])
+    ap.add_argument('--capped', type=int, default=0, metavar='N',
+                    help='instead: fly 2 s (100 steps) among N obstacles in range with the '
+                         "node's default cap (max_obstacles 20 nearest) and time every step "
+                         '(issue 14: 200 in range at <= 20 ms per step)')
     args = ap.parse_args()
+    if args.capped:
+        return _capped(args)
     cfg = AvoiderConfig(detection_range=400.0, max_obstacles=200)
     paper = AvoiderConfig(detection_range=400.0, decision='paper')
     nominal = plan_path([(0.0, 0.0, math.pi / 2), GOAL], cfg.kappa_max).path
@@ -124,6 +130,49 @@ def main():
               f'{d[0]:.1f} / {d[1]:.1f} ms ({ok}/{args.repeat} issued) | '
               f'{pp[0]:.2f} / {pp[1]:.2f} ms | {pv[0]:.1f} / {pv[1]:.1f} ms |')
     print('\nEach cell: median / max wall time over the scenes.')
+
+
+def _capped(args):
+    """
+    Per-step cost of the default avoider (cap 20) among ``args.capped`` obstacles in range.
+
+    The UAV state moves straight ahead at SPEED; after an interrupt the verified path is the
+    path of the next steps (as the planner publishes it), so the steps that follow re-check
+    it.
+    """
+    cfg = AvoiderConfig(detection_range=400.0)
+    nominal = plan_path([(0.0, 0.0, math.pi / 2), GOAL], cfg.kappa_max).path
+    rng = np.random.default_rng(args.seed)
+    n = args.capped
+    steps, decisions, per_scene = [], [], []
+    for k in range(args.repeat):
+        print(f'\r{n} obstacles, cap {cfg.max_obstacles}: flight {k + 1}/{args.repeat}',
+              end='', file=sys.stderr)
+        pose, pos, vel, radii = _scene(rng, n)
+        clear_plan_cache()
+        av = Avoider(cfg)
+        obs = ObstacleSet(np.arange(n), pos, vel, radii)
+        path, fresh, total = nominal, True, 0.0
+        for j in range(100):
+            t = 0.02 * j
+            t0 = time.perf_counter()
+            step = av.step(UavState(t, 0.0, SPEED * t, pose[2], SPEED), obs.at(t), path, fresh)
+            dt = time.perf_counter() - t0
+            total += dt
+            (decisions if step.interrupt is not None else steps).append(dt)
+            if step.interrupt is not None:      # the planner's path (the verified one) next
+                path = step.interrupt.path
+        per_scene.append(total / 100)
+    print('', file=sys.stderr)
+    print('| obstacles in range (cap) | step without a decision | step with a decision | '
+          'mean per step over a 2 s flight |')
+    print('|---|---|---|---|')
+    print(f'| {n} ({cfg.max_obstacles}) | {_ms(steps)[0]:.2f} / {_ms(steps)[1]:.2f} ms '
+          f'({len(steps)}) | '
+          + (f'{_ms(decisions)[0]:.1f} / {_ms(decisions)[1]:.1f} ms ({len(decisions)})'
+             if decisions else '-')
+          + f' | {_ms(per_scene)[0]:.2f} / {_ms(per_scene)[1]:.2f} ms |')
+    print('\nEach cell: median / max wall time (count of steps).')
 
 
 if __name__ == '__main__':

@@ -5,8 +5,9 @@ Each seeded run flies the paper mission, recorded, and SIGKILLs one of its proce
 nodes in turn, and the recorder) once a probe has heard a seeded number of odometry messages.
 With ``respawn`` (even seeds; never for the recorder, which is not respawned) the mission must
 reach the goal as it does untouched; without, it must end with exit 4 naming the process.
-After every run: no process of the run alive, no Fast DDS segment left in /dev/shm whose owner
-is dead, and the bag opens.
+After every run: no process of the run alive, no new /dev/shm entry that no live process uses
+(the issue's "no new /dev/shm entry"; the test's own probe holds its segments), no Fast DDS
+segment left in /dev/shm whose owner is dead, and the bag opens.
 
 ``UAV_CHAOS_RUNS`` runs (default 3, seeds 0, 1, 2, so about 40 s in the default suite);
 ``UAV_CHAOS_RUNS=20 .venv/bin/python -m pytest tests/chaos`` runs the issue's twenty.
@@ -66,6 +67,39 @@ def _alive(pid):
         return False
 
 
+def _held(lock):
+    """Whether a live process holds the Fast DDS lock file ``lock`` (its segment is in use)."""
+    import fcntl
+    try:
+        with open(lock, 'rb') as fh:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fh, fcntl.LOCK_UN)
+            return False
+    except OSError:
+        return True
+
+
+def _new_entries(before):
+    """
+    Entries of /dev/shm that are new since ``before`` and that no live process uses.
+
+    A Fast DDS entry is in use when a live process holds its segment's lock file (``X_el`` for
+    ``X``; a port's semaphore ``sem.X_mutex`` belongs to ``X``) or maps it (a sender keeps a
+    port segment of a reader that is gone until it closes); the test's own probe does both.
+    """
+    from uav_common.procs import _mapped_shm_files
+
+    mapped = _mapped_shm_files()
+    out = []
+    for name in sorted(set(os.listdir('/dev/shm')) - before):
+        base = name[4:-6] if name.startswith('sem.') and name.endswith('_mutex') else \
+            name[:-3] if name.endswith('_el') else name
+        lock = Path('/dev/shm') / f'{base}_el'
+        if name not in mapped and not (lock.exists() and _held(lock)):
+            out.append(name)
+    return out
+
+
 def _dead_owner_segments():
     """Fast DDS segments in /dev/shm whose lock no live process holds (not removed here)."""
     import fcntl
@@ -92,6 +126,7 @@ def test_a_killed_process_is_resumed_or_named(seed, tmp_path, probe):
     victim, after, respawn = _plan(seed)
     clean_orphan_shm()                  # what earlier tests left is not this run's
     before = _dead_owner_segments()
+    entries = set(os.listdir('/dev/shm'))
     heard = []
     probe.node.create_subscription(Odometry, topics.ODOM, heard.append, STATE_QOS)
     run_dir, bag = tmp_path / 'run', tmp_path / 'bag'
@@ -109,7 +144,14 @@ def test_a_killed_process_is_resumed_or_named(seed, tmp_path, probe):
                                 RUN_TIMEOUT_S), orch.output()
         assert orch.poll() is None, f'the mission ended before step {after}'
         os.kill(pid, signal.SIGKILL)
-        assert probe.spin_until(lambda: orch.poll() is not None, RUN_TIMEOUT_S), orch.output()
+        # the probe goes now: a participant of this process that outlived the mission would
+        # keep the segments of the mission's ports mapped (the orchestrator cannot remove
+        # those), and they would be this test's leftovers, not the mission's
+        probe.close()
+        deadline = time.monotonic() + RUN_TIMEOUT_S
+        while orch.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert orch.poll() is not None, orch.output()
     finally:
         code = orch.stop()
         pids += [int(p) for p in re.findall(r'started \w+ \(pid (\d+)\)', orch.output())]
@@ -129,4 +171,5 @@ def test_a_killed_process_is_resumed_or_named(seed, tmp_path, probe):
         time.sleep(0.1)
     assert not [p for p in pids if _alive(p)], what
     assert not (_dead_owner_segments() - before), what
+    assert not _new_entries(entries), (what, _new_entries(entries))
     assert summarize(bag).message_count > 0, what

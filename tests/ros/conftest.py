@@ -93,9 +93,13 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.05)
 
     def close(self):
+        """Destroy the node and shut the context down (again: nothing)."""
+        if self.executor is None:
+            return
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+        self.executor = None
 
 
 @pytest.fixture

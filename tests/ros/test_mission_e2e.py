@@ -370,6 +370,15 @@ def _alive(pid):
         return False
 
 
+def _wait_for(predicate, timeout):
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
 def _wait_gone(pids, timeout):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -379,51 +388,37 @@ def _wait_gone(pids, timeout):
     return False
 
 
-def test_no_child_outlives_a_sigkilled_orchestrator(tmp_path):
-    before = _orphans()
-    orch = Child('uav-mission', [str(BIN / 'uav-mission'), '--no-record', '--log-dir',
-                                 str(tmp_path / 'run'), '--no-progress', '--lockstep'],
-                 env=dict(os.environ), log_path=tmp_path / 'orchestrator.log')
-    pids = []
-    try:
-        assert orch.wait_for_line(lambda s: 'starting the clock' in s, 60.0), orch.output()
-        pids = [int(m) for m in re.findall(r'started \w+ \(pid (\d+)\)', orch.output())]
-        assert len(pids) == 4 and all(_alive(p) for p in pids)
-        os.kill(orch.pid, signal.SIGKILL)
-        # the kernel signals every node (parent-death signal): all gone, whatever the load
-        assert _wait_gone(pids, 30.0), [p for p in pids if _alive(p)]
-    finally:
-        for p in pids:
-            if _alive(p):
-                os.kill(p, signal.SIGKILL)
-        orch.stop()
-        clean_orphan_shm()
-    assert _orphans() <= before
-
-
-def test_no_node_outlives_a_frozen_orchestrator(tmp_path):
+@pytest.mark.parametrize('how', ['SIGKILL', 'SIGSTOP'])
+def test_no_node_outlives_a_killed_or_frozen_orchestrator(tmp_path, how):
     """
-    The bond (issue 14): a stopped orchestrator is alive, so no parent-death signal comes.
+    SIGKILL: the kernel signals every node (parent-death signal), all gone whatever the load.
 
-    Its nodes stop hearing its heartbeat and end themselves after ``heartbeat_timeout``.
+    SIGSTOP (issue 14's bond): a stopped orchestrator is alive, so no parent-death signal
+    comes; its nodes stop hearing its heartbeat and end themselves after
+    ``heartbeat_timeout`` (2 s here), each saying why in its own rcl log file (the frozen
+    orchestrator reads no pipe).
     """
     import yaml
 
     before = _orphans()
     mission = _paper_mission_with(tmp_path)
     doc = yaml.safe_load(mission.read_text())
-    doc['scenario']['heartbeat_timeout'] = 2.0
+    doc['scenario']['heartbeat_timeout'] = 2.0 if how == 'SIGSTOP' else 0.0
     mission.write_text(yaml.safe_dump(doc))
+    # real time: the flight lasts its 14 s, so the signal lands while the nodes fly
     orch = Child('uav-mission', [str(BIN / 'uav-mission'), str(mission), '--no-record',
                                  '--log-dir', str(tmp_path / 'run'), '--no-progress',
-                                 '--lockstep'],
+                                 '--realtime'],
                  env=dict(os.environ), log_path=tmp_path / 'orchestrator.log')
     pids = []
     try:
         assert orch.wait_for_line(lambda s: 'starting the clock' in s, 60.0), orch.output()
         pids = [int(m) for m in re.findall(r'started \w+ \(pid (\d+)\)', orch.output())]
         assert len(pids) == 4 and all(_alive(p) for p in pids)
-        os.kill(orch.pid, signal.SIGSTOP)
+        if how == 'SIGSTOP':    # every node is bonded (its first heartbeat can come late)
+            assert _wait_for(lambda: orch.output().count('bond: first heartbeat') >= 4, 60.0), \
+                orch.output()
+        os.kill(orch.pid, getattr(signal, how))
         assert _wait_gone(pids, 40.0), [p for p in pids if _alive(p)]
     finally:
         for p in pids:
@@ -432,9 +427,9 @@ def test_no_node_outlives_a_frozen_orchestrator(tmp_path):
         os.kill(orch.pid, signal.SIGKILL)
         orch.stop()
         clean_orphan_shm()
-    # each node said why, in its own rcl log file (the frozen orchestrator read no pipe)
-    logs = ''.join(f.read_text() for f in (tmp_path / 'run' / 'ros_log').glob('*.log'))
-    assert logs.count('no heartbeat of the lifecycle manager') == 4, logs[-3000:]
+    if how == 'SIGSTOP':
+        logs = ''.join(f.read_text() for f in (tmp_path / 'run' / 'ros_log').glob('*.log'))
+        assert logs.count('no heartbeat of the lifecycle manager') == 4, logs[-3000:]
     assert _orphans() <= before
 
 

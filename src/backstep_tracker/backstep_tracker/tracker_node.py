@@ -32,6 +32,7 @@ zero yaw rate at cruise speed, and a warning. Nothing non-finite is ever publish
 """
 
 import math
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist, TwistStamped
@@ -47,7 +48,7 @@ from uav_common import convert_ros, topics
 from uav_common.managed_ros import ManagedNode
 from uav_common.node_main_ros import run_node
 from uav_common.params_ros import check_parameters, declare_from_schema
-from uav_common.qos_ros import COMMAND_PUB_QOS, LATCHED_QOS, STATE_QOS, STATUS_QOS
+from uav_common.qos_ros import COMMAND_PUB_QOS, LATCHED_SUB_QOS, STATE_QOS, STATUS_QOS
 
 ERROR_NAMES = ('t', 'x_e', 'y_e', 'psi_e', 's', 'omega')
 #: Step acknowledgements (lockstep handshake with uav_sim); transient-local so that the first
@@ -108,6 +109,7 @@ class TrackerNode(ManagedNode):
         self._path_frame = None     # frame of the first planned_path taken
         self._odom_frame = None     # frame of the first odometry taken
         self._ignored = {}          # topic -> messages refused (convert_ros.refusal)
+        self._refusal_said = {}     # topic -> monotonic time of its last refusal warning
         self._n_ph = 0              # planned_path/ph messages received
         self._pending = None        # (path, kind, stamp) waiting for the odometry stamped so
         self._odom_ns = None        # stamp of the last odometry answered [ns]
@@ -123,9 +125,9 @@ class TrackerNode(ManagedNode):
                           if self._config.step_topic else None)
 
     def _activate(self):
-        self.create_subscription(Path, topics.PLANNED_PATH, self._on_path, LATCHED_QOS)
+        self.create_subscription(Path, topics.PLANNED_PATH, self._on_path, LATCHED_SUB_QOS)
         self.create_subscription(Float64MultiArray, topics.PLANNED_PATH_PH, self._on_ph,
-                                 LATCHED_QOS)
+                                 LATCHED_SUB_QOS)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, STATE_QOS)
         self.create_timer(1.0 / self._config.rate, self._on_timer)
 
@@ -193,8 +195,12 @@ class TrackerNode(ManagedNode):
     def _refuse(self, topic, why):
         """Count and warn about a message of ``topic`` refused by ``convert_ros.refusal``."""
         self._ignored[topic] = self._ignored.get(topic, 0) + 1
-        self.get_logger().warn(f'{topic} ignored: {why} ({self._ignored[topic]} so far)',
-                               throttle_duration_sec=2.0)
+        # throttled per topic (rclpy throttles per call site: one topic's warnings would hide
+        # the other's)
+        now = time.monotonic()
+        if now - self._refusal_said.get(topic, -math.inf) >= 2.0:
+            self._refusal_said[topic] = now
+            self.get_logger().warn(f'{topic} ignored: {why} ({self._ignored[topic]} so far)')
 
     def _follows_ph(self):
         """Say whether the exact segments are followed (planned_path then only stamps them)."""

@@ -31,7 +31,7 @@ from uav_common.convert_ros import (
 from uav_common.managed_ros import ManagedNode
 from uav_common.node_main_ros import run_node
 from uav_common.params_ros import check_parameters, declare_from_schema
-from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, STATE_QOS
+from uav_common.qos_ros import COMMAND_QOS, LATCHED_QOS, LATCHED_SUB_QOS, STATE_QOS
 
 #: [m] odometry farther from the origin is dropped: the range of start_x, goal_x (config.py).
 POSITION_LIMIT = 1e7
@@ -68,7 +68,7 @@ class PlannerNode(ManagedNode):
         # latched one (a transient-local subscription would refuse the volatile ones)
         self.create_subscription(PoseStamped, topics.GOAL_POSE, self._on_goal, COMMAND_QOS)
         self.create_subscription(Path, topics.INTERRUPT_POINT, self._on_interrupt,
-                                 LATCHED_QOS)
+                                 LATCHED_SUB_QOS)
         if self._planner.path is not None:
             self._publish_status(DiagnosticStatus.OK, 'active again; holding the last path')
         elif self._config.plan_on_start and not self._config.start_from_odom:

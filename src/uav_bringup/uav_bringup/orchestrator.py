@@ -34,7 +34,7 @@ from uav_bringup.mission import (
     overrides_yaml,
 )
 from uav_common import topics
-from uav_common.procs import Child, clean_orphan_shm
+from uav_common.procs import Child, clean_orphan_shm, settle_orphan_shm
 from uav_common.ros_env import (
     DEFAULT_DISCOVERY_RANGE,
     DISCOVERY_RANGES,
@@ -1034,8 +1034,10 @@ class Orchestrator:
             res = watcher.result()
             watcher.close()
             # the segments the children shared with the watcher's participant are unmapped
-            # only now (a normal mission left 2-6 fastrtps_port* files in /dev/shm)
-            clean_orphan_shm()
+            # only now (a normal mission left 2-6 fastrtps_port* files in /dev/shm); the port
+            # files of a node that died are spared at first for their age (the others wrote to
+            # them until they stopped): settle cleans them once they are old enough
+            settle_orphan_shm()
         res = self._finish(res, outcome, reason, time.monotonic() - t0)
         return res['exit_code']
 

@@ -19,7 +19,8 @@ Every node is an ``rclpy.lifecycle.LifecycleNode`` with the standard lifecycle s
 sets it) the node watches the manager's heartbeat on ``/uav_mission/heartbeat``: once it has
 heard one, a silence longer than the timeout (a frozen, stopped or lost orchestrator, which the
 parent-death signal does not cover) makes the node log why and end its process with exit status
-3, as Nav2's bond ends a node whose manager is gone.
+3, as Nav2's bond ends a node whose manager is gone; so does hearing none within
+FIRST_BEAT_GRACE_S (30 s, or the timeout if longer) of its start.
 
 ``autostart`` (a read-only parameter every node has, default true) makes the node configure and
 activate itself in its constructor, so it works on its own and in tests; a refused configure
@@ -42,6 +43,8 @@ HEARTBEAT_DOC = ("[s] wall time without the manager's heartbeat (/uav_mission/he
                  'which the node ends its process (exit status 3); 0: not watched')
 #: [s] how often the heartbeat is checked
 HEARTBEAT_CHECK_S = 0.25
+#: [s] the first heartbeat may take this long (discovery on a loaded machine), or the timeout
+FIRST_BEAT_GRACE_S = 30.0
 
 
 class ManagedNode(LifecycleNode):
@@ -56,11 +59,11 @@ class ManagedNode(LifecycleNode):
     """
 
     def __init__(self, node_name, autostart=None, **node_options):
-        self._lc_tracking = False       # True from configure to cleanup: entities are the node's
+        self._lc_tracking = False    # True from configure to cleanup: entities are the node's
         super().__init__(node_name, **node_options)
         self.failure = ''            # reason of the last transition that failed
-        self._lc_live = []              # subscriptions and timers of the configured node
-        self._lc_publishers = []   # lifecycle publishers made in configure
+        self._lc_live = []           # subscriptions and timers of the configured node
+        self._lc_publishers = []     # lifecycle publishers made in configure
         self._lc_param_callbacks = False
         value = self.declare_parameter(
             AUTOSTART, True, ParameterDescriptor(description=AUTOSTART_DOC,
@@ -99,13 +102,24 @@ class ManagedNode(LifecycleNode):
             return steady.now().nanoseconds * 1e-9
 
         def on_beat(_msg):
+            if self._beat is None:
+                self.get_logger().info(f'bond: first heartbeat of the lifecycle manager heard '
+                                       f'(heartbeat_timeout {timeout:g} s)')
             self._beat = now()
 
+        started = now()
+
         def check():
-            if self._beat is not None and not self.orphaned and now() - self._beat > timeout:
+            if self.orphaned:
+                return
+            if self._beat is not None and now() - self._beat > timeout:
                 self.orphaned = (f'no heartbeat of the lifecycle manager on {topics.HEARTBEAT} '
                                  f'for {now() - self._beat:.1f} s (heartbeat_timeout '
                                  f'{timeout:g} s): ending')
+            elif self._beat is None and now() - started > max(timeout, FIRST_BEAT_GRACE_S):
+                self.orphaned = (f'no heartbeat of the lifecycle manager on {topics.HEARTBEAT} '
+                                 f'since the start, {now() - started:.1f} s ago: ending')
+            if self.orphaned:
                 self.get_logger().error(self.orphaned)
         # created before any configure: the bond holds in every lifecycle state
         self.create_subscription(Header, topics.HEARTBEAT, on_beat, STATE_QOS)

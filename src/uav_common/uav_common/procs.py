@@ -184,6 +184,34 @@ def clean_orphan_shm(shm_dir=SHM_DIR, min_age=1.0):
     return removed + _clean_unmapped(Path(shm_dir), now, min_age)
 
 
+def settle_orphan_shm(shm_dir=SHM_DIR, min_age=1.0, wait=1.5):
+    """
+    :func:`clean_orphan_shm`, then again once the orphans it had to spare for their age are old.
+
+    For a process whose children are all gone (uav-mission on its way out): the port segments
+    of a node that died are written by the others until they stop, so at the first pass they
+    can be younger than ``min_age`` and are spared; if any unowned file was spared so, wait
+    (at most ``wait`` seconds) until it is ``min_age`` old and clean once more.
+    Returns how many files were removed.
+    """
+    removed = clean_orphan_shm(shm_dir, min_age)
+    now = time.time()
+    mapped = _mapped_shm_files() if Path(shm_dir) == Path(SHM_DIR) else set()
+    young = []
+    for path in list(Path(shm_dir).glob('fastrtps_*')) + list(Path(shm_dir).glob(
+            'sem.fastrtps_*')):
+        try:
+            age = now - path.stat().st_mtime
+        except OSError:
+            continue
+        if age < min_age and path.name not in mapped and not path.name.endswith('_el'):
+            young.append(min_age - age)
+    if young:
+        time.sleep(min(wait, max(young) + 0.05))
+        removed += clean_orphan_shm(shm_dir, min_age)
+    return removed
+
+
 def _mapped_shm_files():
     """Names of the /dev/shm files some live process has mapped (from /proc/*/maps)."""
     names = set()

@@ -27,3 +27,8 @@ SENSOR_QOS = profile(topics.SENSOR)
 STATE_PUB_QOS = profile(topics.STATE, topics.WRITER_DEPTH)
 COMMAND_PUB_QOS = profile(topics.COMMAND, topics.WRITER_DEPTH)
 SENSOR_PUB_QOS = profile(topics.SENSOR, topics.WRITER_DEPTH)
+#: The readers of the latched streams: deeper than the writers (topics.LATCHED_READER_DEPTH).
+#: A reader that joins late gets every writer's last sample at once: with depth 1 one of them
+#: can replace another before it is taken (a stranger's latched planned_path took the place of
+#: the planner's first plan in the tracker, which then never acknowledged a path: issue 14).
+LATCHED_SUB_QOS = profile(topics.LATCHED, topics.LATCHED_READER_DEPTH)

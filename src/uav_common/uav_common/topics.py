@@ -48,3 +48,5 @@ SENSOR = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 #: in the middle of a bag with 10. Readers keep their depth (a late controller takes the
 #: newest, not a backlog).
 WRITER_DEPTH = 200
+#: Reader depth of the latched streams (the writers keep 1): room for every writer's last one.
+LATCHED_READER_DEPTH = 10

@@ -39,7 +39,7 @@ from uav_common.node_main_ros import run_node
 from uav_common.obstacles import OBSTACLE_FRAME, count_bad, split_valid
 from uav_common.obstacles_ros import cloud_to_obstacles
 from uav_common.params_ros import check_parameters, declare_from_schema
-from uav_common.qos_ros import LATCHED_QOS, SENSOR_QOS, STATE_QOS, STATUS_QOS
+from uav_common.qos_ros import LATCHED_QOS, LATCHED_SUB_QOS, SENSOR_QOS, STATE_QOS, STATUS_QOS
 from vo_avoider.avoider import Avoider, ObstacleSet, Status, UavState
 from vo_avoider.cones import ConeStatus
 from vo_avoider.config import AvoiderConfig
@@ -95,7 +95,7 @@ class AvoiderNode(ManagedNode):
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, STATE_QOS)
         self.create_subscription(PointCloud2, topics.OBSTACLES, self._on_obstacles, SENSOR_QOS)
         self.create_subscription(Float64MultiArray, topics.PLANNED_PATH_PH, self._on_ph,
-                                 LATCHED_QOS)
+                                 LATCHED_SUB_QOS)
 
     # -- parameters ---------------------------------------------------------------------
     def _check_parameters(self, params):

@@ -116,7 +116,7 @@ def main():
         import random
 
         env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-                   ROS_DOMAIN_ID=str(random.randint(100, 199)))
+                   ROS_DOMAIN_ID=str(random.randint(60, 99)))
     khz_rates = []
     mode = 'realtime' if args.realtime else 'lockstep'
     rtf, latency, outcomes = [], [], []

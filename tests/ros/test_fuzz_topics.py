@@ -41,7 +41,8 @@ NODES = (('backstep_tracker_node', ()),
 
 NUMBERS = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
                     st.sampled_from([0.0, -0.0, 1e308, -1e308, 5e-324, 1e6, -1e6]))
-FRAMES = st.sampled_from(['', 'map', 'odom', 'base_link', 'x' * 300])
+FRAME_NAMES = ('', 'map', 'odom', 'base_link', 'x' * 300)
+FRAMES = st.sampled_from(FRAME_NAMES)
 STAMPS = st.tuples(st.integers(-2**31, 2**31 - 1), st.integers(0, 2**32 - 1))
 
 
@@ -230,9 +231,14 @@ def test_after_the_fuzzing_every_node_still_does_its_job(world):
     n1 = len(world.outputs)
 
     def answered():
-        world.pubs[topics.ODOM].publish(odom)
+        # the tracker keeps to the frame of the first odometry it took (a stranger's in another
+        # frame is refused), which the fuzzing chose: a valid odometry in each frame it used
+        for frame in FRAME_NAMES:
+            if frame:
+                odom.header.frame_id = frame
+                world.pubs[topics.ODOM].publish(odom)
         return any(t == topics.CMD for t, _ in world.outputs[n1:])
-    assert world.probe.spin_until(answered, 60.0)
+    assert world.probe.spin_until(answered, 60.0), world.children[0].output()[-3000:]
     cmd = next(m for t, m in world.outputs[n1:] if t == topics.CMD)
     assert math.isfinite(cmd.twist.angular.z) and math.isfinite(cmd.twist.linear.x)
     assert all(c.poll() is None for c in world.children)

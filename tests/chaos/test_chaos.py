@@ -102,17 +102,7 @@ def _new_entries(before):
 
 def _dead_owner_segments():
     """Fast DDS segments in /dev/shm whose lock no live process holds (not removed here)."""
-    import fcntl
-    out = set()
-    for lock in Path('/dev/shm').glob('fastrtps_*_el'):
-        try:
-            with open(lock, 'rb') as fh:
-                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                fcntl.flock(fh, fcntl.LOCK_UN)
-                out.add(lock.name)
-        except OSError:
-            continue
-    return out
+    return {lock.name for lock in Path('/dev/shm').glob('fastrtps_*_el') if not _held(lock)}
 
 
 @pytest.mark.parametrize('seed', range(RUNS))

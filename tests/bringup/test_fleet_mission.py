@@ -34,6 +34,10 @@ def test_every_vehicle_gets_its_namespaced_planner_avoider_and_tracker(fleet4):
     assert sim['fleet.names'] == ['uav1', 'uav2', 'uav3', 'uav4']
     assert sim['fleet.x0'] == [500.0, 0.0, -500.0, 0.0]
     assert sim['fleet_traffic'] is True
+    # intent over DDS: each avoider follows the others' paths, the simulator waits for it
+    assert sim['lockstep_intent_topic'] == 'vo_avoider/intent'
+    assert node_parameters(fleet4, fleet4.node('uav3.vo_avoider'))['traffic_vehicles'] == \
+        ['uav1', 'uav2', '', 'uav4']
     p3 = node_parameters(fleet4, fleet4.node('uav3.ph_planner'))
     assert (p3['start_x'], p3['goal_x'], p3['cruise_speed']) == (-500.0, 500.0, 40.0)
     assert node_parameters(fleet4, fleet4.node('uav3.backstep_tracker'))['speed'] == 40.0
@@ -136,3 +140,21 @@ def test_without_traffic_the_vehicles_read_the_global_feed(tmp_path):
     m = load_mission(_fleet_mission(tmp_path, vehicles), known=None)
     assert ('obstacles', '/obstacles') in m.node('a.ph_planner').remaps
     assert node_parameters(m, m.node('uav_sim'))['fleet_traffic'] is False
+    assert 'lockstep_intent_topic' not in node_parameters(m, m.node('uav_sim'))
+
+
+def test_one_avoider_without_intent_turns_the_intent_wait_off(tmp_path):
+    vehicles = ('  - {name: a, start: [0, 0, 0], goal: [300, 0, 0], speed: 40,\n'
+                '     parameters: {vo_avoider: {traffic_intent: false}}}\n'
+                '  - {name: b, start: [0, 200, 0], goal: [300, 200, 0], speed: 40}')
+    path = _fleet_mission(tmp_path, vehicles, ', traffic: true, fleet_plan: false')
+    text = path.read_text().replace('vehicles:', f"""  vo_avoider: {{package: vo_avoider,
+    executable: vo_avoider_node, params: [{ROOT}/config/paper/vo_avoider.yaml]}}
+vehicles:""")
+    path.write_text(text)
+    m = load_mission(path, known=None)
+    assert node_parameters(m, m.node('b.vo_avoider'))['traffic_vehicles'] == ['a', '']
+    assert 'lockstep_intent_topic' not in node_parameters(m, m.node('uav_sim'))
+    path.write_text(text.replace('traffic_intent: false', 'traffic_intent: true'))
+    m = load_mission(path, known=None)
+    assert node_parameters(m, m.node('uav_sim'))['lockstep_intent_topic'] == 'vo_avoider/intent'

@@ -162,3 +162,12 @@ def test_a_crossing_pair_without_a_fleet_plan_gives_way_to_the_right(tmp_path):
         first.setdefault(name, angle)
     assert set(first) == set(crossing)                # both avoided, ...
     assert all(a is not None and a < 0.0 for a in first.values()), first   # ... to the right
+    # intent over DDS: each avoider held the other's replans, and the simulator waited for
+    # that before the step after each interrupt (one ack per interrupt of the other vehicle)
+    lock = res['lockstep']
+    assert lock['interrupt_steps'] >= 2
+    assert lock['intent_acks'] + lock['lockstep_fallbacks'] >= lock['interrupt_steps'] > 0
+    assert lock['intent_acks'] >= 1, lock
+    # ... and predicted the other vehicle along that path on some of its steps
+    last = res['avoider_status_last']
+    assert int(last['intent_steps']) > 0, last

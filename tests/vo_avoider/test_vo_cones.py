@@ -160,6 +160,9 @@ def test_random_encounters(x, y, so, tho, v, th, radius):
     assert np.linalg.norm(pos - w * tc) == pytest.approx(radius, rel=1e-9)
     assert np.linalg.norm(pos - w * 0.5 * tc) > radius - 1e-9
     assert rep.miss_distance[0] < radius
+    # a relative velocity on the cone's edge (the UAV grazing the circle, e.g. 9 mm outside a
+    # 55 m one, abeam) needs no turn: a = 0 is then right; the interesting case is inside
+    assume(boundary_offset(v, th, vel, rep.bearing[0], rep.half_angle[0]) < -ATOL_ANGLE)
     for a, sign in ((psi, 1), (phi, -1)):
         if math.isinf(a):
             continue

@@ -39,6 +39,7 @@ import re
 
 import yaml
 
+from uav_common import topics
 from uav_common.yamlsafe import YamlFileError, load_file
 
 MODES = ('lockstep', 'realtime')
@@ -721,6 +722,9 @@ def _fleet_nodes(nodes, vehicles, scenario, path):
             remaps = dict(spec.remaps)
             if not scenario.traffic:      # the world's feed; with traffic, the vehicle's own
                 remaps.setdefault('obstacles', '/obstacles')
+            elif spec.package == 'vo_avoider':     # the others' paths: their intent
+                params.setdefault('traffic_vehicles',
+                                  [w.name if w.name != v.name else '' for w in vehicles])
             out.append(NodeSpec(spec.name, spec.package, spec.executable, spec.params, params,
                                 tuple(remaps.items()), f'/{v.name}', spec.respawn,
                                 spec.respawn_max, spec.args, vehicle=v.name))
@@ -791,6 +795,8 @@ def node_overrides(mission, spec, mode=None):
         if mission.vehicles:
             out.update(fleet_sim_parameters(mission.vehicles))
             out['fleet_traffic'] = mission.scenario.traffic
+            if _fleet_intent(mission):
+                out['lockstep_intent_topic'] = topics.AVOIDER_INTENT
         out.update(mission.scenario.sim_parameters(mode))
     return out
 
@@ -802,6 +808,24 @@ def node_parameters(mission, spec, mode=None):
         merged.update(read_params_file(p, spec.fqn))
     merged.update(node_overrides(mission, spec, mode))
     return merged
+
+
+def _fleet_intent(mission):
+    """
+    Say whether every avoider of a fleet with traffic predicts the others along their paths.
+
+    Then the simulator's lockstep waits for their acknowledgements of each new path
+    (``lockstep_intent_topic``); an avoider with ``traffic_intent: false`` sends none, so one
+    such avoider turns the wait off for the whole fleet (the others still use the paths, but
+    the step they first do so is then not deterministic).
+    """
+    if not mission.scenario.traffic:
+        return False
+    avoiders = [s for s in mission.nodes if s.package == 'vo_avoider' and s.vehicle]
+    default = _schema_default('vo_avoider', 'traffic_intent')
+    return bool(avoiders) and all(
+        node_parameters(mission, s).get('traffic_intent', default) is True and
+        node_parameters(mission, s).get('traffic_vehicles') for s in avoiders)
 
 
 def _schema_default(package, name):

@@ -570,7 +570,8 @@ class Watcher:
             'path_changed': len({(p[0], tuple(p[4] or ())) for p in self.paths}) > 1,
             'lockstep': {k: _count(s.get(k)) for k in ('lockstep_matched', 'lockstep_fallbacks',
                                                         'stale_commands', 'acks', 'stale_acks',
-                                                        'interrupt_steps', 'foreign') if k in s},
+                                                        'interrupt_steps', 'foreign',
+                                                        'intent_acks') if k in s},
             'collision': ({'time': num('collision_time'), 'x': num('collision_x'),
                            'y': num('collision_y')} if s.get('outcome') == 'collision'
                           else None),

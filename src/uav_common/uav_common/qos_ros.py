@@ -23,6 +23,7 @@ STATE_QOS = profile(topics.STATE)
 COMMAND_QOS = profile(topics.COMMAND)
 STATUS_QOS = profile(topics.STATUS)
 SENSOR_QOS = profile(topics.SENSOR)
+INTENT_ACK_QOS = profile(topics.INTENT_ACK)
 #: The same for the publishers of the flight's streams (``topics.WRITER_DEPTH``).
 STATE_PUB_QOS = profile(topics.STATE, topics.WRITER_DEPTH)
 COMMAND_PUB_QOS = profile(topics.COMMAND, topics.WRITER_DEPTH)

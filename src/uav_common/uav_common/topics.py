@@ -21,6 +21,7 @@ GOAL_POSE = 'goal_pose'                  # geometry_msgs/PoseStamped, reliable v
 INTERRUPT_POINT = 'interrupt_point'      # nav_msgs/Path (detection pose, vias, Q), latched
 AVOIDER_STATUS = 'vo_avoider/status'     # diagnostic_msgs/DiagnosticArray
 AVOIDER_STEP = 'vo_avoider/step'         # std_msgs/Header, lockstep acknowledgement
+AVOIDER_INTENT = 'vo_avoider/intent'     # std_msgs/Header: another vehicle's path held
 ODOM = 'uav/odom'                        # nav_msgs/Odometry
 CMD = 'uav/cmd'                          # geometry_msgs/TwistStamped
 TRACKING_ERROR = 'tracker/errors'        # std_msgs/Float64MultiArray
@@ -41,6 +42,9 @@ STATE = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 COMMAND = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 STATUS = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 SENSOR = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
+#: The avoider's acknowledgements of other vehicles' paths (fleet intent): kept for a late
+#: reader, as the tracker's path acks (the first ones come before the simulator starts).
+INTENT_ACK = {'reliability': 'reliable', 'durability': 'transient_local', 'depth': 10}
 #: History depth of the publishers of the flight's streams (odometry, commands, tracking
 #: errors, the obstacle feed): a reliable KEEP_LAST writer overwrites a sample that a slow
 #: reader has not acknowledged once its history is full, and a lockstep flight runs several

@@ -132,6 +132,13 @@ class SimConfig:
             "stamped so'; an 'interrupt' ack on step k then also waits for the path ack "
             "stamped t_k, and the clock starts only after one path ack ('' = none)",
         read_only=True)
+    lockstep_intent_topic: str = _other(
+        '', "fleet, lockstep: per vehicle, the avoider's acknowledgements of the other "
+            "vehicles' paths (std_msgs/Header, frame_id the vehicle whose path it holds, "
+            'stamped as that path); an interrupt of vehicle j on step k then also waits for '
+            'every other flying vehicle to hold the path of j stamped t_k, and the clock '
+            "starts only once each holds every other vehicle's first path ('' = none)",
+        read_only=True)
     start_topic: str = _other('', "hold the clock until a std_msgs/Empty arrives on this "
                                   "topic (latched; the orchestrator's go) ('' = do not wait)",
                               read_only=True)

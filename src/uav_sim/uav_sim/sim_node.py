@@ -22,11 +22,16 @@ Modes
   the step also wait for an ack with frame_id ``'path'`` stamped t_k on
   ``lockstep_path_topic`` (the tracker holds the replanned path, whose stamp is the
   interrupt's), so that the command of step k+1 deterministically uses the new path. The
-  same ``lockstep_timeout`` bounds the whole wait (a counted fallback).
+  same ``lockstep_timeout`` bounds the whole wait (a counted fallback). In a fleet with
+  ``lockstep_intent_topic`` (the avoiders predict the other vehicles along their paths), that
+  step also waits for every other flying vehicle's avoider to acknowledge the new path there
+  (frame_id the interrupting vehicle's name, stamp t_k), so that every avoider uses it from
+  step k+1 on (vo_avoider.intent).
 
 Start: with ``start_when_subscribed`` the clock is held at 0 until ``uav/odom`` has a
 subscriber (and, in lockstep, ``uav/cmd`` a publisher, every wait topic a publisher and, with
-``lockstep_path_topic``, one ``'path'`` ack has arrived: the tracker holds its first path). With
+``lockstep_path_topic``, one ``'path'`` ack has arrived: the tracker holds its first path; with
+``lockstep_intent_topic``, every vehicle's avoider holds every other vehicle's first path). With
 ``start_topic`` it is also held until a std_msgs/Empty arrives there (the orchestrator's go,
 once it sees every node in the graph). The run stops stepping when the mission
 ends (goal reached, collision, timeout) and keeps re-publishing the final status once a second.
@@ -67,6 +72,7 @@ from uav_common.obstacles_ros import obstacles_to_cloud
 from uav_common.params_ros import check_parameters, declare_from_schema
 from uav_common.qos_ros import (
     COMMAND_QOS,
+    INTENT_ACK_QOS,
     LATCHED_QOS,
     SENSOR_PUB_QOS,
     STATE_PUB_QOS,
@@ -120,6 +126,7 @@ class _Slot:
         self.odom_pub = None
         self.traffic_pub = None
         self.have_path = False
+        self.intent_first = set()   # vehicles whose first path this one's avoider holds
         self.reset()
 
     def topic(self, base):
@@ -128,6 +135,7 @@ class _Slot:
     def reset(self):
         self.cmd_ok = self.interrupted = self.path_ok = False
         self.acked = set()
+        self.intent_ok = set()      # vehicles whose path of this step its avoider holds
 
     @property
     def active(self):
@@ -175,7 +183,7 @@ class SimNode(ManagedNode):
         self._status = self._aggregate()
         self._counts = {'lockstep_matched': 0, 'lockstep_fallbacks': 0, 'stale_commands': 0,
                         'commands': 0, 'acks': 0, 'stale_acks': 0, 'interrupt_steps': 0,
-                        'foreign': 0}
+                        'foreign': 0, 'intent_acks': 0}
         self._go = not c.start_topic
         self._started = False
         self._wall_start = None
@@ -213,6 +221,10 @@ class SimNode(ManagedNode):
                     self.create_subscription(
                         Header, slot.topic(topic),
                         lambda msg, slot=slot, topic=topic: self._on_ack(slot, topic, msg), qos)
+            if c.mode == 'lockstep' and self._fleet and c.lockstep_intent_topic:
+                self.create_subscription(
+                    Header, slot.topic(c.lockstep_intent_topic),
+                    lambda msg, slot=slot: self._on_intent(slot, msg), INTENT_ACK_QOS)
         if c.start_topic:
             self.create_subscription(Empty, c.start_topic, self._on_go, LATCHED_QOS)
         self._start_timer = self.create_timer(START_POLL_PERIOD, self._on_start_poll,
@@ -298,6 +310,12 @@ class SimNode(ManagedNode):
                if self.count_publishers(slot.topic(t)) == 0]
         if not slot.have_path:
             out.append(f'the path acknowledgement on {slot.topic(c.lockstep_path_topic)}')
+        if self._fleet and c.lockstep_intent_topic and c.start_step == 0:
+            others = [o.name for o in self._slots
+                      if o is not slot and o.name not in slot.intent_first]
+            if others:
+                out.append(f'the first path of {", ".join(others)} acknowledged on '
+                           f'{slot.topic(c.lockstep_intent_topic)}')
         if not out and not self._listening(slot):
             out.append(f'the readers of {odom} and of the obstacle feed to be matched')
         return out
@@ -410,14 +428,33 @@ class SimNode(ManagedNode):
         except Exception as err:  # noqa: BLE001 - a callback must never raise
             self.get_logger().error(f'ack failed: {err!r}', throttle_duration_sec=1.0)
 
+    def _on_intent(self, slot, msg):
+        """Take an avoider's acknowledgement that it holds another vehicle's path."""
+        try:
+            if not msg.frame_id:
+                self._counts['foreign'] += 1
+            elif not self._started:
+                slot.intent_first.add(msg.frame_id)
+            elif _ns(msg.stamp) == self._stamp_ns():
+                self._counts['intent_acks'] += 1
+                slot.intent_ok.add(msg.frame_id)
+                self._advance_if_complete()
+        except Exception as err:  # noqa: BLE001 - a callback must never raise
+            self.get_logger().error(f'intent ack failed: {err!r}', throttle_duration_sec=1.0)
+
     def _complete(self):
         c = self._config
+        intent = self._fleet and c.lockstep_intent_topic
         for s in self._slots:
             if not s.active:
                 continue
             if not s.cmd_ok or not s.acked.issuperset(c.lockstep_wait_topics):
                 return False
             if s.interrupted and c.lockstep_path_topic and not s.path_ok:
+                return False
+            if s.interrupted and intent and any(
+                    s.name not in o.intent_ok for o in self._slots
+                    if o is not s and o.active):
                 return False
         return True
 

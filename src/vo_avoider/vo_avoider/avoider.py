@@ -386,6 +386,7 @@ class Avoider:
         self._s_hint, self._hint_path = 0.0, None
         self._intent_hints = {}        # traffic id -> (its path, arc length, time) last step
         self._intent_cache = {}        # traffic id -> the last paths_clearance and its state
+        self.intent_along = 0          # traffic predicted along its path by the last re-check
 
     def configure(self, config, planning=None):
         """Apply new parameters (the history is kept)."""
@@ -421,6 +422,7 @@ class Avoider:
 
         """
         cfg = self.config
+        self.intent_along = 0
         speed = state.ground_speed if state.ground_speed >= cfg.min_speed else cfg.speed
         tracked = self.feed.update(state.t, obstacles)
         near = in_range(state.position, tracked, cfg.detection_range, cfg.max_obstacles)
@@ -477,6 +479,7 @@ class Avoider:
         """
         along = intent_of(near, intent, self.config.min_speed, self._intent_hints, state.t) \
             if intent and self.config.traffic_intent else {}
+        self.intent_along = len(along)
         if not along:
             check = swept_clearance(path, speed, state.t, near.positions, near.velocities,
                                     rad, s0=s_now, horizon=lookahead, stride=RECHECK_STRIDE)

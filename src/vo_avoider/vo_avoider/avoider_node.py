@@ -11,6 +11,13 @@ messages. Every decision is made on an odometry message, with the obstacle state
 the same stamp (or, if they do not come within ``pair_wait`` wall seconds, the latest ones
 propagated to its stamp at their constant velocities; counted as ``unpaired``).
 
+Fleet intent (``traffic_vehicles``, with ``traffic_intent``): subscribes every other vehicle's
+``/<name>/planned_path`` and ``/<name>/planned_path/ph``, pairs the two halves of each plan
+(:class:`vo_avoider.intent.TrafficPaths`), acknowledges each path held on
+``vo_avoider/intent`` (std_msgs/Header, frame_id the vehicle's name, stamped as the path;
+reliable, transient local) and predicts that vehicle along the path whose stamp is the latest
+before the odometry decided on.
+
 Lockstep: after each decision it publishes a std_msgs/Header on ``vo_avoider/step`` stamped
 with the odometry it answered, frame_id ``interrupt`` when it issued an interrupt point on that
 step, so that the simulator can wait for it (docs/uav_bringup.md (uav-mission)).
@@ -36,13 +43,21 @@ from uav_common.convert_ros import (
 )
 from uav_common.managed_ros import ManagedNode
 from uav_common.node_main_ros import run_node
-from uav_common.obstacles import OBSTACLE_FRAME, count_bad, split_valid
+from uav_common.obstacles import OBSTACLE_FRAME, TRAFFIC_ID_BASE, count_bad, split_valid
 from uav_common.obstacles_ros import cloud_to_obstacles
 from uav_common.params_ros import check_parameters, declare_from_schema
-from uav_common.qos_ros import LATCHED_QOS, LATCHED_SUB_QOS, SENSOR_QOS, STATE_QOS, STATUS_QOS
+from uav_common.qos_ros import (
+    INTENT_ACK_QOS,
+    LATCHED_QOS,
+    LATCHED_SUB_QOS,
+    SENSOR_QOS,
+    STATE_QOS,
+    STATUS_QOS,
+)
 from vo_avoider.avoider import Avoider, ObstacleSet, Status, UavState
 from vo_avoider.cones import ConeStatus
 from vo_avoider.config import AvoiderConfig
+from vo_avoider.intent import TrafficPaths
 from vo_avoider.report import format_free_bands
 
 _SIDE_NAME = {1: 'anticlockwise', -1: 'clockwise', 0: 'none'}
@@ -79,15 +94,25 @@ class AvoiderNode(ManagedNode):
         self._path = None
         self._path_fresh = True      # False from an interrupt until its path arrives
         self._dropped = {'non_finite': 0, 'bad_radius': 0, 'unknown_frame': 0,
-                         'malformed': 0, 'odometry': 0}
+                         'malformed': 0, 'odometry': 0, 'traffic_paths': 0}
         self._odom_frame = None      # frame of the first odometry taken
         self._last_status = -math.inf
         self._issued = 0
         self._last_step = None
+        self._intent_steps = 0       # decisions that predicted traffic along its path
         self._q_pub = self.create_lifecycle_publisher(Path, topics.INTERRUPT_POINT, LATCHED_QOS)
         self._status_pub = self.create_lifecycle_publisher(DiagnosticArray,
                                                            topics.AVOIDER_STATUS, STATUS_QOS)
         self._step_pub = self.create_lifecycle_publisher(Header, topics.AVOIDER_STEP, STATE_QOS)
+        # fleet intent: traffic id -> vehicle name, for every other vehicle of the fleet
+        c = self._config
+        self._traffic_names = {TRAFFIC_ID_BASE + i: name.strip('/')
+                               for i, name in enumerate(c.traffic_vehicles)
+                               if name.strip('/')} if c.traffic_intent else {}
+        self._traffic = TrafficPaths(self._traffic_names, PHPath.from_control_points) \
+            if self._traffic_names else None
+        self._intent_pub = self.create_lifecycle_publisher(
+            Header, topics.AVOIDER_INTENT, INTENT_ACK_QOS) if self._traffic else None
 
     def _activate(self):
         # a steady-clock timer: sim time stands still while the simulator waits for our ack
@@ -96,6 +121,13 @@ class AvoiderNode(ManagedNode):
         self.create_subscription(PointCloud2, topics.OBSTACLES, self._on_obstacles, SENSOR_QOS)
         self.create_subscription(Float64MultiArray, topics.PLANNED_PATH_PH, self._on_ph,
                                  LATCHED_SUB_QOS)
+        for oid, name in self._traffic_names.items():
+            self.create_subscription(
+                Path, f'/{name}/{topics.PLANNED_PATH}',
+                lambda msg, oid=oid: self._on_traffic_path(oid, msg), LATCHED_SUB_QOS)
+            self.create_subscription(
+                Float64MultiArray, f'/{name}/{topics.PLANNED_PATH_PH}',
+                lambda msg, oid=oid: self._on_traffic_ph(oid, msg), LATCHED_SUB_QOS)
 
     # -- parameters ---------------------------------------------------------------------
     def _check_parameters(self, params):
@@ -144,6 +176,43 @@ class AvoiderNode(ManagedNode):
             return
         self._path = path
         self._path_fresh = True
+
+    def _on_traffic_path(self, oid, msg):
+        why = refusal(msg, min_poses=2)
+        if why:
+            self._dropped['traffic_paths'] += 1
+            self.get_logger().warn(f'{self._traffic_names[oid]} planned_path ignored: {why}',
+                                   throttle_duration_sec=self._config.warn_period)
+            return
+        first, last = msg.poses[0].pose.position, msg.poses[-1].pose.position
+        try:
+            pair = self._traffic.add_stamp(oid, _ns(msg.header.stamp), (first.x, first.y),
+                                           (last.x, last.y))
+        except ValueError as err:     # its exact half, now paired, is not a PH path
+            self._dropped['traffic_paths'] += 1
+            self.get_logger().warn(f'{self._traffic_names[oid]} path ignored: {err}',
+                                   throttle_duration_sec=self._config.warn_period)
+            return
+        self._held_intent(oid, pair)
+
+    def _on_traffic_ph(self, oid, msg):
+        try:
+            pair = self._traffic.add_segments(oid, msg_to_segments(msg))
+        except ValueError as err:
+            self._dropped['traffic_paths'] += 1
+            self.get_logger().warn(f'{self._traffic_names[oid]} planned_path/ph ignored: '
+                                   f'{err}', throttle_duration_sec=self._config.warn_period)
+            return
+        self._held_intent(oid, pair)
+
+    def _held_intent(self, oid, pair):
+        """Acknowledge another vehicle's path once both halves are here (lockstep)."""
+        if pair is None:
+            return
+        stamp_ns, _path = pair
+        stamp = Header().stamp
+        stamp.sec, stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        self._intent_pub.publish(Header(stamp=stamp, frame_id=self._traffic_names[oid]))
 
     def _on_odom(self, msg):
         why = refusal(msg, frame=self._odom_frame)
@@ -208,8 +277,11 @@ class AvoiderNode(ManagedNode):
                                                          obs['y'] + obs['vy'] * dt], axis=1),
                                     np.stack([obs['vx'], obs['vy']], axis=1), obs['radius'])
         mismatches = self._avoider.mismatches
-        step = self._avoider.step(state, obstacles, self._path, self._path_fresh)
+        intent = self._traffic.intent_at(_ns(msg.header.stamp)) if self._traffic else None
+        step = self._avoider.step(state, obstacles, self._path, self._path_fresh,
+                                  intent=intent)
         self._last_step = step
+        self._intent_steps += self._avoider.intent_along > 0
         if self._avoider.mismatches > mismatches:
             self.get_logger().warn(
                 'the planner published another path than the one verified: check that '
@@ -277,6 +349,10 @@ class AvoiderNode(ManagedNode):
                 values += [_kv('verified', paper.active.cleared),
                            _kv('verified_clearance', paper.active.clearance),
                            _kv('active_side', _SIDE_NAME[paper.active.side])]
+        if self._traffic is not None:
+            values += [_kv('intent_vehicles', len(self._traffic.intent_at(
+                            _ns(msg.header.stamp)))),
+                        _kv('intent_steps', self._intent_steps)]
         values += [_kv(f'dropped_{k}', n) for k, n in self._dropped.items()]
         values.append(_kv('unpaired', self._unpaired))
         top.values = values

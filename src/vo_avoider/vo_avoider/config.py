@@ -31,6 +31,11 @@ def _choice(default, choices, doc, read_only=False):
                  metadata={'choices': tuple(choices), 'doc': doc, 'read_only': read_only})
 
 
+def _strings(doc, read_only=False):
+    """Declare a string-array parameter (a tuple of str, default empty)."""
+    return field(default=(), metadata={'doc': doc, 'read_only': read_only, 'strings': True})
+
+
 def _flag(default, doc, read_only=False):
     return field(default=default, metadata={'doc': doc, 'read_only': read_only})
 
@@ -113,7 +118,14 @@ class AvoiderConfig:
         'published path (intent) where one is known and the vehicle flies it (within '
         'INTENT_OFFSET_MAX of it and INTENT_COURSE_MAX of its tangent), not in a straight '
         'line; the decision itself keeps the straight line (conservative). The evaluation '
-        'passes the paths; the node has no source of them yet (docs/uav_bringup.md, intent)')
+        'passes the paths; the node subscribes to those of traffic_vehicles')
+    traffic_vehicles: tuple = _strings(
+        "node: the fleet's vehicles (namespaces) in fleet order: entry i's planned_path and "
+        'planned_path/ph are the intent of traffic id 1000000 + i; the own entry is empty. '
+        'Each path held is acknowledged on vo_avoider/intent (frame_id the vehicle, stamped '
+        "as the path) for the simulator's lockstep; a path stamped S is used from the "
+        "odometry after S on (vo_avoider.intent). uav-mission sets it when the scenario has "
+        'traffic', read_only=True)
     q_heading: str = _choice('turned', Q_HEADINGS,
                              'paper: heading at Q, UAV heading rotated by alpha, or the chord '
                              'P_d->Q')
@@ -157,6 +169,11 @@ class AvoiderConfig:
             elif 'choices' in f.metadata:
                 if value not in f.metadata['choices']:
                     raise ValueError(f'{f.name}={value!r} is not one of {f.metadata["choices"]}')
+            elif f.metadata.get('strings'):
+                if not isinstance(value, (list, tuple)) or \
+                        not all(isinstance(v, str) for v in value):
+                    raise ValueError(f'{f.name}={value!r} must be a list of strings')
+                object.__setattr__(self, f.name, tuple(value))
             elif not isinstance(value, bool):
                 raise ValueError(f'{f.name}={value!r} must be a bool')
         if self.alert_m > self.alert_n:

@@ -9,8 +9,11 @@ After every run: no process of the run alive, no new /dev/shm entry that no live
 (the issue's "no new /dev/shm entry"; the test's own probe holds its segments), no Fast DDS
 segment left in /dev/shm whose owner is dead, and the bag opens.
 
-``UAV_CHAOS_RUNS`` runs (default 3, seeds 0, 1, 2, so about 40 s in the default suite);
-``UAV_CHAOS_RUNS=20 .venv/bin/python -m pytest tests/chaos`` runs the issue's twenty.
+``UAV_CHAOS_RUNS=N`` runs seeds 0 .. N-1; ``UAV_CHAOS_RUNS=20 .venv/bin/python -m pytest
+tests/chaos`` runs the issue's twenty. The default suite, close to its 10-minute budget, runs
+seeds 1 and 2 (about 28 s): the tracker killed without respawn (a named failure) and the
+avoider respawned; the simulator's respawn (seed 0) has its own test in
+tests/ros/test_mission_e2e.py.
 """
 
 import json
@@ -31,7 +34,8 @@ pytestmark = pytest.mark.ros
 
 BIN = Path(sys.executable).parent
 CONFIG = Path(__file__).resolve().parents[2] / 'config'
-RUNS = int(os.environ.get('UAV_CHAOS_RUNS', '3'))
+SEEDS = range(int(os.environ['UAV_CHAOS_RUNS'])) if os.environ.get('UAV_CHAOS_RUNS') \
+    else (1, 2)
 VICTIMS = ('uav_sim', 'backstep_tracker', 'vo_avoider', 'ph_planner', 'uav_bag')
 STEPS = 703                  # steps of the paper mission untouched (its result JSON)
 RUN_TIMEOUT_S = 240.0        # [s] wall: generous bound for one run with a respawn
@@ -105,7 +109,7 @@ def _dead_owner_segments():
     return {lock.name for lock in Path('/dev/shm').glob('fastrtps_*_el') if not _held(lock)}
 
 
-@pytest.mark.parametrize('seed', range(RUNS))
+@pytest.mark.parametrize('seed', SEEDS)
 def test_a_killed_process_is_resumed_or_named(seed, tmp_path, probe):
     from nav_msgs.msg import Odometry
 

@@ -143,6 +143,72 @@ def test_bridge_forwards_raw_cdr_with_ros2msg_schemas_and_a_scene(start_node, pr
         assert drawn and b'\x1a\x0cplanned_pathZ' in drawn[-1] and b'\x12\x03map' in drawn[-1]
 
 
+async def _on_demand(port, probe, fast, publish, seconds=40.0):
+    """Subscribe to ``fast``'s channel, then unsubscribe; return what was seen at each stage."""
+    import websockets
+
+    seen = {'advertised': False, 'taken_before': None, 'taken': False, 'data': 0,
+            'released': False}
+    channels = {}
+    async with websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1'],
+                                  max_size=None) as ws:
+        loop = asyncio.get_running_loop()
+        end = loop.time() + seconds
+        stage = 'advertise'
+        while loop.time() < end and stage != 'done':
+            publish()
+            try:
+                raw = await asyncio.wait_for(ws.recv(), 0.05)
+            except asyncio.TimeoutError:
+                raw = None
+            if isinstance(raw, str):
+                msg = json.loads(raw)
+                if msg['op'] == 'advertise':
+                    channels.update({c['topic']: c['id'] for c in msg['channels']})
+            elif raw is not None and raw[0] == 0x01:
+                seen['data'] += 1
+            if stage == 'advertise' and fast in channels and '/uav/odom' in channels and \
+                    probe.node.count_subscribers('/uav/odom') >= 1:
+                # the scene's topics are taken at once; a topic nobody watches is not
+                seen['advertised'] = True
+                seen['taken_before'] = probe.node.count_subscribers(fast)
+                await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                    {'id': 7, 'channelId': channels[fast]}]}))
+                stage = 'subscribed'
+            elif stage == 'subscribed' and probe.node.count_subscribers(fast) >= 1 and \
+                    seen['data'] >= 3:
+                seen['taken'] = True
+                await ws.send(json.dumps({'op': 'unsubscribe', 'subscriptionIds': [7]}))
+                stage = 'unsubscribed'
+            elif stage == 'unsubscribed' and probe.node.count_subscribers(fast) == 0:
+                seen['released'] = True
+                stage = 'done'
+    return seen
+
+
+def test_a_topic_is_taken_only_while_a_client_subscribes_to_it(start_node, probe):
+    """Issue 15: a fast topic nobody watches must cost the bridge nothing (on demand)."""
+    from std_msgs.msg import Header
+
+    fast = '/view_test/fast'
+    fast_pub = probe.node.create_publisher(Header, fast, 10)
+    odom_pub = probe.node.create_publisher(Odometry, topics.ODOM, 10)
+    port = _free_port()
+    view = start_node('uav-view', '--port', port)
+    assert view.wait_for_line(lambda line: f'ws://127.0.0.1:{port}' in line, 30.0), \
+        view.output()
+
+    def publish():
+        fast_pub.publish(Header(frame_id='x'))
+        odom_pub.publish(Odometry())
+        probe.spin_for(0.005)
+
+    seen = asyncio.run(_on_demand(port, probe, fast, publish))
+    assert seen['advertised'] and seen['taken_before'] == 0, seen
+    assert seen['taken'] and seen['data'] >= 3, seen
+    assert seen['released'], seen
+
+
 def test_layout_names_only_topics_the_stack_publishes():
     layout = json.loads(LAYOUT.read_text())
     known = {'/' + getattr(topics, n).lstrip('/') for n in dir(topics) if n.isupper()

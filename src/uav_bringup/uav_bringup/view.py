@@ -1,10 +1,12 @@
 """
 ``uav-view``: a live Foxglove bridge for the stack (Foxglove WebSocket protocol, foxglove-sdk).
 
-- Every topic of the ROS graph, also ones that appear later, is forwarded as it arrives: the
-  raw CDR bytes of an rclpy raw subscription, untouched, on a channel with message encoding
-  ``cdr`` and the topic's ``ros2msg`` schema (the same text an MCAP bag carries), so Foxglove's
-  own ROS panels (Plot, Raw Messages, 3D for nav_msgs/Path) decode them.
+- Every topic of the ROS graph, also ones that appear later, is advertised and forwarded as it
+  arrives: the raw CDR bytes of an rclpy raw subscription, untouched, on a channel with
+  message encoding ``cdr`` and the topic's ``ros2msg`` schema (the same text an MCAP bag
+  carries), so Foxglove's own ROS panels (Plot, Raw Messages, 3D for nav_msgs/Path) decode
+  them. A topic is subscribed while a client subscribes to its channel (and always the ones
+  the scene is drawn from), so a fast topic nobody watches costs nothing.
 - One more channel, ``/uav_view/scene`` (foxglove.SceneUpdate, frame ``map``): the planned
   path, the flown track, the UAV and each obstacle with their safety circles, the interrupt
   point Q, and the avoider's free heading bands as green sectors around the UAV.
@@ -310,10 +312,12 @@ def main(argv=None):
     import foxglove
 
     from uav_bringup.cli_common import init_ros, make_executor, spin_until
-    from uav_bringup.view_ros import ViewNode
+    from uav_bringup.view_ros import Demand, ViewNode
 
     try:       # the SDK on a private loopback port, both protocol names on the public one
-        server = foxglove.start_server(name='uav-view', host='127.0.0.1', port=0)
+        demand = Demand()
+        server = foxglove.start_server(name='uav-view', host='127.0.0.1', port=0,
+                                       server_listener=demand)
     except Exception as err:  # noqa: BLE001 - the SDK raises its own error types
         print(f'uav-view: error: cannot start the Foxglove server: {err}', file=sys.stderr)
         return 2
@@ -325,7 +329,7 @@ def main(argv=None):
               file=sys.stderr)
         return 2
     init_ros(ros_args or None)
-    node = ViewNode(args.safety_radius)
+    node = ViewNode(args.safety_radius, demand)
     executor = make_executor(node)
     print(f'uav-view: Foxglove WebSocket at ws://{args.host}:{proxy.port} '
           f'(Foxglove: Open connection > Foxglove WebSocket; layout '

@@ -1,12 +1,17 @@
 """
 The ROS side of ``uav-view`` (:mod:`uav_bringup.view`): discovery, raw forwarding, the scene.
 
-Forwarding follows the recorder (:mod:`uav_bringup.bag_record`): a topic is subscribed once it
-has a publisher, raw (the CDR bytes as they arrived), with a QoS every publisher offers
-(:func:`uav_bringup.msgtypes.adapted_qos`, so latched topics arrive too), and its ``ros2msg``
-schema is the definition rosbags generates for an MCAP bag.
+Forwarding follows the recorder (:mod:`uav_bringup.bag_record`): a topic is advertised as a
+channel once it has a publisher, with the ``ros2msg`` schema rosbags generates for an MCAP
+bag, and subscribed raw (the CDR bytes as they arrived) with a QoS every publisher offers
+(:func:`uav_bringup.msgtypes.adapted_qos`, so latched topics arrive too). **On demand**: a
+topic is subscribed only while a client subscribes to its channel (:class:`Demand`, the
+server's listener), and always the few the scene is drawn from; so a fast topic nobody
+watches costs the bridge nothing (issue 15: a 1 kHz topic slowed the lockstep mission 1.8x
+when every topic was taken).
 """
 
+import threading
 import time
 
 from rclpy.clock import Clock, ClockType
@@ -27,26 +32,81 @@ from uav_common.convert_ros import interrupt_q, odometry_course, path_to_array
 from uav_common.obstacles_ros import cloud_to_obstacles
 from vo_avoider.report import parse_free_bands
 
+#: [s] how soon a client's subscription makes the bridge subscribe the ROS topic.
+DEMAND_PERIOD_S = 0.05
+
+
+class Demand:
+    """
+    The foxglove server listener: how many client subscriptions each channel's topic has.
+
+    The server calls it from its own thread; :meth:`wanted` is read from the ROS executor's.
+    """
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._count = {}
+
+    def on_subscribe(self, client, channel):
+        with self._lock:
+            self._count[channel.topic] = self._count.get(channel.topic, 0) + 1
+
+    def on_unsubscribe(self, client, channel):
+        with self._lock:
+            n = self._count.get(channel.topic, 0) - 1
+            if n > 0:
+                self._count[channel.topic] = n
+            else:
+                self._count.pop(channel.topic, None)
+
+    def wanted(self):
+        """Return the topics at least one client subscribes to."""
+        with self._lock:
+            return set(self._count)
+
 
 class ViewNode(Node):
-    """Forward every topic to foxglove channels and publish the scene channel."""
+    """Forward every topic to foxglove channels (on demand) and publish the scene channel."""
 
-    def __init__(self, safety_radius):
+    def __init__(self, safety_radius, demand=None):
         super().__init__('uav_view', enable_rosout=False, start_parameter_services=False)
         import foxglove
         from foxglove.channels import SceneUpdateChannel
 
         self._foxglove = foxglove
         self._typestore = get_typestore(Stores.ROS2_JAZZY)
-        self.channels = {}            # topic -> (subscription, channel)
+        self.channels = {}            # topic -> (subscription or None, channel)
+        self._subscribe = {}          # topic -> a function that subscribes it
         self._skipped = set()
+        self._demand = demand         # None: every topic is subscribed (no listener)
         self.forwarded = 0
         self.state = SceneState(safety_radius)
         self._scene = SceneUpdateChannel(SCENE_TOPIC)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DISCOVERY_PERIOD_S, self._discover, clock=steady)
         self.create_timer(SCENE_PERIOD_S, self._publish_scene, clock=steady)
+        if demand is not None:
+            self.create_timer(DEMAND_PERIOD_S, self._follow_demand, clock=steady)
         self._discover()
+
+    @property
+    def subscribed(self):
+        """The topics the bridge subscribes to now."""
+        return {t for t, (sub, _) in self.channels.items() if sub is not None}
+
+    def _needed(self, topic):
+        return self._demand is None or topic.lstrip('/') in self._decoders() or \
+            topic in self._demand.wanted()
+
+    def _follow_demand(self):
+        wanted = self._demand.wanted()
+        for topic, (sub, channel) in list(self.channels.items()):
+            need = topic in wanted or topic.lstrip('/') in self._decoders()
+            if need and sub is None:
+                self.channels[topic] = (self._subscribe[topic](), channel)
+            elif not need and sub is not None:
+                self.destroy_subscription(sub)
+                self.channels[topic] = (None, channel)
 
     # -- forwarding ---------------------------------------------------------------------------
 
@@ -87,8 +147,11 @@ class ViewNode(Node):
                     self.get_logger().warning(f'{topic}: not drawn: {err}',
                                               throttle_duration_sec=5.0)
 
-        sub = self.create_subscription(cls, topic, on_data, qos, raw=True)
-        self.channels[topic] = (sub, channel)
+        def subscribe():
+            return self.create_subscription(cls, topic, on_data, qos, raw=True)
+
+        self._subscribe[topic] = subscribe
+        self.channels[topic] = (subscribe() if self._needed(topic) else None, channel)
 
     # -- the scene ----------------------------------------------------------------------------
 

@@ -1,5 +1,6 @@
 """Mission files of uav-mission: the paper's loads; every kind of mistake is named before start."""
 
+import math
 import os
 from pathlib import Path
 
@@ -259,3 +260,17 @@ def test_the_roll_limited_mission_checks_and_an_unflyable_plan_is_refused(tmp_pa
 def _validate(path):
     from uav_bringup.mission import check_mission_parameters
     check_mission_parameters(load_mission(path, known=None))
+
+
+def test_a_resumed_route_keeps_only_the_via_poses_ahead_of_the_vehicle():
+    from uav_bringup.orchestrator import vias_ahead
+
+    route = [(100.0, 0.0, 0.0), (200.0, 50.0, 0.5), (300.0, 0.0, 0.0)]
+    assert vias_ahead(route, (0.0, 0.0, 0.0)) == route
+    assert vias_ahead(route, (150.0, 0.0, 0.0)) == route[1:]
+    assert vias_ahead(route, (250.0, 10.0, 0.0)) == route[2:]
+    assert vias_ahead(route, (310.0, 0.0, 0.0)) == []
+    # heading back: the first via in front and every one after it in the route's order
+    assert vias_ahead(route, (150.0, 0.0, math.pi)) == route
+    assert vias_ahead(route, (350.0, 0.0, math.pi)) == route
+    assert vias_ahead([], (0.0, 0.0, 0.0)) == []

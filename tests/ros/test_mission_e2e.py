@@ -292,6 +292,69 @@ def test_a_respawned_simulator_resumes_the_clock_and_the_mission_reaches_the_goa
     assert any(abs(t - 0.02 * step) < 1e-9 for t in times)       # it resumed there
 
 
+def test_a_respawned_composed_process_resumes_and_plans_anew_from_where_it_is(tmp_path, probe):
+    """
+    Issue 14: respawn beyond per_node: every node in one process (``single``).
+
+    SIGKILLed mid-flight, the process comes back: the simulator at the step after the last one
+    heard, the planner with a new plan from the odometry (the path died with the tracker), and
+    the mission still avoids the obstacle and reaches the goal. (``per_vehicle`` respawns its
+    vehicle process by the same rule; checked by hand, not here: the suite's time.)
+    The probe takes part in the lockstep (one more acknowledgement topic the simulator waits
+    for) and kills on step 100 before it acknowledges it, so the kill lands mid-flight however
+    fast the machine runs the mission.
+    """
+    from nav_msgs.msg import Odometry
+    from std_msgs.msg import Header
+
+    from uav_common import topics
+    from uav_common.qos_ros import STATE_QOS
+
+    keys = {'respawn': True, 'respawn_max': 1}
+    mission = _paper_mission_with(
+        tmp_path, ph_planner=keys, vo_avoider=keys, backstep_tracker=keys,
+        uav_sim={**keys, 'parameters': {'lockstep_wait_topics': [
+            'tracker/step', 'vo_avoider/step', 'probe/step']}})
+    acks = probe.node.create_publisher(Header, 'probe/step', STATE_QOS)
+    heard, victim = [], {}
+
+    def on_odom(msg):
+        heard.append(msg)
+        if len(heard) == 100 and 'pid' in victim:
+            os.kill(victim['pid'], signal.SIGKILL)
+            victim['killed'] = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        acks.publish(Header(stamp=msg.header.stamp, frame_id=topics.STEP_FRAME))
+
+    probe.node.create_subscription(Odometry, topics.ODOM, on_odom, STATE_QOS)
+    run_dir = tmp_path / 'run'
+    orch = Child('uav-mission', [str(BIN / 'uav-mission'), str(mission), '--no-record',
+                                 '--log-dir', str(run_dir), '--no-progress', '--lockstep',
+                                 '--process', 'single'],
+                 env=dict(os.environ), log_path=tmp_path / 'orchestrator.log')
+    try:
+        line = orch.wait_for_line(lambda s: 'started container (' in s, 60.0)
+        assert line, orch.output()
+        victim['pid'] = int(re.search(r'\(pid (\d+)\)', line).group(1))
+        assert probe.spin_until(lambda: 'killed' in victim or orch.poll() is not None, 120.0), \
+            orch.output()
+        assert 'killed' in victim, orch.output()
+        assert probe.spin_until(
+            lambda: 'ph_planner resumes with a new plan' in orch.output() or
+            orch.poll() is not None, 60.0), orch.output()
+        assert probe.spin_until(lambda: orch.poll() is not None, RUN_TIMEOUT_S), orch.output()
+    finally:
+        code = orch.stop()
+    res = json.loads((run_dir / 'result.json').read_text())
+    assert 'ph_planner resumes with a new plan' in orch.output(), orch.output()
+    assert code == 0 and res['outcome'] == 'goal_reached', (res['reason'], orch.output())
+    assert res['respawns'] == {'container': 1}, res['respawns']
+    assert 'uav_sim resumes at step 100' in orch.output()
+    assert res['min_clearance_m'] > 0.0
+    # the first plan, the plan from where the vehicle was at the respawn, and the avoidance
+    assert res['planned_paths'] >= 3, res['planned_paths']
+    assert abs(victim['killed'] - 0.02 * 99) < 1e-6
+
+
 # ---- the mission's bag (issue 7) ------------------------------------------------------------
 
 def _bag(paper_run):

@@ -733,25 +733,36 @@ class Orchestrator:
             extra.append(f)
         return spec.ros_arguments(extra)
 
-    def _argv(self, label):
-        """Return the command line of a process: a node's, or uav-container with its spec."""
+    def _argv(self, label, resume=None):
+        """
+        Return the command line of a process: a node's, or uav-container with its spec.
+
+        ``resume`` ({node label: parameters}, a respawn) adds each node's parameters that
+        pick the mission up where it was, last on its line.
+        """
         specs = self.groups[label]
+
+        def args(spec):
+            out = self._node_args(spec)
+            values = (resume or {}).get(spec.label)
+            if values:
+                f = self.run_dir / 'params' / \
+                    f'{spec.label}_resume{self.respawns.get(label, 0)}.yaml'
+                f.write_text(overrides_yaml(values))
+                out += ['--ros-args', '--params-file', str(f)]
+            return out
+
         if self.process == 'per_node':
             spec = specs[0]
-            return [str(self._exe(spec.package, spec.executable)), *self._node_args(spec)]
+            return [str(self._exe(spec.package, spec.executable)), *args(spec)]
         f = self.run_dir / 'params' / f'container_{label}.json'
         f.write_text(json.dumps({'name': label, 'nodes': [
             {'label': n.label, 'package': n.package, 'executable': n.executable,
-             'args': self._node_args(n)} for n in specs]}, indent=1))
+             'args': args(n)} for n in specs]}, indent=1))
         return [str(self._exe('uav_bringup', 'uav-container')), str(f)]
 
     def _start(self, label, resume=None):
-        argv = self._argv(label)
-        if resume:
-            # a respawn: parameters that pick the mission up where it was, last on the line
-            f = self.run_dir / 'params' / f'{label}_resume{self.respawns.get(label, 0)}.yaml'
-            f.write_text(overrides_yaml(resume))
-            argv += ['--ros-args', '--params-file', str(f)]
+        argv = self._argv(label, resume)
         child = Child(label, argv, env=self.env, echo=self.term.echo,
                       log_path=self.run_dir / 'logs' / f'{label}.log')
         self.children[label] = child
@@ -849,17 +860,23 @@ class Orchestrator:
                 continue
             child.wait_for_line(lambda _line: False, 0.5)   # drain its last lines
             specs = self.groups[name]
-            spec = specs[0]
             tail = child.tail(CRASH_TAIL)
-            if len(specs) == 1 and spec.respawn and \
-                    self.respawns.get(name, 0) < spec.respawn_max:
+            # a process is respawned when every node in it asks for it, at most as often as
+            # the strictest of them allows
+            limit = min(s.respawn_max for s in specs)
+            if all(s.respawn for s in specs) and self.respawns.get(name, 0) < limit:
                 self.respawns[name] = self.respawns.get(name, 0) + 1
-                self.term.say(f'[uav-mission] node {name} exited with {code}; respawning '
-                              f'({self.respawns[name]}/{spec.respawn_max})')
+                what = 'node' if self.process == 'per_node' else 'process'
+                self.term.say(f'[uav-mission] {what} {name} exited with {code}; respawning '
+                              f'({self.respawns[name]}/{limit})')
                 child.stop()
-                resume, note = self._resume_parameters(spec)
-                if note:
-                    self.term.say(f'[uav-mission] {name} resumes {note}')
+                resume = {}
+                for spec in specs:
+                    values, note = self._resume_parameters(spec, specs)
+                    if values:
+                        resume[spec.label] = values
+                    if note:
+                        self.term.say(f'[uav-mission] {spec.label} resumes {note}')
                 self._start(name, resume)
                 if self.brought_up:         # configure and activate it again, now
                     refused = self._bring_up(specs)
@@ -879,7 +896,7 @@ class Orchestrator:
                     'log': str(self.run_dir / 'logs' / 'uav_bag.log')}
         return None
 
-    def _resume_parameters(self, spec):
+    def _resume_parameters(self, spec, together=()):
         """
         Return (parameters, note) a respawned node resumes the mission with (({}, '') if none).
 
@@ -890,7 +907,10 @@ class Orchestrator:
           vehicle there, advanced one step along its heading at its speed;
         - the planner: no new first plan (the tracker and the avoider hold the path being
           flown; a first plan from the start would replace it); interrupts are planned as
-          before.
+          before. When its vehicle's tracker is respawned with it (``together``: one process
+          holds them, ``per_vehicle`` or ``single``), the path died with them: it plans anew
+          from the first odometry it takes to the goal, through the via poses of its plan
+          still ahead of the vehicle (:func:`vias_ahead`).
 
         What is not taken over (a gust's state, a lagging yaw rate, the minimum clearance so
         far, which the orchestrator keeps) is said in docs/uav_bringup.md.
@@ -904,7 +924,19 @@ class Orchestrator:
         if not all(heard().values()):
             return {}, ''
         if spec.package == 'ph_planner':
-            return {'plan_on_start': False}, 'without a new first plan'
+            if not any(s.package == 'backstep_tracker' and s.vehicle == spec.vehicle
+                       for s in together):
+                return {'plan_on_start': False}, 'without a new first plan'
+            row = heard().get(spec.namespace) or next(iter(heard().values()))
+            x, y, yaw = row[-1][1:4]
+            params = node_parameters(m, spec, self.mode)
+            vias = vias_ahead(list(zip(params.get('via_x', []), params.get('via_y', []),
+                                       params.get('via_yaw', []), strict=True)), (x, y, yaw))
+            return ({'plan_on_start': True, 'start_from_odom': True,
+                     'via_x': [v[0] for v in vias], 'via_y': [v[1] for v in vias],
+                     'via_yaw': [v[2] for v in vias]},
+                    f'with a new plan from where the vehicle is ({x:.1f}, {y:.1f}), '
+                    f'{len(vias)} via pose(s) ahead')
         if spec.label != m.scenario.sim_node:
             return {}, ''
         self.watcher.drain()      # the last odometry the dead simulator sent: go on from there
@@ -1202,6 +1234,21 @@ class Orchestrator:
         self.term.say(f'[uav-mission] result JSON {path}; node logs {self.run_dir / "logs"}; '
                       f'exit code {code}')
         return res
+
+
+def vias_ahead(vias, pose):
+    """
+    Return the via poses (x, y, heading) still ahead of a vehicle at ``pose`` (x, y, course).
+
+    Ahead: in front of the line through the vehicle across its course, and the ones after
+    the first such via in the route's order (a route does not come back to a via it left).
+    """
+    x, y, yaw = (float(v) for v in pose)
+    c, s = math.cos(yaw), math.sin(yaw)
+    for i, (vx, vy, _h) in enumerate(vias):
+        if (float(vx) - x) * c + (float(vy) - y) * s > 0.0:
+            return [tuple(float(u) for u in v) for v in vias[i:]]
+    return []
 
 
 def mission_domain(option, environ):

@@ -25,6 +25,8 @@ ROOT = Path(__file__).resolve().parents[2]
 LAYOUT = ROOT / 'config' / 'foxglove' / 'paper_mission.json'
 #: protobuf bytes of SceneEntity.id = 'uav' (field 3, length-delimited, 3 bytes)
 UAV_ENTITY = b'\x1a\x03uav'
+#: ... and SceneEntity.id = 'uav9/uav', a fleet vehicle's (its namespace in the id)
+FLEET_ENTITY = b'\x1a\x08uav9/uav'
 
 
 def _free_port():
@@ -76,6 +78,7 @@ def test_bridge_forwards_raw_cdr_with_ros2msg_schemas_and_a_scene(start_node, pr
     node = probe.node
     odom_pub = node.create_publisher(Odometry, topics.ODOM, 10)
     path_pub = node.create_publisher(PathMsg, topics.PLANNED_PATH, 10)
+    fleet_pub = node.create_publisher(Odometry, '/uav9/' + topics.ODOM, 10)   # a fleet vehicle
 
     def odom(k):
         m = Odometry()
@@ -102,12 +105,13 @@ def test_bridge_forwards_raw_cdr_with_ros2msg_schemas_and_a_scene(start_node, pr
         def want(channels, got):
             nonlocal k
             odom_pub.publish(odom(k % 50))
+            fleet_pub.publish(odom(k % 50))
             path_pub.publish(path)
             k += 1
             probe.spin_for(0.02)
             return all(len(got.get(t, [])) >= 3 for t in
                        ('/uav/odom', '/planned_path', '/uav_view/scene')) and \
-                any(UAV_ENTITY in m for m in got['/uav_view/scene'])
+                any(UAV_ENTITY in m and FLEET_ENTITY in m for m in got['/uav_view/scene'])
 
         results[subprotocol] = asyncio.run(_session(port, subprotocol, want))
     for subprotocol, (channels, got) in results.items():

@@ -91,8 +91,23 @@ class SceneState:
         self.obstacles = rows[np.all(np.isfinite(rows), axis=1)]
 
 
+#: Colours (r, g, b) of the vehicles of a fleet, in namespace order (the first is the single
+#: vehicle's red).
+VEHICLE_COLOURS = ((0.84, 0.15, 0.16), (0.58, 0.40, 0.74), (0.55, 0.34, 0.29),
+                   (0.89, 0.47, 0.76), (0.50, 0.50, 0.50), (0.74, 0.74, 0.13),
+                   (0.09, 0.75, 0.81), (0.12, 0.47, 0.71))
+
+
 def build_scene(state, stamp_ns):
-    """Return the foxglove SceneUpdate of ``state`` (entities with fixed ids, replaced)."""
+    """
+    Return the foxglove SceneUpdate of ``state`` (entities with fixed ids, replaced).
+
+    ``state`` is one :class:`SceneState` or, for a fleet, {namespace: SceneState}: each
+    vehicle's entities then carry its namespace (``uav1/uav``, ``uav1/planned_path``, ...; the
+    root namespace '' keeps the plain ids) and its own colour; the obstacles and Q are drawn
+    from the root state (the world's feed).
+    """
+    states = state if isinstance(state, dict) else {'': state}
     from foxglove.messages import (
         Color,
         LinePrimitive,
@@ -123,7 +138,6 @@ def build_scene(state, stamp_ns):
                                size=Vector3(x=d, y=d, z=d), color=color)
 
     blue = Color(r=0.12, g=0.47, b=0.71, a=1.0)
-    red = Color(r=0.84, g=0.15, b=0.16, a=1.0)
     green = Color(r=0.17, g=0.63, b=0.17, a=1.0)
     orange = Color(r=1.0, g=0.5, b=0.05, a=1.0)
     entities = []
@@ -131,24 +145,34 @@ def build_scene(state, stamp_ns):
     def entity(ident_, **kw):
         entities.append(SceneEntity(timestamp=ts, frame_id='map', id=ident_, **kw))
 
-    entity('planned_path', lines=[line(state.path, blue)] if state.path is not None and
-           len(state.path) > 1 else [])
-    entity('flown_track', lines=[line(state.track, red, thickness=1.5)]
-           if len(state.track) > 1 else [])
-    if state.uav is not None:
-        x, y, course = state.uav
-        nose = (x + 3 * state.safety_radius * math.cos(course),
-                y + 3 * state.safety_radius * math.sin(course))
-        entity('uav', spheres=[sphere(x, y, 2.0, red)],
-               lines=[line(circle_points(x, y, state.safety_radius), red,
+    for k, ns in enumerate(sorted(states)):
+        v = states[ns]
+        prefix = f'{ns.strip("/")}/' if ns.strip('/') else ''
+        r, g, b = VEHICLE_COLOURS[k % len(VEHICLE_COLOURS)]
+        red = Color(r=r, g=g, b=b, a=1.0)
+        entity(prefix + 'planned_path', lines=[line(v.path, blue)]
+               if v.path is not None and len(v.path) > 1 else [])
+        entity(prefix + 'flown_track', lines=[line(v.track, red, thickness=1.5)]
+               if len(v.track) > 1 else [])
+        if v.uav is None:
+            continue
+        x, y, course = v.uav
+        nose = (x + 3 * v.safety_radius * math.cos(course),
+                y + 3 * v.safety_radius * math.sin(course))
+        entity(prefix + 'uav', spheres=[sphere(x, y, 2.0, red)],
+               lines=[line(circle_points(x, y, v.safety_radius), red,
                            LinePrimitiveLineType.LineLoop),
                       line([(x, y), nose], red)])
-        tris = [t for s, lo, hi in state.bands
+        tris = [t for s, lo, hi in v.bands
                 for t in sector_triangles(x, y, course, s, lo, hi)]
-        entity('free_bands', triangles=[TriangleListPrimitive(
+        entity(prefix + 'free_bands', triangles=[TriangleListPrimitive(
             pose=ident, color=Color(r=0.17, g=0.63, b=0.17, a=0.25),
             points=[Point3(x=float(p[0]), y=float(p[1]), z=-0.1)
                     for tri in tris for p in tri])] if tris else [])
+        if prefix and v.q is not None:
+            entity(prefix + 'interrupt_point', spheres=[sphere(v.q[0], v.q[1], 6.0, green)])
+    state = states.get('', SceneState(next(iter(states.values())).safety_radius)
+                       if states else SceneState(0.0))
     obstacle_lines, obstacle_spheres = [], []
     for ox, oy, r in state.obstacles:
         obstacle_spheres.append(sphere(ox, oy, 2.0 * r, Color(r=1.0, g=0.5, b=0.05, a=0.35)))

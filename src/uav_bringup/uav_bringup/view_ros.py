@@ -36,6 +36,11 @@ from vo_avoider.report import parse_free_bands
 DEMAND_PERIOD_S = 0.05
 
 
+#: The topics (relative names) the scene is drawn from, in every namespace.
+SCENE_TOPICS = (topics.ODOM, topics.PLANNED_PATH, topics.OBSTACLES, topics.INTERRUPT_POINT,
+                topics.AVOIDER_STATUS)
+
+
 class Demand:
     """
     The foxglove server listener: how many client subscriptions each channel's topic has.
@@ -80,7 +85,8 @@ class ViewNode(Node):
         self._skipped = set()
         self._demand = demand         # None: every topic is subscribed (no listener)
         self.forwarded = 0
-        self.state = SceneState(safety_radius)
+        self._safety_radius = float(safety_radius)
+        self.states = {'': SceneState(safety_radius)}    # namespace -> what the scene shows
         self._scene = SceneUpdateChannel(SCENE_TOPIC)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(DISCOVERY_PERIOD_S, self._discover, clock=steady)
@@ -94,14 +100,19 @@ class ViewNode(Node):
         """The topics the bridge subscribes to now."""
         return {t for t, (sub, _) in self.channels.items() if sub is not None}
 
+    @property
+    def state(self):
+        """The root namespace's scene state (the single vehicle's)."""
+        return self.states['']
+
     def _needed(self, topic):
-        return self._demand is None or topic.lstrip('/') in self._decoders() or \
+        return self._demand is None or self._decoder(topic) is not None or \
             topic in self._demand.wanted()
 
     def _follow_demand(self):
         wanted = self._demand.wanted()
         for topic, (sub, channel) in list(self.channels.items()):
-            need = topic in wanted or topic.lstrip('/') in self._decoders()
+            need = topic in wanted or self._decoder(topic) is not None
             if need and sub is None:
                 self.channels[topic] = (self._subscribe[topic](), channel)
             elif not need and sub is not None:
@@ -133,7 +144,7 @@ class ViewNode(Node):
                                               data=text.encode()))
         offered = [qos_to_dict(i.qos_profile) for i in infos if i.topic_type == type_name]
         qos = adapted_qos(offered, depth=max([10] + [p['depth'] for p in offered]))
-        decode = self._decoders().get(topic.lstrip('/'))
+        decode = self._decoder(topic)
 
         def on_data(data, channel=channel, cls=cls, decode=decode):
             channel.log(bytes(data), log_time=time.time_ns())
@@ -155,38 +166,56 @@ class ViewNode(Node):
 
     # -- the scene ----------------------------------------------------------------------------
 
-    def _decoders(self):
-        s = self.state
+    def _decoder(self, topic):
+        """
+        Return the scene's decoder of ``topic``, or None (the topic is not drawn).
 
-        def odom(msg):
-            _, x, y, course, _, _ = odometry_course(msg)
-            s.on_odom(float(x), float(y), float(course))
-
-        def path(msg):
-            s.on_path(path_to_array(msg)[:, :2])
-
-        def obstacles(msg):
-            rows = cloud_to_obstacles(msg)
-            s.on_obstacles([(r['x'], r['y'], r['radius']) for r in rows])
-
-        def interrupt(msg):
-            q = interrupt_q(msg)
-            if q is not None:
-                s.q = (float(q[0]), float(q[1]))
-
-        def avoider_status(msg):
-            for st in msg.status:
-                for kv in st.values:
-                    if kv.key == 'free_bands':
-                        s.bands = parse_free_bands(kv.value)
-                        return
-            s.bands = []
-
-        return {topics.ODOM: odom, topics.PLANNED_PATH: path, topics.OBSTACLES: obstacles,
-                topics.INTERRUPT_POINT: interrupt, topics.AVOIDER_STATUS: avoider_status}
+        A topic is drawn when it is one of the scene's names under a namespace (a fleet
+        vehicle's ``/uav1/uav/odom``, ...) or at the root; the obstacles only at the root (the
+        world's feed; a vehicle's own feed holds the other vehicles, drawn as UAVs).
+        """
+        name = topic.strip('/')
+        for suffix in SCENE_TOPICS:
+            if name == suffix or (name.endswith('/' + suffix) and suffix != topics.OBSTACLES):
+                ns = '/' + name[:-len(suffix) - 1] if name != suffix else ''
+                if ns not in self.states:
+                    self.states[ns] = SceneState(self._safety_radius)
+                return scene_decoders(self.states[ns])[suffix]
+        return None
 
     def _publish_scene(self):
         try:
-            self._scene.log(build_scene(self.state, time.time_ns()), log_time=time.time_ns())
+            self._scene.log(build_scene(self.states, time.time_ns()), log_time=time.time_ns())
         except Exception as err:  # noqa: BLE001
             self.get_logger().warning(f'scene not published: {err}', throttle_duration_sec=5.0)
+
+
+def scene_decoders(s):
+    """Return {relative topic: function(message)} that update the SceneState ``s``."""
+
+    def odom(msg):
+        _, x, y, course, _, _ = odometry_course(msg)
+        s.on_odom(float(x), float(y), float(course))
+
+    def path(msg):
+        s.on_path(path_to_array(msg)[:, :2])
+
+    def obstacles(msg):
+        rows, _frame = cloud_to_obstacles(msg)
+        s.on_obstacles([(r['x'], r['y'], r['radius']) for r in rows])
+
+    def interrupt(msg):
+        q = interrupt_q(msg)
+        if q is not None:
+            s.q = (float(q[0]), float(q[1]))
+
+    def avoider_status(msg):
+        for st in msg.status:
+            for kv in st.values:
+                if kv.key == 'free_bands':
+                    s.bands = parse_free_bands(kv.value)
+                    return
+        s.bands = []
+
+    return {topics.ODOM: odom, topics.PLANNED_PATH: path, topics.OBSTACLES: obstacles,
+            topics.INTERRUPT_POINT: interrupt, topics.AVOIDER_STATUS: avoider_status}

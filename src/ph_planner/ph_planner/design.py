@@ -35,8 +35,6 @@ from ph_planner.quintic import (
     batch_bending_energy,
     batch_curvature_polys,
     batch_max_abs_curvature,
-    candidates,
-    ph_hermite_batch,
     polyval_rows,
     select_batch,
 )
@@ -459,36 +457,90 @@ def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
     axis = np.exp(np.linspace(math.log(lo), math.log(hi), int(grid)))
     gs, gf = np.meshgrid(axis, axis, indexing='ij')
     n = gs.size
-    batch = ph_hermite_batch(np.broadcast_to(start, (n, 3)), np.broadcast_to(goal, (n, 3)),
-                             gs.ravel(), gf.ravel())
-    k0 = (4.0 * (np.conj(batch.w0) * batch.w1).imag / np.abs(batch.w0) ** 4).reshape(gs.shape)
-    g = k0 - kappa_start
 
-    def curve_for(es, ef):
-        from ph_planner.quintic import select_interpolant
-        return select_interpolant(candidates(p0, es * d0u, p5, ef * d1u))
+    def gap(es, ef):
+        """kappa(0) - kappa_start of the selected interpolant, for arrays of (eps_s, eps_f)."""
+        m = es.size
+        w0, w1, _ = select_batch(np.full(m, p0), es * d0u, np.full(m, p5), ef * d1u)
+        return 4.0 * (np.conj(w0) * w1).imag / np.abs(w0) ** 4 - kappa_start
 
-    found = []
-    for i in range(int(grid)):
-        for j in range(int(grid) - 1):
-            if g[i, j] == 0.0 or g[i, j] * g[i, j + 1] < 0:
-                es = axis[i]
-                try:
-                    ef = brentq(lambda e, es=es: start_curvature(curve_for(es, e)) - kappa_start,
-                                axis[j], axis[j + 1], xtol=1e-12, rtol=1e-14)
-                except ValueError:   # the selected interpolant switched inside the bracket
-                    continue
-                c = curve_for(es, ef)
-                if abs(start_curvature(c) - kappa_start) > 1e-9 * max(1.0, abs(kappa_start)):
-                    continue
-                km = c.max_abs_curvature()[0]
-                if km <= kappa_max * (1.0 + G2_ROUNDING):
-                    cost = c.length if objective == 'length' else c.bending_energy
-                    found.append((cost, es, ef, km, c))
-    if not found:
+    g = gap(gs.ravel(), gf.ravel()).reshape(gs.shape)
+    # every sign change of the gap along eps_f, row by row; one root in each (Illinois)
+    i, j = np.nonzero((g[:, :-1] == 0.0) | (g[:, :-1] * g[:, 1:] < 0))
+    if i.size == 0:
         return None
-    cost, es, ef, km, c = min(found, key=lambda f: (breaks_rate_bound(f[4], rate_bound), f[0]))
-    return DesignResult(c, es, ef, km, c.length, n + 60 * len(found))
+    es = axis[i]
+    ef = _roots_in_brackets(lambda k, e: gap(es[k], e), axis[j], axis[j + 1], g[i, j],
+                            g[i, j + 1])
+    m = es.size
+    w0, w1, w2 = select_batch(np.full(m, p0), es * d0u, np.full(m, p5), ef * d1u)
+    k0 = 4.0 * (np.conj(w0) * w1).imag / np.abs(w0) ** 4
+    # a bracket across a switch of the selected interpolant holds no root: its end is refused
+    ok = np.isfinite(ef) & (np.abs(k0 - kappa_start) <= 1e-9 * max(1.0, abs(kappa_start)))
+    idx = np.flatnonzero(ok)
+    if idx.size == 0:
+        return None
+    km = batch_max_abs_curvature(w0[idx], w1[idx], w2[idx])
+    feas = km <= kappa_max * (1.0 + G2_ROUNDING)
+    idx, km = idx[feas], km[feas]
+    if idx.size == 0:
+        return None
+    a0, a1, a2 = w0[idx], w1[idx], w2[idx]
+    if objective == 'length':
+        cost = (np.abs(a0) ** 2 + (a0 * np.conj(a1)).real
+                + (2.0 * np.abs(a1) ** 2 + (a0 * np.conj(a2)).real) / 3.0
+                + (a1 * np.conj(a2)).real + np.abs(a2) ** 2) / 5.0
+    else:
+        cost = batch_bending_energy(a0, a1, a2)
+    order = np.argsort(cost, kind='stable')
+
+    def result(k):
+        c = PHQuintic(p0, complex(w0[idx[k]]), complex(w1[idx[k]]), complex(w2[idx[k]]))
+        return DesignResult(c, float(es[idx[k]]), float(ef[idx[k]]), float(km[k]), c.length,
+                            n + 60 * idx.size)
+
+    # the cheapest within the rate bound when there is one, else the cheapest
+    for k in order:
+        r = result(k)
+        if not breaks_rate_bound(r.curve, rate_bound):
+            return r
+    return result(order[0])
+
+
+#: Iterations of :func:`_roots_in_brackets` at most (Illinois converges in about ten).
+ROOT_ITERATIONS = 100
+
+
+def _roots_in_brackets(f, a, b, fa, fb, xtol=1e-12, rtol=1e-14):
+    """
+    Return one root of ``f`` in each bracket [a_k, b_k] with f(a_k) f(b_k) <= 0, vectorized.
+
+    ``f(k, x)`` evaluates the functions of brackets ``k`` (an index array) at ``x``. The
+    Illinois variant of regula falsi, to |b - a| <= xtol + rtol |x| (brentq's tolerances);
+    a root at a bracket end is that end. A function that jumps across zero instead of
+    crossing it converges to the jump; the caller checks the value there.
+    """
+    a, b, fa, fb = (np.array(v, dtype=float) for v in (a, b, fa, fb))
+    root = np.where(fa == 0.0, a, np.where(fb == 0.0, b, np.nan))
+    active = np.flatnonzero(np.isnan(root))
+    for _ in range(ROOT_ITERATIONS):
+        if active.size == 0:
+            break
+        A, B, FA, FB = a[active], b[active], fa[active], fb[active]
+        c = B - FB * (B - A) / (FB - FA)
+        lo, hi = np.minimum(A, B), np.maximum(A, B)
+        c = np.where((c > lo) & (c < hi), c, 0.5 * (A + B))
+        fc = f(active, c)
+        flip = fc * FB < 0.0             # the root is between b and c: a takes b's place
+        a[active] = np.where(flip, B, A)
+        fa[active] = np.where(flip, FB, 0.5 * FA)
+        b[active], fb[active] = c, fc
+        done = (fc == 0.0) | (np.abs(c - a[active]) <= xtol + rtol * np.abs(c)) | \
+            ~np.isfinite(fc)
+        root[active[done]] = c[done]
+        active = active[~done]
+    root[active] = b[active]
+    return root
 
 
 def breaks_rate_bound(curve, rate_bound):

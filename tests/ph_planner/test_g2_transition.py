@@ -254,3 +254,42 @@ def test_bound_segment_rates_keeps_every_segment_within_the_roll_limited_rate(po
     for cp in bounded.path.control_points:
         assert np.max(np.abs(_kappa(cp, np.linspace(0.0, 1.0, 4001)))) <= KMAX * (1 + 1e-9)
 
+
+
+def test_the_newton_solver_finds_a_known_root_and_gives_up_outside_its_box():
+    from ph_planner.design import _newton_2d
+
+    # x0^2 + x1 - 3 = 0, x0 - x1 + 1 = 0: roots (1, 2) and (-2, -1); from (1.5, 1.5) -> (1, 2)
+    def r(x):
+        return [x[0] ** 2 + x[1] - 3.0, x[0] - x[1] + 1.0]
+
+    root = _newton_2d(r, 1.5, 1.0)
+    assert root is not None and np.allclose(root, [1.0, 2.0], atol=1e-12)
+    assert _newton_2d(r, 1.5, 0.1) is None                       # (1, 2) is outside the box
+    assert _newton_2d(lambda x: [x[0] ** 2 + 1.0, x[1]], 0.0, 5.0) is None     # no root
+
+
+@pytest.mark.parametrize('k0, k1', [(0.0, 0.009), (-0.008, 0.004), (0.0095, -0.0095),
+                                    (0.002, 0.0035)])
+def test_a_transition_is_the_root_the_bounded_least_squares_finds(k0, k1):
+    """The Newton-first solve gives the transition scipy's bounded least squares gives."""
+    from scipy.optimize import least_squares
+
+    from ph_planner.design import end_curvature, start_curvature
+    from ph_planner.quintic import ph_hermite
+
+    start = (3.0, -4.0, 0.7)
+    tr = design_transition(start, k0, k1, KMAX, RATE)
+    assert tr is not None
+    length = max(abs(k1 - k0) / (0.9 * RATE), 1.0)
+    end = ramp_end(start, k0, k1, length)
+
+    def residual(le):
+        c = ph_hermite(start, end, math.exp(le[0]), math.exp(le[1]))
+        return [(start_curvature(c) - k0) * length, (end_curvature(c) - k1) * length]
+
+    g = math.log(length)
+    sol = least_squares(residual, [g, g], xtol=1e-15, ftol=1e-15, gtol=1e-15,
+                        bounds=([g - 2, g - 2], [g + 2, g + 2]))
+    want = ph_hermite(start, end, math.exp(sol.x[0]), math.exp(sol.x[1])).control_points
+    assert np.max(np.abs(tr.curve.control_points - want)) < 1e-6

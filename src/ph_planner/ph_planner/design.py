@@ -605,6 +605,42 @@ def design_near_g2(start, goal, kappa_max, kappa_start, eps_start, eps_goal, rat
         if found else None
 
 
+#: Newton steps of :func:`_newton_2d` at most, and its residual tolerance (the residuals are
+#: curvature errors times the segment's length, dimensionless).
+NEWTON_STEPS = 30
+NEWTON_TOL = 1e-13
+
+
+def _newton_2d(residual, centre, half_width):
+    """
+    Return a root (x0, x1) of the 2-vector ``residual`` in the box centre +- half_width, or None.
+
+    Newton's method from (centre, centre) with a forward-difference Jacobian; None when a step
+    leaves the box, the Jacobian is singular, or NEWTON_STEPS pass without the residual
+    falling under NEWTON_TOL (the caller then solves the bounded least squares).
+    """
+    x = np.array([centre, centre], dtype=float)
+    r = np.asarray(residual(x), dtype=float)
+    for _ in range(NEWTON_STEPS):
+        if np.max(np.abs(r)) <= NEWTON_TOL:
+            return x
+        h = 1e-7 * np.maximum(1.0, np.abs(x))
+        jac = np.empty((2, 2))
+        for i in range(2):
+            xh = x.copy()
+            xh[i] += h[i]
+            jac[:, i] = (np.asarray(residual(xh), dtype=float) - r) / h[i]
+        try:
+            step = np.linalg.solve(jac, -r)
+        except np.linalg.LinAlgError:
+            return None
+        x = x + step
+        if not (np.all(np.isfinite(x)) and np.all(np.abs(x - centre) <= half_width)):
+            return None
+        r = np.asarray(residual(x), dtype=float)
+    return x if np.max(np.abs(r)) <= NEWTON_TOL else None
+
+
 def _fit_g2(start, end, k0, k1, length, kappa_max, kappa_rate_max):
     """Return the PH quintic start -> end with kappa(0) = k0, kappa(1) = k1, or None."""
     from scipy.optimize import least_squares
@@ -617,9 +653,12 @@ def _fit_g2(start, end, k0, k1, length, kappa_max, kappa_rate_max):
 
     guess = math.log(length)
     try:
-        sol = least_squares(residual, [guess, guess], xtol=1e-15, ftol=1e-15, gtol=1e-15,
-                            bounds=([guess - 2.0, guess - 2.0], [guess + 2.0, guess + 2.0]))
-        curve = ph_hermite(start, end, math.exp(sol.x[0]), math.exp(sol.x[1]))
+        x = _newton_2d(residual, guess, 2.0)
+        if x is None:      # Newton left the box or stalled: the bounded least squares
+            x = least_squares(residual, [guess, guess], xtol=1e-15, ftol=1e-15, gtol=1e-15,
+                              bounds=([guess - 2.0, guess - 2.0],
+                                      [guess + 2.0, guess + 2.0])).x
+        curve = ph_hermite(start, end, math.exp(x[0]), math.exp(x[1]))
     except (ValueError, ArithmeticError):
         return None
     tol = 1e-9 * max(kappa_max, 1e-12)

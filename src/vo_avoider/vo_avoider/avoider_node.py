@@ -188,7 +188,7 @@ class AvoiderNode(ManagedNode):
         try:
             pair = self._traffic.add_stamp(oid, _ns(msg.header.stamp), (first.x, first.y),
                                            (last.x, last.y))
-        except ValueError as err:     # its exact half, now paired, is not a PH path
+        except Exception as err:  # noqa: BLE001 - e.g. its exact half is not a PH path
             self._dropped['traffic_paths'] += 1
             self.get_logger().warn(f'{self._traffic_names[oid]} path ignored: {err}',
                                    throttle_duration_sec=self._config.warn_period)
@@ -198,7 +198,7 @@ class AvoiderNode(ManagedNode):
     def _on_traffic_ph(self, oid, msg):
         try:
             pair = self._traffic.add_segments(oid, msg_to_segments(msg))
-        except ValueError as err:
+        except Exception as err:  # noqa: BLE001 - a callback must never end the spin
             self._dropped['traffic_paths'] += 1
             self.get_logger().warn(f'{self._traffic_names[oid]} planned_path/ph ignored: '
                                    f'{err}', throttle_duration_sec=self._config.warn_period)

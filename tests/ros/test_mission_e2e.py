@@ -348,7 +348,10 @@ def test_a_respawned_composed_process_resumes_and_plans_anew_from_where_it_is(tm
     assert 'ph_planner resumes with a new plan' in orch.output(), orch.output()
     assert code == 0 and res['outcome'] == 'goal_reached', (res['reason'], orch.output())
     assert res['respawns'] == {'container': 1}, res['respawns']
-    assert 'uav_sim resumes at step 100' in orch.output()
+    # at the step after the last one the orchestrator heard: 100, or a step or two earlier
+    # when the dead simulator's last samples did not reach it
+    step = int(re.search(r'uav_sim resumes at step (\d+)', orch.output()).group(1))
+    assert 97 <= step <= 100, step
     assert res['min_clearance_m'] > 0.0
     # the first plan, the plan from where the vehicle was at the respawn, and the avoidance
     assert res['planned_paths'] >= 3, res['planned_paths']

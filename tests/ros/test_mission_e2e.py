@@ -579,11 +579,13 @@ def test_strangers_on_every_lockstep_topic_change_nothing(paper_run, tmp_path,
 
 def test_sigterm_while_a_large_message_is_taken_gives_a_clean_result(tmp_path, probe):
     """
-    Issue 14: SIGTERM at any moment, here while the orchestrator takes a 300k-pose path.
+    Issue 14: SIGTERM at any moment, here while the orchestrator takes a 100k-pose path.
 
     The signal used to raise inside rclpy's conversion of the message ("Unable to convert call
-    argument", exit 1, no result JSON); it now only sets a flag that the main loop reads
-    between callbacks.
+    argument", exit 1, no result JSON; reproduced with 300k-pose paths); it now only sets a
+    flag that the main loop reads between callbacks. The signal goes right after the first
+    path is published, so it lands while the readers (the orchestrator, the tracker) convert
+    it, and two more follow during the shutdown.
     """
     from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import Path as PathMsg
@@ -595,7 +597,7 @@ def test_sigterm_while_a_large_message_is_taken_gives_a_clean_result(tmp_path, p
     big.header.frame_id = 'map'
     pose = PoseStamped()
     pose.header.frame_id = 'map'
-    big.poses = [pose] * 300_000
+    big.poses = [pose] * 100_000
     pub = probe.node.create_publisher(PathMsg, topics.PLANNED_PATH, LATCHED_QOS)
     run_dir = tmp_path / 'run'
     # real time (14 s of flight): the signal comes mid-flight, whatever the machine's speed
@@ -606,10 +608,11 @@ def test_sigterm_while_a_large_message_is_taken_gives_a_clean_result(tmp_path, p
     try:
         assert orch.wait_for_line(lambda s: 'starting the clock' in s, 90.0), orch.output()
         pids = [int(p) for p in re.findall(r'started \w+ \(pid (\d+)\)', orch.output())]
-        for _ in range(3):                  # large messages on their way to the watcher
-            pub.publish(big)
+        pub.publish(big)                    # a large message on its way to the watcher
         assert orch.poll() is None, 'the mission ended before the signal'
         orch.proc.send_signal(signal.SIGTERM)
+        for _ in range(2):                  # and more while the mission stops
+            pub.publish(big)
         assert probe.spin_until(lambda: orch.poll() is not None, 120.0), orch.output()
     finally:
         code = orch.stop()

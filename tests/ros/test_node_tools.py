@@ -30,7 +30,12 @@ TOPICS = {
 
 
 def _tool(*args, timeout=60):
-    return subprocess.run([str(BIN / args[0]), *args[1:]], env=dict(os.environ),
+    # a fresh process discovers the nodes in a second or two, on a loaded machine in more:
+    # every call waits up to 30 s for its node unless the test sets its own --spin-time
+    rest = list(args[1:])
+    if args[0] in ('uav-param', 'uav-node') and '--spin-time' not in rest:
+        rest = ['--spin-time', '30', *rest]
+    return subprocess.run([str(BIN / args[0]), *rest], env=dict(os.environ),
                           capture_output=True, text=True, timeout=timeout)
 
 
@@ -83,7 +88,7 @@ def test_a_dump_is_a_params_file_the_node_accepts(nodes, tmp_path):
 
 @pytest.mark.parametrize('name', sorted(TOPICS))
 def test_node_info_lists_the_documented_topics(nodes, name):
-    out = _tool('uav-node', '--spin-time', '5', 'info', name)
+    out = _tool('uav-node', '--spin-time', '30', 'info', name)
     assert out.returncode == 0, out.stderr
     text = out.stdout
     subs = text.split('Subscribers:')[1].split('Publishers:')[0]

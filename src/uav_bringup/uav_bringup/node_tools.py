@@ -51,6 +51,31 @@ def _wait_for_node(node, executor, fqn, timeout):
         raise ToolError(f'node {fqn} not found after {timeout:g} s; nodes: {known or "none"}')
 
 
+#: [s] a node's endpoint lists must stay unchanged this long before `info` prints them
+SETTLE_S = 0.5
+
+
+def _settled_endpoints(executor, readers, timeout):
+    """
+    Return the node's endpoint lists once discovery has delivered them, or at ``timeout``.
+
+    A node appears in the graph before all its endpoints do (its readers and its writers are
+    announced separately, and on a loaded machine seconds apart): wait until every list is
+    non-empty and none has changed for SETTLE_S (a node without, say, subscribers then takes
+    the whole ``timeout``).
+    """
+    state = {'lists': [r() for r in readers], 'since': time.monotonic()}
+
+    def settled():
+        now = [r() for r in readers]
+        if now != state['lists']:
+            state['lists'], state['since'] = now, time.monotonic()
+        return all(now) and time.monotonic() - state['since'] >= SETTLE_S
+
+    spin_until(executor, settled, timeout=timeout)
+    return state['lists']
+
+
 #: [s] an unanswered service request is sent again after this long (see _call)
 RESEND_S = 2.0
 
@@ -270,15 +295,18 @@ def node_main(argv=None):
             if args.verb == 'lifecycle':
                 return _lifecycle(node, executor, fqn, args.transition,
                                   max(args.spin_time, DEFAULT_SPIN_TIME))
-            spin_until(executor, lambda: False, timeout=0.5)     # let the endpoints arrive
             base, _, name = fqn.rpartition('/')
             ns = base or '/'
+            kinds = (('Subscribers', node.get_subscriber_names_and_types_by_node),
+                     ('Publishers', node.get_publisher_names_and_types_by_node),
+                     ('Service Servers', node.get_service_names_and_types_by_node))
+            lists = _settled_endpoints(executor, [lambda fn=fn: sorted(fn(name, ns))
+                                                  for _, fn in kinds],
+                                       max(args.spin_time, DEFAULT_SPIN_TIME))
             print(fqn)
-            for title, fn in (('Subscribers', node.get_subscriber_names_and_types_by_node),
-                              ('Publishers', node.get_publisher_names_and_types_by_node),
-                              ('Service Servers', node.get_service_names_and_types_by_node)):
+            for (title, _), found in zip(kinds, lists, strict=True):
                 print(f'  {title}:')
-                for topic, types in sorted(fn(name, ns)):
+                for topic, types in found:
                     print(f'    {topic}: {", ".join(types)}')
             return 0
         finally:

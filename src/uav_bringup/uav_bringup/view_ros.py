@@ -82,6 +82,7 @@ class ViewNode(Node):
         self._typestore = get_typestore(Stores.ROS2_JAZZY)
         self.channels = {}            # topic -> (subscription or None, channel)
         self._subscribe = {}          # topic -> a function that subscribes it
+        self._drawn = set()           # the topics the scene is drawn from (always subscribed)
         self._skipped = set()
         self._demand = demand         # None: every topic is subscribed (no listener)
         self.forwarded = 0
@@ -96,23 +97,17 @@ class ViewNode(Node):
         self._discover()
 
     @property
-    def subscribed(self):
-        """The topics the bridge subscribes to now."""
-        return {t for t, (sub, _) in self.channels.items() if sub is not None}
-
-    @property
     def state(self):
         """The root namespace's scene state (the single vehicle's)."""
         return self.states['']
 
     def _needed(self, topic):
-        return self._demand is None or self._decoder(topic) is not None or \
-            topic in self._demand.wanted()
+        return self._demand is None or topic in self._drawn or topic in self._demand.wanted()
 
     def _follow_demand(self):
         wanted = self._demand.wanted()
         for topic, (sub, channel) in list(self.channels.items()):
-            need = topic in wanted or self._decoder(topic) is not None
+            need = topic in wanted or topic in self._drawn
             if need and sub is None:
                 self.channels[topic] = (self._subscribe[topic](), channel)
             elif not need and sub is not None:
@@ -145,6 +140,8 @@ class ViewNode(Node):
         offered = [qos_to_dict(i.qos_profile) for i in infos if i.topic_type == type_name]
         qos = adapted_qos(offered, depth=max([10] + [p['depth'] for p in offered]))
         decode = self._decoder(topic)
+        if decode is not None:
+            self._drawn.add(topic)
 
         def on_data(data, channel=channel, cls=cls, decode=decode):
             channel.log(bytes(data), log_time=time.time_ns())

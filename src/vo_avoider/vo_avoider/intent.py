@@ -50,11 +50,6 @@ class TrafficPaths:
         self._segments = {int(i): deque() for i in ids}   # control points
         self._held = {int(i): [] for i in ids}            # [(stamp ns, path)], by arrival
 
-    @property
-    def ids(self):
-        """The traffic ids followed."""
-        return tuple(self._held)
-
     def add_stamp(self, oid, stamp_ns, first_xy, last_xy):
         """Take the stamped half of a plan of ``oid``; return its (stamp, path) once paired."""
         self._stamps[oid].append((int(stamp_ns), np.asarray(first_xy, dtype=float),

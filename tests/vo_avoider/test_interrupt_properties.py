@@ -106,7 +106,7 @@ def test_velocity_side_thresholds_are_relative_to_the_obstacle_speed():
     assert velocity_side(math.pi / 2, [1.0, 0.0]) == ANTICLOCKWISE
 
 
-@pytest.mark.parametrize('a,want', [(0.0, 0.0), (math.pi, math.pi), (3 * math.pi, math.pi),
+@pytest.mark.parametrize('a,want', [(0.0, 0.0), (math.pi, -math.pi), (3 * math.pi, -math.pi),
                                     (3 * math.pi / 2, -math.pi / 2), (7.0, 7.0 - 2 * math.pi),
                                     (-7.0, -7.0 + 2 * math.pi), (100.0, 100.0 - 32 * math.pi)])
 def test_wrap_angle(a, want):

@@ -38,12 +38,9 @@ import math
 
 import numpy as np
 
+from uav_common.angles import wrap_angle
 
-def wrap_angle(angle):
-    """Wrap an angle [rad] (scalar or array) to [-pi, pi); a Python float gives a float."""
-    if isinstance(angle, float):
-        return (angle + math.pi) % (2.0 * math.pi) - math.pi
-    return (np.asarray(angle, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
+__all__ = ['error_rates', 'frenet_errors', 'paper_heading_to_rep103', 'wrap_angle']
 
 
 def paper_heading_to_rep103(gamma):

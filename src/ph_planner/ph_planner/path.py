@@ -19,6 +19,7 @@ import numpy as np
 from ph_planner.design import DEFAULT_EPS_RATIO, design_segment, design_segment_g2, start_curvature
 from ph_planner.quintic import T_STEP_TOL, DegenerateCurveError, PHQuintic, parameter_at
 from uav_common import pathgeom
+from uav_common.angles import wrap_angle
 
 
 class PHPath:
@@ -204,7 +205,7 @@ class PHPath:
         out = []
         for k in range(len(self.segments) - 1):
             d = float(self.segments[k + 1].heading(0.0) - self.segments[k].heading(1.0))
-            out.append((d + math.pi) % (2.0 * math.pi) - math.pi)
+            out.append(wrap_angle(d))
         return np.array(out)
 
     def start_pose(self):

@@ -34,6 +34,7 @@ from uav_bringup.mission import (
     overrides_yaml,
 )
 from uav_common import topics
+from uav_common.angles import wrap_angle
 from uav_common.procs import Child, clean_orphan_shm, settle_orphan_shm
 from uav_common.ros_env import (
     DEFAULT_DISCOVERY_RANGE,
@@ -204,10 +205,6 @@ class Terminal:
             if self._progress_shown:
                 self._progress_shown = False
                 self._write('\n')
-
-
-def _wrap(a):
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _ns(stamp):
@@ -525,7 +522,7 @@ class Watcher:
         turn = []
         for stamp, _x, _y, yaw, _w, ns in self.interrupts:
             at = t_odom[ns].get(stamp)        # the yaw of the vehicle that turns
-            turn.append(math.degrees(_wrap(yaw - at[3])) if at else None)
+            turn.append(math.degrees(wrap_angle(yaw - at[3])) if at else None)
         latencies = []
         for stamp, _x, _y, _yaw, wall, ns in self.interrupts:
             seen = [p[1] for p in self.paths if p[0] == stamp and p[5] == ns]

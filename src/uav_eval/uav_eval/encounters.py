@@ -44,6 +44,7 @@ import numpy as np
 
 from ph_planner.design import InfeasibleCurvatureError
 from ph_planner.path import plan_path
+from uav_common.angles import wrap_angle
 
 KINDS = ('head_on', 'crossing', 'overtaking', 'faster')
 SAFETY_RADIUS = 5.0
@@ -157,10 +158,6 @@ def parse_id(text):
     return seed, index
 
 
-def _wrap(a):
-    return math.atan2(math.sin(a), math.cos(a))
-
-
 def _obstacle(rng, kind, path, speed, t_c, start_xy):
     x, y, h, _ = (float(v) for v in path.evaluate(min(t_c * speed, path.length)))
     radius = float(rng.uniform(10.0, 25.0))
@@ -218,7 +215,7 @@ def generate(seed, index):
         bearing = start[2] + rng.uniform(-math.pi / 6.0, math.pi / 6.0)
         goal = (float(start[0] + dist * math.cos(bearing)),
                 float(start[1] + dist * math.sin(bearing)),
-                float(_wrap(bearing + rng.uniform(-math.pi / 6.0, math.pi / 6.0))))
+                float(wrap_angle(bearing + rng.uniform(-math.pi / 6.0, math.pi / 6.0))))
         try:
             plan = nominal_plan(start, goal, KAPPA_MAX)
             break

@@ -41,6 +41,7 @@ from backstep_tracker.laws import Tracker, VehicleState
 from backstep_tracker.paths import ExactPath
 from ph_planner.fleet import FleetPlanningError, Vehicle, plan_fleet
 from ph_planner.replan import Planner, PlanningConfig
+from uav_common.angles import wrap_angle
 from uav_common.obstacles import OBSTACLE_DTYPE, TRAFFIC_ID_BASE
 from uav_sim.dynamics import VehicleModel
 from uav_sim.fleet import SeparationMonitor, traffic_rows
@@ -86,7 +87,7 @@ class FleetEncounter:
 
 
 def _pose(x, y, h):
-    return (float(x), float(y), float(math.remainder(h, 2 * math.pi)))
+    return (float(x), float(y), wrap_angle(float(h)))
 
 
 def generate_fleet(seed, index):

@@ -48,6 +48,7 @@ from ph_planner.dubins import route_poses
 from ph_planner.dubins import shortest as dubins_shortest
 from ph_planner.replan import replan
 from ph_planner.safety import paths_clearance, swept_clearance
+from uav_common.angles import wrap_angle
 from uav_common.obstacles import TRAFFIC_ID_BASE
 from vo_avoider.bands import SENSES, heading_bands, lookahead_for
 from vo_avoider.screening import refine, screen
@@ -899,7 +900,7 @@ def intent_of(near, intent, min_speed, hints=None, t=0.0):
         x, y, heading, _ = other.evaluate(s)
         off = math.hypot(x - px, y - py)
         if off <= INTENT_OFFSET_MAX and \
-                abs(math.remainder(math.atan2(vy, vx) - heading, 2 * math.pi)) \
+                abs(wrap_angle(math.atan2(vy, vx) - heading)) \
                 <= INTENT_COURSE_MAX:
             out[j] = (other, s, speed, off)
     return out

@@ -21,6 +21,8 @@ import math
 
 import numpy as np
 
+from uav_common.angles import wrap_angle
+
 TWO_PI = 2.0 * math.pi
 
 #: |w| below this fraction of (|v_u| + |v_o|) counts as zero relative velocity.
@@ -206,7 +208,7 @@ def _inside_cone(speed, headings, vel, bearing, half):
     """Return True where v(heading) - v_o lies strictly inside the cone; broadcasts."""
     wx = speed * np.cos(headings) - vel[..., 0:1]
     wy = speed * np.sin(headings) - vel[..., 1:2]
-    ang = np.angle(np.exp(1j * (np.arctan2(wy, wx) - bearing[..., None])))
+    ang = wrap_angle(np.arctan2(wy, wx) - bearing[..., None])
     nonzero = np.hypot(wx, wy) > 0.0
     return nonzero & (np.abs(ang) < half[..., None])
 

@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from uav_common.angles import wrap_angle
 from vo_avoider.cones import (
     ConeStatus,
     check_obstacles,
@@ -37,11 +38,6 @@ NO_SIDE = 0
 STATIC_SPEED = 1e-9
 #: |sin| of the angle between v_u and v_o below this: the obstacle velocity names no side.
 PARALLEL_SIN = 1e-9
-
-
-def wrap_angle(a):
-    """Wrap an angle to (-pi, pi] [rad]."""
-    return math.atan2(math.sin(a), math.cos(a))
 
 
 @dataclass(frozen=True, eq=False)

@@ -93,3 +93,74 @@ def test_without_a_fleet_the_one_vehicle_is_the_configured_one():
     c = SimConfig(x0=1.0, y0=2.0, yaw0=0.5, speed=30.0, goal_x=9.0, goal_y=8.0)
     [(name, pose, speed, spec)] = c.vehicles()
     assert (name, pose, speed, spec.goal) == ('', (1.0, 2.0, 0.5), 30.0, (9.0, 8.0))
+
+
+# ---- the world's step (uav_sim.fleet.World), shared by the node and the fleet evaluation ----
+
+def _world(fly_through=False, obstacle=None, goals=(400.0, 200.0), dt=0.02):
+    from uav_sim.dynamics import VehicleModel
+    from uav_sim.fleet import World
+    from uav_sim.obstacles import MissionSpec, constant_velocity
+    from uav_sim.stepper import Vehicle
+
+    model = VehicleModel(yaw_rate_limit=0.5)
+    # a flies east along y = 0, b along y = 100, both at 40 m/s, straight (no command)
+    vehicles = [Vehicle(model, (0.0, 0.0, 0.0), 40.0, dt),
+                Vehicle(model, (0.0, 100.0, 0.0), 40.0, dt)]
+    specs = [MissionSpec((goals[0], 0.0), 10.0, R_S, 60.0),
+             MissionSpec((goals[1], 100.0), 10.0, R_S, 60.0)]
+    tracks = [] if obstacle is None else [constant_velocity(7, obstacle, (0.0, 0.0), 20.0)]
+    return World(['a', 'b'], vehicles, specs, tracks, R_S, dt, fleet=True,
+                 fly_through=fly_through)
+
+
+def _fly(world, steps=100000):
+    for _ in range(steps):
+        if not any(world.flying()) or (world.flights is None and world.status.finished):
+            break
+        world.advance()
+    return world
+
+
+def test_the_world_lands_each_vehicle_at_its_goal_and_ends_at_the_last_landing():
+    world = _fly(_world())
+    st = world.status
+    assert st.outcome == 'goal_reached'
+    # straight at 40 m/s: b is within 10 m of (200, 100) after 190 m, a of (400, 0) after 390 m;
+    # the first sample within the tolerance is the first step at or after that distance
+    first_b, first_a = math.ceil(190.0 / 40.0 / 0.02 - 1e-9), math.ceil(390.0 / 40.0 / 0.02 - 1e-9)
+    assert world.monitors[1].status.outcome == 'goal_reached'
+    assert world.vehicles[1].k == first_b          # b left the world when it landed
+    assert world.k == world.vehicles[0].k == first_a
+    assert st.t == pytest.approx(world.monitors[0].status.t)
+    assert world.separation.min_separation == pytest.approx(100.0 - 2 * R_S, abs=1e-9)
+
+
+def test_an_obstacle_hit_ends_the_node_world_but_the_evaluation_flies_on():
+    # a 20 m obstacle at rest at (200, 0): a's safety circle meets it at x = 200 - 25 = 175 m
+    node = _fly(_world(obstacle=(200.0, 0.0)))
+    assert node.status.outcome == 'collision'
+    assert node.status.collision_t == pytest.approx(175.0 / 40.0, abs=1e-6)
+    assert node.status.collision_obstacle_id == 7
+    through = _fly(_world(fly_through=True, obstacle=(200.0, 0.0)))
+    assert through.monitors[0].status.outcome == 'collision'
+    assert [f.status.outcome for f in through.flights] == ['goal_reached', 'goal_reached']
+    assert through.k > node.k
+
+
+def test_a_separation_loss_is_the_world_outcome_at_its_time():
+    from uav_sim.dynamics import VehicleModel
+    from uav_sim.fleet import World
+    from uav_sim.obstacles import MissionSpec
+    from uav_sim.stepper import Vehicle
+
+    model = VehicleModel(yaw_rate_limit=0.5)
+    vehicles = [Vehicle(model, (0.0, 0.0, 0.0), 40.0, 0.02),
+                Vehicle(model, (100.0, 0.0, math.pi), 40.0, 0.02)]
+    specs = [MissionSpec((1000.0, 0.0), 10.0, R_S, 60.0),
+             MissionSpec((-1000.0, 0.0), 10.0, R_S, 60.0)]
+    world = _fly(World(['a', 'b'], vehicles, specs, [], R_S, 0.02, fleet=True))
+    assert world.status.outcome == 'collision'
+    # head-on at 80 m/s closing: the circles meet 10 m apart, at t = 90 / 80 s
+    assert world.status.collision_t == pytest.approx(90.0 / 80.0, abs=1e-9)
+    assert world.separation.loss.pair == ('a', 'b')

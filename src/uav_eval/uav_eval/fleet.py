@@ -42,15 +42,13 @@ from backstep_tracker.paths import ExactPath
 from ph_planner.fleet import FleetPlanningError, Vehicle, plan_fleet
 from ph_planner.replan import Planner, PlanningConfig
 from uav_common.angles import wrap_angle
-from uav_common.obstacles import OBSTACLE_DTYPE, TRAFFIC_ID_BASE
+from uav_common.obstacles import TRAFFIC_ID_BASE
 from uav_sim.dynamics import VehicleModel
-from uav_sim.fleet import SeparationMonitor, traffic_rows
+from uav_sim.fleet import World
 from uav_sim.obstacles import (
     COLLISION,
-    MissionMonitor,
     MissionSpec,
     constant_velocity,
-    obstacle_states,
 )
 from uav_sim.stepper import Vehicle as SimVehicle
 from vo_avoider.avoider import Avoider, ObstacleSet, UavState
@@ -174,8 +172,7 @@ def run_fleet_encounter(enc, dt=DT, traffic=True, intent=True):
                          traffic_intent=bool(intent))
     tracks = [constant_velocity(i, (x, y), (vx, vy), r)
               for i, (x, y, vx, vy, r) in enumerate(enc.intruders)]
-    truth = obstacle_states(tracks, 0.0) if tracks else np.zeros(0, dtype=OBSTACLE_DTYPE)
-    fleet, max_ratio, interrupts, refused = [], 0.0, 0, 0
+    fleet, specs, max_ratio, interrupts, refused = [], [], 0.0, 0, 0
     for v, via in zip(enc.vehicles, vias, strict=True):
         planner = Planner(planning, v.goal, nominal_via=via)
         first = planner.plan(v.start, v.goal)
@@ -183,23 +180,23 @@ def run_fleet_encounter(enc, dt=DT, traffic=True, intent=True):
             raise ValueError(f'fleet encounter {enc.id}: {v.name} has no first path: '
                              f'{first.message}')
         max_ratio = max(max_ratio, float(np.max(first.plan.max_curvature)) / KAPPA_MAX)
-        spec = MissionSpec((v.goal[0], v.goal[1]), GOAL_TOLERANCE, SAFETY_RADIUS, enc.timeout)
-        sim = SimVehicle(model, v.start, v.speed, dt)
+        specs.append(MissionSpec((v.goal[0], v.goal[1]), GOAL_TOLERANCE, SAFETY_RADIUS,
+                                 enc.timeout))
         fleet.append({'planner': planner, 'avoider': Avoider(acfg, planning), 'fresh': True,
                       'tracker': Tracker(TrackerConfig(speed=v.speed,
                                                        omega_max=YAW_RATE_LIMIT),
                                          ExactPath(first.path)),
-                      'sim': sim, 'monitor': MissionMonitor(spec, 0.0, sim.state[:2], truth),
-                      'flight': MissionMonitor(spec, 0.0, sim.state[:2], truth[:0])})
-    sep = SeparationMonitor([v.name for v in enc.vehicles], SAFETY_RADIUS, 0.0,
-                            [f['sim'].state[:2] for f in fleet])
-    t = 0.0
+                      'sim': SimVehicle(model, v.start, v.speed, dt)})
+    # the simulator node's world step; fly_through: a vehicle that met an intruder flies on
+    world = World([v.name for v in enc.vehicles], [f['sim'] for f in fleet], specs, tracks,
+                  SAFETY_RADIUS, dt, fleet=True, fly_through=True)
     while True:
-        flying = [not f['flight'].status.finished for f in fleet]
+        flying = world.flying()
         if not any(flying):
             break
-        odom = [f['sim'].odometry() for f in fleet]
-        traffic = traffic_rows([(o.x, o.y, o.vx, o.vy) for o in odom], flying, SAFETY_RADIUS)
+        odom = world.samples()
+        truth = world.truth
+        traffic = world.traffic(odom, flying)
         # every vehicle's current path, by its traffic id (the avoiders' intent)
         paths = {TRAFFIC_ID_BASE + i: f['planner'].path for i, f in enumerate(fleet)}
         for i, f in enumerate(fleet):
@@ -225,18 +222,10 @@ def run_fleet_encounter(enc, dt=DT, traffic=True, intent=True):
                 else:
                     refused += 1
             f['sim'].hold(cmd.omega)
-        for i, f in enumerate(fleet):
-            if flying[i]:
-                f['sim'].advance()
-        t = fleet[0]['sim'].t if flying[0] else max(f['sim'].t for f in fleet)
-        truth = obstacle_states(tracks, t) if tracks else truth
-        for i, f in enumerate(fleet):
-            if flying[i]:
-                xy = f['sim'].state[:2]
-                f['monitor'].update(t, xy, truth)
-                f['flight'].update(t, xy, truth[:0])
-        sep.update(t, [f['sim'].state[:2] for f in fleet], flying)
-    clear = [f['monitor'].status.min_clearance for f in fleet]
+        world.advance()
+    t = world.t
+    clear = [m.status.min_clearance for m in world.monitors]
+    sep = world.separation
     loss = sep.loss
     return {
         'id': enc.id, 'index': enc.index, 'kind': enc.kind, 'n_vehicles': len(fleet),
@@ -246,9 +235,9 @@ def run_fleet_encounter(enc, dt=DT, traffic=True, intent=True):
         'loss_time_s': float(loss.t) if loss else -1.0,
         'loss_pair': list(loss.pair) if loss else [],
         'min_pair_separation_m': float(sep.min_separation),
-        'intruder_collision': any(f['monitor'].status.outcome == COLLISION for f in fleet),
+        'intruder_collision': any(m.status.outcome == COLLISION for m in world.monitors),
         'min_intruder_clearance_m': float(min(clear)) if tracks else None,
-        'all_goals_reached': all(f['flight'].status.outcome == 'goal_reached' for f in fleet),
+        'all_goals_reached': all(m.status.outcome == 'goal_reached' for m in world.flights),
         'max_curvature_ratio': max_ratio, 'interrupts': interrupts, 'refused_plans': refused,
         'sim_time_s': float(t), 'run_time_s': time.process_time() - started,
         'traffic': with_traffic, 'intent': bool(intent),

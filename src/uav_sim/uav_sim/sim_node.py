@@ -79,16 +79,12 @@ from uav_common.qos_ros import (
     STATE_QOS,
 )
 from uav_sim.config import SimConfig, ros_name
-from uav_sim.fleet import SeparationMonitor, traffic_rows
+from uav_sim.fleet import World
 from uav_sim.obstacles import (
     COLLISION,
-    GOAL_REACHED,
     RUNNING,
     TIMEOUT,
-    MissionMonitor,
-    MissionStatus,
     measure,
-    obstacle_states,
 )
 from uav_sim.stepper import Vehicle
 
@@ -159,28 +155,26 @@ class SimNode(ManagedNode):
         c = self._config
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._model = c.vehicle_model()
-        self._tracks = c.obstacle_tracks()
         gust_seq, feed_seq = np.random.SeedSequence(c.seed).spawn(2)
         self._gust_rng = np.random.default_rng(gust_seq)
         self._feed_rng = np.random.default_rng(feed_seq)
-        self._k = int(c.start_step)
-        t0 = self._time()
-        self._truth = obstacle_states(self._tracks, t0)
-        self._slots = []
+        names, vehicles, specs = [], [], []
         for name, pose, speed, spec in c.vehicles():
-            vehicle = Vehicle(self._model, pose, speed, c.dt, (c.wind_x, c.wind_y), c.gust_std,
-                              c.gust_tau, self._gust_rng)
-            slot = _Slot(name, vehicle, MissionMonitor(spec, t0, vehicle.state[:2],
-                                                       self._truth))
+            names.append(name)
+            specs.append(spec)
+            vehicles.append(Vehicle(self._model, pose, speed, c.dt, (c.wind_x, c.wind_y),
+                                    c.gust_std, c.gust_tau, self._gust_rng))
+        self._fleet = bool(c.fleet_names)
+        # the world's step is uav_sim.fleet.World, the one the fleet evaluation steps too
+        self._world = World(names, vehicles, specs, c.obstacle_tracks(), c.safety_radius, c.dt,
+                            k=c.start_step, fleet=self._fleet)
+        self._slots = []
+        for name, vehicle, monitor in zip(names, vehicles, self._world.monitors, strict=True):
+            slot = _Slot(name, vehicle, monitor)
             # a resumed mission (start_step > 0) is flying a path already; the ack of its
             # first path is no longer in the ack topic's history (step acks came after it)
             slot.have_path = not c.lockstep_path_topic or c.start_step > 0
             self._slots.append(slot)
-        self._fleet = bool(c.fleet_names)
-        self._separation = SeparationMonitor(
-            [s.name for s in self._slots], c.safety_radius, t0,
-            [s.vehicle.state[:2] for s in self._slots]) if self._fleet else None
-        self._status = self._aggregate()
         self._counts = {'lockstep_matched': 0, 'lockstep_fallbacks': 0, 'stale_commands': 0,
                         'commands': 0, 'acks': 0, 'stale_acks': 0, 'interrupt_steps': 0,
                         'foreign': 0, 'intent_acks': 0}
@@ -232,7 +226,7 @@ class SimNode(ManagedNode):
         where = (f'{len(self._slots)} vehicles ({", ".join(c.fleet_names)})' if self._fleet
                  else f'goal ({c.goal_x}, {c.goal_y})')
         self.get_logger().info(
-            f'mode {c.mode}, dt {c.dt} s, {len(self._tracks)} obstacle(s), {where}, timeout '
+            f'mode {c.mode}, dt {c.dt} s, {len(self._world.tracks)} obstacle(s), {where}, timeout '
             f'{c.timeout} s; waiting for subscribers'
             if c.start_when_subscribed else f'mode {c.mode}, dt {c.dt} s')
 
@@ -257,7 +251,7 @@ class SimNode(ManagedNode):
             v.model, v.wind[:] = self._model, (c.wind_x, c.wind_y)
             v.gust_std, v.gust_tau = c.gust_std, c.gust_tau
             slot.monitor.spec = spec
-        self._tracks = self._config.obstacle_tracks()
+        self._world.tracks = list(self._config.obstacle_tracks())
 
     # -- start, step, stop --------------------------------------------------------------------
 
@@ -465,8 +459,18 @@ class SimNode(ManagedNode):
     def _hold(self, slot, omega, speed):
         slot.vehicle.hold(omega, speed if self._config.speed_from_cmd else None)
 
+    @property
+    def _k(self):
+        """Index of the current step (the world's)."""
+        return self._world.k
+
+    @property
+    def _status(self):
+        """The mission status of the whole world at the current step."""
+        return self._world.status
+
     def _time(self):
-        return self._k * self._config.dt
+        return self._world.t
 
     def _stamp_ns(self):
         return _ns(seconds_to_stamp(self._time()))
@@ -475,19 +479,10 @@ class SimNode(ManagedNode):
         """Integrate step k -> k+1 with the held command, then publish step k+1."""
         if self._status.finished:
             return
-        flying = [s for s in self._slots if s.active]
+        flew = self._world.advance()
+        flying = [s for s, f in zip(self._slots, flew, strict=True) if f]
         for s in flying:
-            s.vehicle.advance()
             s.reset()
-        self._k += 1
-        t = self._time()
-        self._truth = obstacle_states(self._tracks, t)
-        for s in flying:
-            s.monitor.update(t, s.vehicle.state[:2], self._truth)
-        if self._separation is not None:
-            self._separation.update(t, [s.vehicle.state[:2] for s in self._slots],
-                                    [s in flying for s in self._slots])
-        self._status = self._aggregate()
         self._publish_step(flying)
         if self._status.finished:
             self._finish()
@@ -524,41 +519,6 @@ class SimNode(ManagedNode):
 
     # -- publishing ---------------------------------------------------------------------------
 
-    def _aggregate(self):
-        """
-        Return the mission status of the whole world (without a fleet: the one vehicle's).
-
-        Fleet: a separation loss or an obstacle collision ends it as collision (the earlier),
-        goal_reached once every vehicle has landed at its goal (at the last one's time),
-        timeout when the vehicles still flying time out; the distances are the minima over
-        the vehicles, the goal distance the largest.
-        """
-        if not self._fleet:
-            return self._slots[0].monitor.status
-        st = [s.monitor.status for s in self._slots]
-        best = min(range(len(st)), key=lambda i: st[i].min_clearance)
-        base = dict(t=max(x.t for x in st), goal_distance=max(x.goal_distance for x in st),
-                    min_center_distance=min(x.min_center_distance for x in st),
-                    min_clearance=st[best].min_clearance,
-                    closest_obstacle_id=st[best].closest_obstacle_id)
-        hits = [x for x in st if x.outcome == COLLISION]
-        loss = self._separation.loss
-        first = min(hits, key=lambda x: x.collision_t, default=None)
-        if loss is not None and (first is None or loss.t <= first.collision_t):
-            return MissionStatus(COLLISION, **{**base, 't': loss.t}, collision_t=loss.t,
-                                 collision_xy=tuple(float(v) for v in loss.xy[0]),
-                                 collision_obstacle_xy=tuple(float(v) for v in loss.xy[1]))
-        if first is not None:
-            return MissionStatus(COLLISION, **{**base, 't': first.t},
-                                 collision_t=first.collision_t, collision_xy=first.collision_xy,
-                                 collision_obstacle_xy=first.collision_obstacle_xy,
-                                 collision_obstacle_id=first.collision_obstacle_id)
-        if all(x.outcome == GOAL_REACHED for x in st):
-            return MissionStatus(GOAL_REACHED, **base)
-        if all(x.outcome in (GOAL_REACHED, TIMEOUT) for x in st):
-            return MissionStatus(TIMEOUT, **base)
-        return MissionStatus(RUNNING, **base)
-
     def _every(self, period):
         n = max(1, int(round(period / self._config.dt)))
         return self._k % n == 0
@@ -566,17 +526,17 @@ class SimNode(ManagedNode):
     def _publish_step(self, flying):
         stamp = seconds_to_stamp(self._time())
         self._publish_clock(stamp)
-        samples = [slot.vehicle.odometry() for slot in self._slots]   # once per step
+        samples = self._world.samples()                               # once per step
         for slot, o in zip(self._slots, samples, strict=True):
             if slot in flying:
                 slot.odom_pub.publish(self._odometry(o, stamp))
         c = self._config
-        feed = measure(self._truth, self._feed_rng, c.feed_position_std, c.feed_velocity_std,
+        feed = measure(self._world.truth, self._feed_rng, c.feed_position_std, c.feed_velocity_std,
                        c.feed_dropout)
         if self._fleet and c.fleet_traffic:
             # each vehicle's own feed first: its avoider decides on it (with its odometry)
-            traffic = traffic_rows([(o.x, o.y, o.vx, o.vy) for o in samples],
-                                   [s in flying for s in self._slots], c.safety_radius)
+            # the vehicles in the world now (one that landed this step is no longer traffic)
+            traffic = self._world.traffic(samples, self._world.flying())
             for i, slot in enumerate(self._slots):
                 if slot in flying:
                     slot.traffic_pub.publish(obstacles_to_cloud(
@@ -624,7 +584,7 @@ class SimNode(ManagedNode):
     def _markers(self, stamp):
         rs = self._config.safety_radius
         out = MarkerArray()
-        for row in self._truth:
+        for row in self._world.truth:
             i = int(row['id'])
             disc = Marker()
             disc.header.stamp = stamp
@@ -670,7 +630,7 @@ class SimNode(ManagedNode):
             'mode': self._config.mode, 'real_time_factor': f'{self._real_time_factor():.3f}',
         }
         if self._fleet:
-            sep = self._separation
+            sep = self._world.separation
             values['vehicles'] = ','.join(slot.name for slot in self._slots)
             values['min_pair_separation'] = repr(sep.min_separation)
             values['closest_pair'] = ','.join(sep.closest_pair)

@@ -126,3 +126,12 @@ def test_make_obstacles_checks_shapes_and_ids():
         make_obstacles([1, 2], [[0.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]], [1.0, 1.0])
     with pytest.raises(ValueError, match='ids'):
         make_obstacles([-1], [[0.0, 0.0]], [[0.0, 0.0]], [1.0])
+
+
+def test_editing_one_cloud_does_not_change_the_next():
+    rows = np.zeros(1, dtype=OBSTACLE_DTYPE)
+    first = obstacles_to_cloud(rows, Time(sec=1))
+    first.fields[5].offset = 40          # a reader edits its message (as the test above does)
+    second = obstacles_to_cloud(rows, Time(sec=2))
+    assert [f.offset for f in second.fields] == [0, 4, 12, 20, 28, 36]
+    assert cloud_to_obstacles(second)[0].tolist() == rows.tolist()

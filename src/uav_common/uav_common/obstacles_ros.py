@@ -40,7 +40,9 @@ def _fields():
     return out
 
 
-#: The fields of every cloud this module writes (built once: the feed is published each step).
+#: The fields of every cloud this module writes (the layout above). Each message gets its own
+#: copies (:func:`obstacles_to_cloud`): a message's fields are mutable, and a reader that edits
+#: one must not change the next message written.
 CLOUD_FIELDS = tuple(_fields())
 
 
@@ -68,7 +70,7 @@ def obstacles_to_cloud(array, stamp, frame_id=OBSTACLE_FRAME):
     msg.header.frame_id = frame_id
     msg.height = 1
     msg.width = int(array.size)
-    msg.fields = list(CLOUD_FIELDS)
+    msg.fields = _fields()
     msg.is_bigendian = False
     msg.point_step = OBSTACLE_DTYPE.itemsize
     msg.row_step = OBSTACLE_DTYPE.itemsize * int(array.size)

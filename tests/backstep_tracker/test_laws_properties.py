@@ -31,6 +31,7 @@ from backstep_tracker.laws import (
     make_law,
 )
 from backstep_tracker.paths import CircleCurve, ExactPath, LineCurve
+from uav_common.angles import wrap_angle
 
 TAU_NODES, TAU_WEIGHTS = np.polynomial.legendre.leggauss(24)
 TAU_NODES, TAU_WEIGHTS = 0.5 * (TAU_NODES + 1.0), 0.5 * TAU_WEIGHTS   # on [0, 1]
@@ -450,7 +451,9 @@ def _circle_errors(x, y, psi, radius, s):
     px, py, h = radius * math.cos(a), radius * math.sin(a), a + 0.5 * math.pi
     tx, ty = math.cos(h), math.sin(h)       # tangent; the left normal is (-ty, tx)
     dx, dy = px - x, py - y                 # from the UAV to the target
-    return dx * tx + dy * ty, -(dx * -ty + dy * tx), _wrap(h - psi), 1.0 / radius
+    # psi_e wrapped as the stack wraps (uav_common.angles: exact inside [-pi, pi)); the paper's
+    # law amplifies one rounding of psi_e to ~1e-8 rad/s at the circle's centre
+    return dx * tx + dy * ty, -(dx * -ty + dy * tx), wrap_angle(h - psi), 1.0 / radius
 
 
 @settings(max_examples=60)

@@ -5,101 +5,70 @@ Every field has a default, a range (or choices) and a description with its unit;
 declares its ROS parameters from it, and a bad value is refused with a message naming it.
 """
 
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass
 import math
 
-
-def _param(default, lo=None, hi=None, doc='', read_only=False, choices=None):
-    return field(default=default, metadata={'range': (lo, hi), 'doc': doc,
-                                            'read_only': read_only, 'choices': choices})
+from ph_planner.design import OBJECTIVES
+from uav_common import schema
+from uav_common.schema import choice, flag, number, numbers, text
 
 
 @dataclass(frozen=True)
 class PlannerConfig:
     """Parameters of the PH planner (SI units; headings REP-103, from +x anticlockwise)."""
 
-    start_x: float = _param(0.0, -1e7, 1e7, 'start x [m] (used unless start_from_odom)')
-    start_y: float = _param(0.0, -1e7, 1e7, 'start y [m]')
-    start_yaw: float = _param(math.pi / 9, -10.0, 10.0, 'start heading [rad]')
-    start_from_odom: bool = _param(False, doc='take the start pose from the first odometry')
-    goal_x: float = _param(200.0, -1e7, 1e7, 'goal x [m]')
-    goal_y: float = _param(500.0, -1e7, 1e7, 'goal y [m]')
-    goal_yaw: float = _param(17 * math.pi / 18, -10.0, 10.0, 'goal heading [rad]')
-    plan_on_start: bool = _param(True, doc='plan start -> goal as soon as the node is up')
-    nominal_eps_start: float = _param(0.0, 0.0, 1e6,
+    start_x: float = number(0.0, -1e7, 1e7, 'start x [m] (used unless start_from_odom)')
+    start_y: float = number(0.0, -1e7, 1e7, 'start y [m]')
+    start_yaw: float = number(math.pi / 9, -10.0, 10.0, 'start heading [rad]')
+    start_from_odom: bool = flag(False, 'take the start pose from the first odometry')
+    goal_x: float = number(200.0, -1e7, 1e7, 'goal x [m]')
+    goal_y: float = number(500.0, -1e7, 1e7, 'goal y [m]')
+    goal_yaw: float = number(17 * math.pi / 18, -10.0, 10.0, 'goal heading [rad]')
+    plan_on_start: bool = flag(True, 'plan start -> goal as soon as the node is up')
+    nominal_eps_start: float = number(0.0, 0.0, 1e6,
                                       'fixed start tangent length of the first plan [m] '
                                       '(0: searched; give both)')
-    nominal_eps_goal: float = _param(0.0, 0.0, 1e6,
+    nominal_eps_goal: float = number(0.0, 0.0, 1e6,
                                      'fixed goal tangent length of the first plan [m] '
                                      '(0: searched)')
-    via_x: list = _param(None, doc="via poses of the first plan, x [m] (a fleet plan's, "
+    via_x: tuple = numbers((), "via poses of the first plan, x [m] (a fleet plan's, "
                                    'ph-plan --fleet); empty = start -> goal')
-    via_y: list = _param(None, doc='via poses of the first plan, y [m]')
-    via_yaw: list = _param(None, doc='via poses of the first plan, heading [rad]')
-    kappa_max: float = _param(0.01, 1e-5, 10.0, 'curvature bound [1/m] (turn radius 1/kappa)')
-    cruise_speed: float = _param(50.0, 0.1, 500.0, 'UAV speed along the path [m/s]')
-    eps_min_ratio: float = _param(0.1, 0.01, 10.0, 'smallest tangent length / chord [-]')
-    eps_max_ratio: float = _param(3.0, 0.02, 50.0, 'largest tangent length / chord [-]')
-    objective: str = _param('length', doc='what the eps search minimizes',
-                            choices=('length', 'bending_energy'))
-    g2_replan: bool = _param(True, doc='match the current curvature when replanning (G2)')
-    kappa_rate_max: float = _param(1e-3, 0.0, 10.0,
+    via_y: tuple = numbers((), 'via poses of the first plan, y [m]')
+    via_yaw: tuple = numbers((), 'via poses of the first plan, heading [rad]')
+    kappa_max: float = number(0.01, 1e-5, 10.0, 'curvature bound [1/m] (turn radius 1/kappa)')
+    cruise_speed: float = number(50.0, 0.1, 500.0, 'UAV speed along the path [m/s]')
+    eps_min_ratio: float = number(0.1, 0.01, 10.0, 'smallest tangent length / chord [-]')
+    eps_max_ratio: float = number(3.0, 0.02, 50.0, 'largest tangent length / chord [-]')
+    objective: str = choice('length', OBJECTIVES, 'what the eps search minimizes')
+    g2_replan: bool = flag(True, 'match the current curvature when replanning (G2)')
+    kappa_rate_max: float = number(1e-3, 0.0, 10.0,
                                    'curvature-rate bound of the transition segment that makes a '
                                    'replan G2 at its start and every join [1/m^2] (0: first '
                                    'segment only, no transition)')
-    first_plan_g2: bool = _param(False, doc='the first plan starts straight (kappa 0, as the '
+    first_plan_g2: bool = flag(False, 'the first plan starts straight (kappa 0, as the '
                                             'simulated UAV does) and is G2, with transitions '
                                             '(a roll-limited vehicle cannot fly a jump at '
                                             'the start); off: its start curvature is free')
-    g2_join_cost: float = _param(1e9, 0.0, 1e9,
+    g2_join_cost: float = number(1e9, 0.0, 1e9,
                                  'a join of a replan at Q is made G2 only when that lengthens '
                                  'its leg by at most this fraction (1e9, the default: always; '
                                  'a G2 join costs 0.03 % of its leg at the median) [-]')
-    bound_segment_rates: bool = _param(False, doc='every segment, not only the transitions, '
+    bound_segment_rates: bool = flag(False, 'every segment, not only the transitions, '
                                                   'keeps max |dkappa/ds| <= kappa_rate_max '
                                                   'where the design finds one (a roll-limited '
                                                   'vehicle); off: transitions only')
-    sample_spacing: float = _param(2.0, 0.01, 1000.0, 'arc-length spacing of planned_path [m]')
-    max_path_poses: int = _param(20000, 100, 1000000,
+    sample_spacing: float = number(2.0, 0.01, 1000.0, 'arc-length spacing of planned_path [m]')
+    max_path_poses: int = number(20000, 100, 1000000,
                                  'most poses in planned_path: a longer path is sampled more '
                                  'coarsely (the exact segments go on planned_path/ph)')
-    frame_id: str = _param('map', doc='frame of the published path')
-    obstacles_x: list = _param(None, doc='known static obstacle centres x [m]')
-    obstacles_y: list = _param(None, doc='known static obstacle centres y [m]')
-    obstacles_radius: list = _param(None, doc='known static obstacle radii R_obstacle [m]')
-    safety_radius: float = _param(5.0, 0.0, 1e4, 'UAV safety radius R_s [m]')
+    frame_id: str = text('map', 'frame of the published path')
+    obstacles_x: tuple = numbers((), 'known static obstacle centres x [m]')
+    obstacles_y: tuple = numbers((), 'known static obstacle centres y [m]')
+    obstacles_radius: tuple = numbers((), 'known static obstacle radii R_obstacle [m]')
+    safety_radius: float = number(5.0, 0.0, 1e4, 'UAV safety radius R_s [m]')
 
     def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            lo, hi = f.metadata['range']
-            choices = f.metadata['choices']
-            if f.type is float or f.type == 'float':
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
-                    raise ValueError(f'{f.name}={value!r} must be a number')
-                if not (math.isfinite(value) and lo <= value <= hi):
-                    raise ValueError(f'{f.name}={value!r} is outside [{lo}, {hi}]')
-                object.__setattr__(self, f.name, float(value))
-            elif f.type is int or f.type == 'int':
-                if isinstance(value, bool) or not isinstance(value, int) or \
-                        not (lo <= value <= hi):
-                    raise ValueError(f'{f.name}={value!r} must be an integer in [{lo}, {hi}]')
-            elif f.type is bool or f.type == 'bool':
-                if not isinstance(value, bool):
-                    raise ValueError(f'{f.name}={value!r} must be true or false')
-            elif f.type is str or f.type == 'str':
-                if not isinstance(value, str) or (choices and value not in choices):
-                    raise ValueError(f'{f.name}={value!r} must be one of {choices}'
-                                     if choices else f'{f.name}={value!r} must be a string')
-            else:   # float lists
-                vals = [] if value is None else list(value)
-                try:
-                    vals = [float(v) for v in vals]
-                except (TypeError, ValueError):
-                    raise ValueError(f'{f.name}={value!r} must be a list of numbers') from None
-                if not all(math.isfinite(v) for v in vals):
-                    raise ValueError(f'{f.name}={value!r} must be finite')
-                object.__setattr__(self, f.name, tuple(vals))
+        schema.validate(self)
         if (self.nominal_eps_start > 0) != (self.nominal_eps_goal > 0):
             raise ValueError('give both nominal_eps_start and nominal_eps_goal (> 0), or '
                              f'neither; got {self.nominal_eps_start} and {self.nominal_eps_goal}')
@@ -154,5 +123,4 @@ class PlannerConfig:
 
     def updated(self, changes):
         """Return a validated copy; names this schema does not own are ignored."""
-        own = {f.name for f in fields(self)}
-        return replace(self, **{k: v for k, v in changes.items() if k in own})
+        return schema.updated(self, changes)

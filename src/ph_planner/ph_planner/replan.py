@@ -25,11 +25,9 @@ import math
 
 import numpy as np
 
-from ph_planner.design import InfeasibleCurvatureError, start_curvature
+from ph_planner.design import OBJECTIVES, InfeasibleCurvatureError, start_curvature
 from ph_planner.path import G2_TOL, plan_path
 from ph_planner.safety import min_distance_to_circle
-
-OBJECTIVES = ('length', 'bending_energy')
 
 
 class Refusal(enum.Enum):

@@ -17,35 +17,18 @@ Obstacle encoding (flat double arrays, n obstacles, obstacle i has id i):
   waypoints moves at the constant velocity (vx_i, vy_i).
 """
 
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass
 import math
 import re
 
 import numpy as np
 
+from uav_common import schema
+from uav_common.schema import choice, flag, number, numbers, strings, text
 from uav_sim.dynamics import MAX_DT_OVER_TAU, VehicleModel
 from uav_sim.obstacles import MissionSpec, constant_velocity, scripted
 
 MODES = ('realtime', 'lockstep')
-
-
-def _param(default, lo, hi, doc, read_only=False):
-    return field(default=default,
-                 metadata={'range': (lo, hi), 'doc': doc, 'read_only': read_only})
-
-
-def _strings(default, doc, read_only=False):
-    """Declare a string-array parameter (a tuple of str in the schema)."""
-    return field(default_factory=lambda: tuple(default),
-                 metadata={'range': None, 'doc': doc, 'read_only': read_only, 'strings': True})
-
-
-def _other(default, doc, read_only=False):
-    """Declare a parameter without a numeric range (bool, str or a double array)."""
-    if isinstance(default, tuple):
-        return field(default_factory=lambda: tuple(default),
-                     metadata={'range': None, 'doc': doc, 'read_only': read_only})
-    return field(default=default, metadata={'range': None, 'doc': doc, 'read_only': read_only})
 
 
 @dataclass(frozen=True)
@@ -53,125 +36,103 @@ class SimConfig:
     """Initial pose, vehicle, disturbances, mission, obstacles and timing of the simulator."""
 
     # Initial pose: the paper's section 5 start (0, 0, pi/9).
-    x0: float = _param(0.0, -1e5, 1e5, 'initial x [m], frame map', read_only=True)
-    y0: float = _param(0.0, -1e5, 1e5, 'initial y [m], frame map', read_only=True)
-    yaw0: float = _param(math.pi / 9.0, -2 * math.pi, 2 * math.pi,
+    x0: float = number(0.0, -1e5, 1e5, 'initial x [m], frame map', read_only=True)
+    y0: float = number(0.0, -1e5, 1e5, 'initial y [m], frame map', read_only=True)
+    yaw0: float = number(math.pi / 9.0, -2 * math.pi, 2 * math.pi,
                          'initial course psi [rad], from +x anticlockwise', read_only=True)
     # Vehicle.
-    speed: float = _param(50.0, 0.1, 500.0, 'air speed v [m/s] (the paper: 50)')
-    speed_from_cmd: bool = _other(False, 'use uav/cmd linear.x as the speed command, clipped '
+    speed: float = number(50.0, 0.1, 500.0, 'air speed v [m/s] (the paper: 50)')
+    speed_from_cmd: bool = flag(False, 'use uav/cmd linear.x as the speed command, clipped '
                                          'to [speed_min, speed_max]; else fly at speed')
-    speed_min: float = _param(10.0, 0.1, 500.0, 'lowest speed command [m/s]')
-    speed_max: float = _param(100.0, 0.1, 500.0, 'highest speed command [m/s]')
-    yaw_rate_limit: float = _param(0.5, 1e-3, 10.0, 'yaw-rate limit omega_max [rad/s]')
-    yaw_rate_tau: float = _param(0.0, 0.0, 10.0, 'yaw-rate first-order lag tau, 0 = none [s]')
-    yaw_accel_limit: float = _param(0.0, 0.0, 1000.0,
+    speed_min: float = number(10.0, 0.1, 500.0, 'lowest speed command [m/s]')
+    speed_max: float = number(100.0, 0.1, 500.0, 'highest speed command [m/s]')
+    yaw_rate_limit: float = number(0.5, 1e-3, 10.0, 'yaw-rate limit omega_max [rad/s]')
+    yaw_rate_tau: float = number(0.0, 0.0, 10.0, 'yaw-rate first-order lag tau, 0 = none [s]')
+    yaw_accel_limit: float = number(0.0, 0.0, 1000.0,
                                     'yaw-acceleration limit (roll-in: alpha_max = g p_max / v '
                                     'for a roll-rate limit p_max), 0 = none, the ideal vehicle '
                                     '[rad/s^2]')
     # Disturbances.
-    wind_x: float = _param(0.0, -100.0, 100.0, 'constant wind x [m/s], frame map')
-    wind_y: float = _param(0.0, -100.0, 100.0, 'constant wind y [m/s], frame map')
-    gust_std: float = _param(0.0, 0.0, 50.0, 'gust standard deviation per axis [m/s]')
-    gust_tau: float = _param(2.0, 0.01, 1000.0, 'gust correlation time [s]')
-    sideslip_amplitude: float = _param(0.0, 0.0, 0.5, 'sideslip amplitude A [rad]')
-    sideslip_frequency: float = _param(0.0, 0.0, 10.0, 'sideslip frequency f [Hz]')
-    sideslip_phase: float = _param(0.0, -2 * math.pi, 2 * math.pi, 'sideslip phase [rad]')
-    speed_error: float = _param(0.0, -0.9, 1.0, 'speed error e: flown speed (1+e) v [-]')
-    seed: int = _param(0, 0, 2**31 - 1, 'seed of every random stream (gusts, feed) [-]',
+    wind_x: float = number(0.0, -100.0, 100.0, 'constant wind x [m/s], frame map')
+    wind_y: float = number(0.0, -100.0, 100.0, 'constant wind y [m/s], frame map')
+    gust_std: float = number(0.0, 0.0, 50.0, 'gust standard deviation per axis [m/s]')
+    gust_tau: float = number(2.0, 0.01, 1000.0, 'gust correlation time [s]')
+    sideslip_amplitude: float = number(0.0, 0.0, 0.5, 'sideslip amplitude A [rad]')
+    sideslip_frequency: float = number(0.0, 0.0, 10.0, 'sideslip frequency f [Hz]')
+    sideslip_phase: float = number(0.0, -2 * math.pi, 2 * math.pi, 'sideslip phase [rad]')
+    speed_error: float = number(0.0, -0.9, 1.0, 'speed error e: flown speed (1+e) v [-]')
+    seed: int = number(0, 0, 2**31 - 1, 'seed of every random stream (gusts, feed) [-]',
                     read_only=True)
     # Mission.
-    goal_x: float = _param(200.0, -1e5, 1e5, 'goal x [m] (the paper: 200)')
-    goal_y: float = _param(500.0, -1e5, 1e5, 'goal y [m] (the paper: 500)')
-    goal_tolerance: float = _param(10.0, 0.01, 1e4, 'goal reached within this distance [m]')
-    safety_radius: float = _param(5.0, 0.0, 1000.0, 'UAV safety radius R_s [m]')
-    timeout: float = _param(60.0, 0.1, 1e5, 'mission timeout, simulated time [s]')
+    goal_x: float = number(200.0, -1e5, 1e5, 'goal x [m] (the paper: 200)')
+    goal_y: float = number(500.0, -1e5, 1e5, 'goal y [m] (the paper: 500)')
+    goal_tolerance: float = number(10.0, 0.01, 1e4, 'goal reached within this distance [m]')
+    safety_radius: float = number(5.0, 0.0, 1000.0, 'UAV safety radius R_s [m]')
+    timeout: float = number(60.0, 0.1, 1e5, 'mission timeout, simulated time [s]')
     # Obstacles and their feed.
-    obstacles_x: tuple = _other((), 'obstacle start x [m], one per obstacle')
-    obstacles_y: tuple = _other((), 'obstacle start y [m]')
-    obstacles_vx: tuple = _other((), 'obstacle velocity x [m/s] (speed if scripted)')
-    obstacles_vy: tuple = _other((), 'obstacle velocity y [m/s] (speed if scripted)')
-    obstacles_radius: tuple = _other((), 'obstacle radius [m], > 0')
-    obstacles_waypoints: tuple = _other((), 'flat triples i, x, y [-, m, m] of scripted '
+    obstacles_x: tuple = numbers((), 'obstacle start x [m], one per obstacle')
+    obstacles_y: tuple = numbers((), 'obstacle start y [m]')
+    obstacles_vx: tuple = numbers((), 'obstacle velocity x [m/s] (speed if scripted)')
+    obstacles_vy: tuple = numbers((), 'obstacle velocity y [m/s] (speed if scripted)')
+    obstacles_radius: tuple = numbers((), 'obstacle radius [m], > 0')
+    obstacles_waypoints: tuple = numbers((), 'flat triples i, x, y [-, m, m] of scripted '
                                             'obstacles')
     # A fleet (uav_sim.fleet): one entry per vehicle; empty = the single UAV above.
-    fleet_names: tuple = _strings((), 'fleet: vehicle names = their namespaces (topics '
+    fleet_names: tuple = strings((), 'fleet: vehicle names = their namespaces (topics '
                                       '<name>/uav/odom, <name>/uav/cmd, <name>/<ack topic>); '
                                       'empty = one UAV on the topics without a prefix',
-                                  read_only=True)
-    fleet_x0: tuple = _other((), 'fleet: initial x of each vehicle [m]', read_only=True)
-    fleet_y0: tuple = _other((), 'fleet: initial y [m]', read_only=True)
-    fleet_yaw0: tuple = _other((), 'fleet: initial course [rad]', read_only=True)
-    fleet_speed: tuple = _other((), 'fleet: air speed of each vehicle [m/s]', read_only=True)
-    fleet_goal_x: tuple = _other((), 'fleet: goal x of each vehicle [m]', read_only=True)
-    fleet_goal_y: tuple = _other((), 'fleet: goal y of each vehicle [m]', read_only=True)
-    fleet_traffic: bool = _other(False, 'fleet: also publish each vehicle its own feed '
+                                  read_only=True, nonempty=True)
+    fleet_x0: tuple = numbers((), 'fleet: initial x of each vehicle [m]', read_only=True)
+    fleet_y0: tuple = numbers((), 'fleet: initial y [m]', read_only=True)
+    fleet_yaw0: tuple = numbers((), 'fleet: initial course [rad]', read_only=True)
+    fleet_speed: tuple = numbers((), 'fleet: air speed of each vehicle [m/s]', read_only=True)
+    fleet_goal_x: tuple = numbers((), 'fleet: goal x of each vehicle [m]', read_only=True)
+    fleet_goal_y: tuple = numbers((), 'fleet: goal y of each vehicle [m]', read_only=True)
+    fleet_traffic: bool = flag(False, 'fleet: also publish each vehicle its own feed '
                                         '<name>/obstacles: the obstacles plus every other '
                                         'flying vehicle (radius R_s, exact, as ADS-B)',
                                  read_only=True)
-    feed_position_std: float = _param(0.0, 0.0, 100.0, 'feed position noise std [m]')
-    feed_velocity_std: float = _param(0.0, 0.0, 100.0, 'feed velocity noise std [m/s]')
-    feed_dropout: float = _param(0.0, 0.0, 1.0, 'probability an obstacle is missing from a feed '
+    feed_position_std: float = number(0.0, 0.0, 100.0, 'feed position noise std [m]')
+    feed_velocity_std: float = number(0.0, 0.0, 100.0, 'feed velocity noise std [m/s]')
+    feed_dropout: float = number(0.0, 0.0, 1.0, 'probability an obstacle is missing from a feed '
                                                 'message [-]')
     # Timing.
-    dt: float = _param(0.02, 1e-4, 1.0, 'simulation step [s]', read_only=True)
-    start_step: int = _param(0, 0, 10**9, 'index k0 of the first step: the clock starts at '
+    dt: float = number(0.02, 1e-4, 1.0, 'simulation step [s]', read_only=True)
+    start_step: int = number(0, 0, 10**9, 'index k0 of the first step: the clock starts at '
                                           'k0 dt with the vehicles at x0, y0, yaw0 (a '
                                           'respawned simulator resumes there; 0 = a new '
                                           'mission)', read_only=True)
-    mode: str = _other('realtime', "'realtime' (wall timer at dt) or 'lockstep'",
+    mode: str = choice('realtime', MODES, "'realtime' (wall timer at dt) or 'lockstep'",
                        read_only=True)
-    lockstep_timeout: float = _param(0.5, 1e-3, 60.0, 'lockstep: wall time to wait for the '
+    lockstep_timeout: float = number(0.5, 1e-3, 60.0, 'lockstep: wall time to wait for the '
                                                       'command of a step before going on [s]')
-    start_when_subscribed: bool = _other(True, 'hold the clock until uav/odom has a subscriber')
-    lockstep_wait_topics: tuple = _strings(
+    start_when_subscribed: bool = flag(True, 'hold the clock until uav/odom has a subscriber')
+    lockstep_wait_topics: tuple = strings(
         (), 'lockstep: std_msgs/Header acknowledgement topics; step k waits for one stamped '
-            't_k on each (and for the command), up to lockstep_timeout', read_only=True)
-    lockstep_path_topic: str = _other(
+            't_k on each (and for the command), up to lockstep_timeout', read_only=True,
+        nonempty=True)
+    lockstep_path_topic: str = text(
         '', "lockstep: acknowledgement topic on which frame_id 'path' means 'holds the path "
             "stamped so'; an 'interrupt' ack on step k then also waits for the path ack "
             "stamped t_k, and the clock starts only after one path ack ('' = none)",
         read_only=True)
-    lockstep_intent_topic: str = _other(
+    lockstep_intent_topic: str = text(
         '', "fleet, lockstep: per vehicle, the avoider's acknowledgements of the other "
             "vehicles' paths (std_msgs/Header, frame_id the vehicle whose path it holds, "
             'stamped as that path); an interrupt of vehicle j on step k then also waits for '
             'every other flying vehicle to hold the path of j stamped t_k, and the clock '
             "starts only once each holds every other vehicle's first path ('' = none)",
         read_only=True)
-    start_topic: str = _other('', "hold the clock until a std_msgs/Empty arrives on this "
+    start_topic: str = text('', "hold the clock until a std_msgs/Empty arrives on this "
                                   "topic (latched; the orchestrator's go) ('' = do not wait)",
                               read_only=True)
-    markers_period: float = _param(0.5, 0.0, 60.0, 'marker period, simulated time; 0 = every '
+    markers_period: float = number(0.5, 0.0, 60.0, 'marker period, simulated time; 0 = every '
                                                    'step [s]')
-    status_period: float = _param(0.2, 0.0, 60.0, 'mission status period while running, '
+    status_period: float = number(0.2, 0.0, 60.0, 'mission status period while running, '
                                                   'simulated time; 0 = every step [s]')
 
     def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            rng = f.metadata['range']
-            if f.metadata.get('strings'):
-                if not all(isinstance(v, str) and v for v in value):
-                    raise ValueError(f'{ros_name(f.name)}={list(value)!r} must be non-empty '
-                                     'strings')
-            elif f.type is bool or f.type == 'bool':
-                if not isinstance(value, (bool, np.bool_)):
-                    raise ValueError(f'{ros_name(f.name)}={value!r} must be a bool')
-            elif f.type is str or f.type == 'str':
-                if not isinstance(value, str):
-                    raise ValueError(f'{ros_name(f.name)}={value!r} must be a string')
-            elif f.type is tuple or f.type == 'tuple':
-                arr = np.asarray(value, dtype=float).reshape(-1)
-                if not np.all(np.isfinite(arr)):
-                    raise ValueError(f'{ros_name(f.name)}={list(value)!r} must be finite')
-            else:
-                lo, hi = rng
-                if not (isinstance(value, (int, float)) and math.isfinite(value)
-                        and lo <= value <= hi):
-                    raise ValueError(f'{f.name}={value!r} is outside [{lo}, {hi}]')
-        if self.mode not in MODES:
-            raise ValueError(f'mode={self.mode!r} is not one of {MODES}')
+        schema.validate(self, ros_name)
         if self.speed_min > self.speed_max:
             raise ValueError(f'speed_min={self.speed_min} must be <= speed_max={self.speed_max}')
         if not self.speed_min <= self.speed <= self.speed_max:
@@ -216,14 +177,7 @@ class SimConfig:
 
     def updated(self, changes):
         """Return a validated copy; names (ROS or field) this schema does not own are ignored."""
-        own = {f.name: f for f in fields(self)}
-        out = {}
-        for key, value in changes.items():
-            name = FIELD_NAMES.get(key, key)
-            if name not in own:
-                continue
-            out[name] = _coerce(own[name], value)
-        return replace(self, **out)
+        return schema.updated(self, changes, FIELD_NAMES)
 
     def vehicle_model(self):
         """Return the :class:`uav_sim.dynamics.VehicleModel` of this configuration."""
@@ -268,21 +222,6 @@ class SimConfig:
             else:
                 tracks.append(constant_velocity(i, start, vel, self.obstacles_radius[i]))
         return tracks
-
-
-def _coerce(f, value):
-    if f.metadata.get('strings'):
-        return tuple(() if value is None else value)
-    if f.type is tuple or f.type == 'tuple':
-        return tuple(float(v) for v in (() if value is None else value))
-    if f.type is bool or f.type == 'bool':
-        return value
-    if f.type is str or f.type == 'str':
-        return value
-    if f.type is int or f.type == 'int':
-        return int(value) if isinstance(value, (int, np.integer)) else value
-    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) \
-        else value
 
 
 #: Per-vehicle arrays of a fleet, one value per fleet.names entry.

@@ -41,11 +41,13 @@ State layout: ``state[..., :] = (x [m], y [m], psi [rad], omega [rad/s])``. Ever
 broadcasts over leading axes, so one call steps many UAVs at once.
 """
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass
 import math
 
 import numpy as np
 
+from uav_common import schema
+from uav_common.schema import number
 from uav_sim.disturbances import gust_initial, gust_step, sideslip
 
 STATE_SIZE = 4
@@ -55,33 +57,24 @@ STATE_SIZE = 4
 MAX_DT_OVER_TAU = 2.5
 
 
-def _param(default, lo, hi, doc):
-    return field(default=default, metadata={'range': (lo, hi), 'doc': doc})
-
-
 @dataclass(frozen=True)
 class VehicleModel:
     """Yaw-rate limit, lag, speed limits and disturbance shape of the kinematic UAV (SI)."""
 
-    yaw_rate_limit: float = _param(0.5, 1e-3, 10.0, 'yaw-rate limit omega_max [rad/s]')
-    yaw_rate_tau: float = _param(0.0, 0.0, 10.0, 'yaw-rate lag time constant, 0 = none [s]')
-    yaw_accel_limit: float = _param(0.0, 0.0, 1000.0,
+    yaw_rate_limit: float = number(0.5, 1e-3, 10.0, 'yaw-rate limit omega_max [rad/s]')
+    yaw_rate_tau: float = number(0.0, 0.0, 10.0, 'yaw-rate lag time constant, 0 = none [s]')
+    yaw_accel_limit: float = number(0.0, 0.0, 1000.0,
                                     'yaw-acceleration limit alpha_max = g p_max / v (roll-in), '
                                     '0 = none [rad/s^2]')
-    speed_min: float = _param(10.0, 0.1, 500.0, 'lowest commanded air speed [m/s]')
-    speed_max: float = _param(100.0, 0.1, 500.0, 'highest commanded air speed [m/s]')
-    speed_error: float = _param(0.0, -0.9, 1.0, 'speed error e: flown speed (1+e)v [-]')
-    sideslip_amplitude: float = _param(0.0, 0.0, 0.5, 'sideslip amplitude A [rad]')
-    sideslip_frequency: float = _param(0.0, 0.0, 10.0, 'sideslip frequency f [Hz]')
-    sideslip_phase: float = _param(0.0, -2 * math.pi, 2 * math.pi, 'sideslip phase [rad]')
+    speed_min: float = number(10.0, 0.1, 500.0, 'lowest commanded air speed [m/s]')
+    speed_max: float = number(100.0, 0.1, 500.0, 'highest commanded air speed [m/s]')
+    speed_error: float = number(0.0, -0.9, 1.0, 'speed error e: flown speed (1+e)v [-]')
+    sideslip_amplitude: float = number(0.0, 0.0, 0.5, 'sideslip amplitude A [rad]')
+    sideslip_frequency: float = number(0.0, 0.0, 10.0, 'sideslip frequency f [Hz]')
+    sideslip_phase: float = number(0.0, -2 * math.pi, 2 * math.pi, 'sideslip phase [rad]')
 
     def __post_init__(self):
-        for f in fields(self):
-            lo, hi = f.metadata['range']
-            value = getattr(self, f.name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value)
-                    and lo <= value <= hi):
-                raise ValueError(f'{f.name}={value!r} is outside [{lo}, {hi}]')
+        schema.validate(self)
         if self.speed_min > self.speed_max:
             raise ValueError(f'speed_min={self.speed_min} must be <= speed_max={self.speed_max}')
 

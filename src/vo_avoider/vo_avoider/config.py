@@ -6,8 +6,12 @@ with its unit. The node declares its ROS parameters from this schema (HOUSE_STYL
 config/vo_avoider.yaml holds the same names.
 """
 
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass
 import math
+
+from ph_planner.design import OBJECTIVES
+from uav_common import schema
+from uav_common.schema import choice, flag, number, strings
 
 #: Turn-side rules of section 2.3 (ERRATA "Two turn-side rules").
 TURN_SIDE_RULES = ('less_angle', 'opposite_obstacle_velocity')
@@ -17,165 +21,125 @@ TRAFFIC_RULES = ('right', 'none')
 Q_HEADINGS = ('turned', 'chord')
 #: Decision rules: conflict-free heading bands (ours, the default) or the paper's section 2.3.
 DECISIONS = ('bands', 'paper')
-#: Tangent-length objectives of the planner (ph_planner.replan.OBJECTIVES).
-OBJECTIVES = ('length', 'bending_energy')
-
-
-def _param(default, lo, hi, doc, read_only=False):
-    return field(default=default,
-                 metadata={'range': (lo, hi), 'doc': doc, 'read_only': read_only})
-
-
-def _choice(default, choices, doc, read_only=False):
-    return field(default=default,
-                 metadata={'choices': tuple(choices), 'doc': doc, 'read_only': read_only})
-
-
-def _strings(doc, read_only=False):
-    """Declare a string-array parameter (a tuple of str, default empty)."""
-    return field(default=(), metadata={'doc': doc, 'read_only': read_only, 'strings': True})
-
-
-def _flag(default, doc, read_only=False):
-    return field(default=default, metadata={'doc': doc, 'read_only': read_only})
 
 
 @dataclass(frozen=True)
 class AvoiderConfig:
     """Detection, decision, verification and hysteresis settings of the avoider (SI units)."""
 
-    decision: str = _choice('bands', DECISIONS,
+    decision: str = choice('bands', DECISIONS,
                             'decision rule: conflict-free heading bands, or the paper (2.3)')
-    detection_range: float = _param(100.0, 1.0, 1.0e5, 'sensor detection range r [m]')
-    safety_radius: float = _param(5.0, 0.0, 1.0e4,
+    detection_range: float = number(100.0, 1.0, 1.0e5, 'sensor detection range r [m]')
+    safety_radius: float = number(5.0, 0.0, 1.0e4,
                                   'UAV safety radius R_s; R_i = R_obstacle + R_s [m]')
-    kappa_max: float = _param(0.01, 1e-5, 10.0, 'curvature bound of replanned paths [1/m]')
-    yaw_rate_limit: float = _param(0.5, 1e-3, 10.0,
+    kappa_max: float = number(0.01, 1e-5, 10.0, 'curvature bound of replanned paths [1/m]')
+    yaw_rate_limit: float = number(0.5, 1e-3, 10.0,
                                    'yaw-rate limit omega_max of the vehicle [rad/s]')
-    speed: float = _param(50.0, 0.1, 500.0,
+    speed: float = number(50.0, 0.1, 500.0,
                           'UAV speed used when odometry reports less than min_speed [m/s]')
-    min_speed: float = _param(1.0, 0.0, 500.0,
+    min_speed: float = number(1.0, 0.0, 500.0,
                               'odometry speed below this is replaced by speed [m/s]')
     # the planner's path shaping, which the avoider needs to verify exactly the planner's path
-    objective: str = _choice('length', OBJECTIVES,
+    objective: str = choice('length', OBJECTIVES,
                              "planner's tangent-length objective (must equal ph_planner's)")
-    eps_min_ratio: float = _param(0.1, 0.01, 10.0,
+    eps_min_ratio: float = number(0.1, 0.01, 10.0,
                                   "planner's smallest tangent length / chord (= ph_planner's)")
-    eps_max_ratio: float = _param(3.0, 0.02, 50.0,
+    eps_max_ratio: float = number(3.0, 0.02, 50.0,
                                   "planner's largest tangent length / chord (= ph_planner's)")
-    g2_replan: bool = _flag(True, "replans match the flown curvature (= ph_planner's)")
-    kappa_rate_max: float = _param(1e-3, 0.0, 10.0,
+    g2_replan: bool = flag(True, "replans match the flown curvature (= ph_planner's)")
+    kappa_rate_max: float = number(1e-3, 0.0, 10.0,
                                    "planner's transition curvature-rate bound [1/m^2] "
                                    "(= ph_planner's)")
-    g2_join_cost: float = _param(1e9, 0.0, 1e9,
+    g2_join_cost: float = number(1e9, 0.0, 1e9,
                                  "planner's price limit of a G2 join at Q [-] (= ph_planner's)")
-    bound_segment_rates: bool = _flag(False, "planner's curvature-rate bound on every segment "
+    bound_segment_rates: bool = flag(False, "planner's curvature-rate bound on every segment "
                                              "(= ph_planner's)")
-    clearance_margin: float = _param(
+    clearance_margin: float = number(
         5.0, 0.0, 1.0e4, 'a chosen heading and its verified path must clear R_i by this, to '
         'leave room for tracking error [m]')
     # bands decision
-    alert_margin: float = _param(
+    alert_margin: float = number(
         2.5, -1.0e4, 1.0e4, 'bands: the flown path is in conflict when its predicted '
         'clearance beyond R_i falls below this [m] (hysteresis under clearance_margin)')
-    alert_m: int = _param(2, 1, 100, 'bands: alert on M conflicting steps ...')
-    alert_n: int = _param(3, 1, 100, '... out of the last N steps')
-    yaw_accel_limit: float = _param(
+    alert_m: int = number(2, 1, 100, 'bands: alert on M conflicting steps ...')
+    alert_n: int = number(3, 1, 100, '... out of the last N steps')
+    yaw_accel_limit: float = number(
         0.0, 0.0, 1000.0, "bands: the vehicle's yaw-acceleration limit (roll-in); the turn "
         'rate ramps to the flyable rate at it from the one flown; 0 = the ideal vehicle: the '
         "planner's curvature-transition ramp with G2 replans, else instant [rad/s^2]")
-    band_step: float = _param(math.radians(1.0), math.radians(0.05), math.radians(1.0),
+    band_step: float = number(math.radians(1.0), math.radians(0.05), math.radians(1.0),
                               'bands: heading step [rad]')
-    band_lookahead: float = _param(30.0, 1.0, 600.0, 'bands: shortest lookahead T [s]')
-    band_lookahead_max: float = _param(
+    band_lookahead: float = number(30.0, 1.0, 600.0, 'bands: shortest lookahead T [s]')
+    band_lookahead_max: float = number(
         90.0, 1.0, 600.0, 'bands: longest lookahead [s] (T covers (d + R) / ||v_o| - V|)')
-    band_buffer: float = _param(math.radians(5.0), 0.0, math.radians(90.0),
+    band_buffer: float = number(math.radians(5.0), 0.0, math.radians(90.0),
                                 'bands: turn this far into a free band past its edge [rad]')
-    pending_timeout: float = _param(
+    pending_timeout: float = number(
         1.0, 0.0, 60.0, 'bands: an interrupt whose path has not arrived after this is '
         'decided again [s]')
-    resume: bool = _flag(True, 'bands: go straight back to the goal once every obstacle '
+    resume: bool = flag(True, 'bands: go straight back to the goal once every obstacle '
                          'recedes and the direct path is verified clear')
-    track_tau: float = _param(0.3, 0.0, 10.0,
+    track_tau: float = number(0.3, 0.0, 10.0,
                               'obstacle feed smoothing time constant, 0 = off [s]')
-    track_timeout: float = _param(1.0, 0.0, 60.0,
+    track_timeout: float = number(1.0, 0.0, 60.0,
                                   'an obstacle missing from the feed is coasted this long [s]')
-    max_obstacles: int = _param(20, 1, 10000,
+    max_obstacles: int = number(20, 1, 10000,
                                 'nearest obstacles in range considered per step (cap)')
     # paper decision (section 2.3) and its verification ladder
-    q_margin: float = _param(0.0, -1.0e4, 1.0e4,
+    q_margin: float = number(0.0, -1.0e4, 1.0e4,
                              'paper: R of the interrupt point Q is max(R_i + q_margin, 0) [m]')
-    turn_side_rule: str = _choice('opposite_obstacle_velocity', TURN_SIDE_RULES,
+    turn_side_rule: str = choice('opposite_obstacle_velocity', TURN_SIDE_RULES,
                                   'paper: turn side, smaller angle or away from the obstacle '
                                   'velocity')
-    traffic_rule: str = _choice(
+    traffic_rule: str = choice(
         'right', TRAFFIC_RULES, "bands: when cooperative traffic (another vehicle of the "
         "fleet) is in the conflict, 'right' tries right (clockwise) turns first, as the rules "
         "of the air have both aircraft of a head-on or converging pair alter course to the "
         "right; 'none' treats it as any obstacle")
-    traffic_intent: bool = _flag(
+    traffic_intent: bool = flag(
         True, 'bands: the re-check of the flown path predicts cooperative traffic along its '
         'published path (intent) where one is known and the vehicle flies it (within '
         'INTENT_OFFSET_MAX of it and INTENT_COURSE_MAX of its tangent), not in a straight '
         'line; the decision itself keeps the straight line (conservative). The evaluation '
         'passes the paths; the node subscribes to those of traffic_vehicles')
-    traffic_vehicles: tuple = _strings(
-        "node: the fleet's vehicles (namespaces) in fleet order: entry i's planned_path and "
+    traffic_vehicles: tuple = strings(
+        (), "node: the fleet's vehicles (namespaces) in fleet order: entry i's planned_path and "
         'planned_path/ph are the intent of traffic id 1000000 + i; the own entry is empty. '
         'Each path held is acknowledged on vo_avoider/intent (frame_id the vehicle, stamped '
         "as the path) for the simulator's lockstep; a path stamped S is used from the "
         "odometry after S on (vo_avoider.intent). uav-mission sets it when the scenario has "
         'traffic', read_only=True)
-    q_heading: str = _choice('turned', Q_HEADINGS,
+    q_heading: str = choice('turned', Q_HEADINGS,
                              'paper: heading at Q, UAV heading rotated by alpha, or the chord '
                              'P_d->Q')
-    max_turn: float = _param(math.pi, 0.01, math.pi,
+    max_turn: float = number(math.pi, 0.01, math.pi,
                              'paper: largest usable turn per side; beyond it the side is inf '
                              '[rad]')
-    verify: bool = _flag(True, 'paper: space-time verification of the replanned path')
-    margin_step: float = _param(20.0, 0.0, 1.0e4,
+    verify: bool = flag(True, 'paper: space-time verification of the replanned path')
+    margin_step: float = number(20.0, 0.0, 1.0e4,
                                 'paper verification: step of the extra margin added to R [m]')
-    later_step: float = _param(0.25, 0.0, 10.0,
+    later_step: float = number(0.25, 0.0, 10.0,
                                'paper verification: step of the later guidance time, fraction '
                                'of t')
-    publish_unverified: bool = _flag(
+    publish_unverified: bool = flag(
         True, 'paper: when no candidate clears, publish the least-violating one (flagged)')
-    maneuver_speed: float = _param(2.0, 0.0, 1.0e3,
+    maneuver_speed: float = number(2.0, 0.0, 1.0e3,
                                    'paper hysteresis: obstacle velocity change that reissues '
                                    '[m/s]')
-    maneuver_distance: float = _param(10.0, 0.0, 1.0e5,
+    maneuver_distance: float = number(10.0, 0.0, 1.0e5,
                                       'paper hysteresis: drift from predicted position that '
                                       'reissues [m]')
-    status_period: float = _param(0.5, 0.0, 60.0,
+    status_period: float = number(0.5, 0.0, 60.0,
                                   'minimum period of the status message [s] (0: every odom)')
-    warn_period: float = _param(2.0, 0.0, 60.0, 'throttle of bad-detection warnings [s]')
-    pair_wait: float = _param(0.05, 0.0, 60.0,
+    warn_period: float = number(2.0, 0.0, 60.0, 'throttle of bad-detection warnings [s]')
+    pair_wait: float = number(0.05, 0.0, 60.0,
                               'node: wall time an odometry message waits for the obstacle '
                               'cloud of its own stamp before the latest one is used [s]; in '
                               'lockstep give it the lockstep timeout, so that a late cloud '
                               'under load cannot change the decision')
 
     def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if 'range' in f.metadata:
-                lo, hi = f.metadata['range']
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
-                    raise ValueError(f'{f.name}={value!r} must be a number in [{lo}, {hi}]')
-                if not (math.isfinite(value) and lo <= value <= hi):
-                    raise ValueError(f'{f.name}={value!r} is outside [{lo}, {hi}]')
-                if isinstance(f.default, int) and value != int(value):
-                    raise ValueError(f'{f.name}={value!r} must be an integer in [{lo}, {hi}]')
-            elif 'choices' in f.metadata:
-                if value not in f.metadata['choices']:
-                    raise ValueError(f'{f.name}={value!r} is not one of {f.metadata["choices"]}')
-            elif f.metadata.get('strings'):
-                if not isinstance(value, (list, tuple)) or \
-                        not all(isinstance(v, str) for v in value):
-                    raise ValueError(f'{f.name}={value!r} must be a list of strings')
-                object.__setattr__(self, f.name, tuple(value))
-            elif not isinstance(value, bool):
-                raise ValueError(f'{f.name}={value!r} must be a bool')
+        schema.validate(self)
         if self.alert_m > self.alert_n:
             raise ValueError(f'alert_m={self.alert_m} must be <= alert_n={self.alert_n}')
         if self.band_lookahead > self.band_lookahead_max:
@@ -184,10 +148,6 @@ class AvoiderConfig:
         if self.eps_min_ratio >= self.eps_max_ratio:
             raise ValueError(f'eps_min_ratio={self.eps_min_ratio} must be < eps_max_ratio='
                              f'{self.eps_max_ratio}')
-        for f in fields(self):     # integer fields hold ints (a float from YAML is converted)
-            if 'range' in f.metadata and isinstance(f.default, int) and \
-                    not isinstance(getattr(self, f.name), bool):
-                object.__setattr__(self, f.name, int(getattr(self, f.name)))
 
     def planning(self, obstacles=()):
         """Return the planner's :class:`ph_planner.replan.PlanningConfig` these values give."""
@@ -205,17 +165,7 @@ class AvoiderConfig:
 
     def updated(self, changes):
         """Return a validated copy; names this schema does not own are ignored."""
-        own = {f.name: f for f in fields(self)}
-        out = {}
-        for k, v in changes.items():
-            if k not in own:
-                continue
-            numeric = 'range' in own[k].metadata and isinstance(v, (int, float)) \
-                and not isinstance(v, bool)
-            if numeric:
-                v = int(v) if isinstance(own[k].default, int) and v == int(v) else float(v)
-            out[k] = v
-        return replace(self, **out)
+        return schema.updated(self, changes)
 
 
 @dataclass(frozen=True)

@@ -172,6 +172,12 @@ def test_bad_gains_are_refused_naming_the_gain(name, value):
         TrackerConfig(**{name: value})
 
 
+def test_the_frame_must_be_named():
+    with pytest.raises(ValueError, match="frame_id=''"):
+        TrackerConfig(frame_id='')
+    assert TrackerConfig().frame_id == 'map'
+
+
 def test_unknown_law_is_refused():
     with pytest.raises(ValueError, match='law'):
         TrackerConfig(law='mpc')

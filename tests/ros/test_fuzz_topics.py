@@ -231,12 +231,8 @@ def test_after_the_fuzzing_every_node_still_does_its_job(world):
     n1 = len(world.outputs)
 
     def answered():
-        # the tracker keeps to the frame of the first odometry it took (a stranger's in another
-        # frame is refused), which the fuzzing chose: a valid odometry in each frame it used
-        for frame in FRAME_NAMES:
-            if frame:
-                odom.header.frame_id = frame
-                world.pubs[topics.ODOM].publish(odom)
+        # the tracker takes odometry in its frame_id ('map') only, whatever the fuzzing sent
+        world.pubs[topics.ODOM].publish(odom)
         return any(t == topics.CMD for t, _ in world.outputs[n1:])
     assert world.probe.spin_until(answered, 60.0), world.children[0].output()[-3000:]
     cmd = next(m for t, m in world.outputs[n1:] if t == topics.CMD)

@@ -133,6 +133,8 @@ def test_bad_config_is_rejected_with_the_name():
         AvoiderConfig(kappa_max=-1.0)
     with pytest.raises(ValueError, match='turn_side_rule'):
         AvoiderConfig(turn_side_rule='left')
+    with pytest.raises(ValueError, match="frame_id=''"):
+        AvoiderConfig(frame_id='')
 
 
 # ---- section 5 ------------------------------------------------------------------------------

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from uav_common import schema
 from uav_common.schema import choice, flag, number, text
-from uav_common.topics import TRACKER_STEP
+from uav_common.topics import MAP_FRAME, TRACKER_STEP
 
 #: Names of the selectable laws (see :mod:`backstep_tracker.laws`).
 LAWS = ('backstepping', 'backstepping_tuned', 'lsp', 'l1', 'pure_pursuit')
@@ -79,6 +79,9 @@ class TrackerConfig:
                                   '(lockstep); the timer then only runs the watchdog')
     plain_twist: bool = flag(False, 'publish geometry_msgs/Twist instead of TwistStamped',
                               read_only=True)
+    frame_id: str = text(MAP_FRAME, 'frame of the odometry and planned_path taken; a message in '
+                                    "another frame (or none) is refused as a stranger's",
+                         read_only=True)
     step_topic: str = text(TRACKER_STEP, "lockstep acknowledgement topic (std_msgs/Header: "
                                             "stamp of each odometry answered, frame_id 'step'; "
                                             "frame_id 'path' with a new path's stamp); '' = "
@@ -87,6 +90,8 @@ class TrackerConfig:
 
     def __post_init__(self):
         schema.validate(self)
+        if not self.frame_id:
+            raise ValueError("frame_id='' must name a frame (e.g. 'map')")
 
     def updated(self, changes):
         """Return a validated copy; names this schema does not own are ignored."""

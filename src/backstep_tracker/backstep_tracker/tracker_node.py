@@ -106,8 +106,6 @@ class TrackerNode(ManagedNode):
         self._warning = ''
         self._ticks = 0
         self._path_stamps = []      # header stamps of the planned_path messages, in order
-        self._path_frame = None     # frame of the first planned_path taken
-        self._odom_frame = None     # frame of the first odometry taken
         self._ignored = {}          # topic -> messages refused (convert_ros.refusal)
         self._refusal_said = {}     # topic -> monotonic time of its last refusal warning
         self._n_ph = 0              # planned_path/ph messages received
@@ -169,11 +167,10 @@ class TrackerNode(ManagedNode):
     def _on_path(self, msg):
         # a stranger's message (no poses, another frame) must not shift the pairing with the
         # exact segments below; the stamp is not checked (a new mission starts its clock at 0)
-        why = convert_ros.refusal(msg, min_poses=2, frame=self._path_frame)
+        why = convert_ros.refusal(msg, min_poses=2, frame=self._config.frame_id)
         if why:
             self._refuse('planned_path', why)
             return
-        self._path_frame = msg.header.frame_id
         self._path_stamps.append(msg.header.stamp)
         if self._follows_ph():
             # The exact segments of the same plan win; give them their stamp if they came first.
@@ -226,11 +223,10 @@ class TrackerNode(ManagedNode):
             self.get_logger().error(f'planned_path/ph ignored: {err}', throttle_duration_sec=2.0)
 
     def _on_odom(self, msg):
-        why = convert_ros.refusal(msg, frame=self._odom_frame)
+        why = convert_ros.refusal(msg, frame=self._config.frame_id)
         if why:
             self._refuse('odometry', why)
             return
-        self._odom_frame = msg.header.frame_id
         try:
             prev = None if self._odom_t is None else (self._odom_t, self._beta)
             t, state, beta = odometry_to_vehicle(msg, prev)

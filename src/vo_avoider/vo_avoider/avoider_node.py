@@ -43,7 +43,7 @@ from uav_common.convert_ros import (
 )
 from uav_common.managed_ros import ManagedNode
 from uav_common.node_main_ros import run_node
-from uav_common.obstacles import OBSTACLE_FRAME, TRAFFIC_ID_BASE, count_bad, split_valid
+from uav_common.obstacles import TRAFFIC_ID_BASE, count_bad, split_valid
 from uav_common.obstacles_ros import cloud_to_obstacles
 from uav_common.params_ros import check_parameters, declare_from_schema
 from uav_common.qos_ros import (
@@ -95,7 +95,6 @@ class AvoiderNode(ManagedNode):
         self._path_fresh = True      # False from an interrupt until its path arrives
         self._dropped = {'non_finite': 0, 'bad_radius': 0, 'unknown_frame': 0,
                          'malformed': 0, 'odometry': 0, 'traffic_paths': 0}
-        self._odom_frame = None      # frame of the first odometry taken
         self._last_status = -math.inf
         self._issued = 0
         self._last_step = None
@@ -146,10 +145,10 @@ class AvoiderNode(ManagedNode):
             self.get_logger().warn(f'obstacle cloud dropped: {err}',
                                    throttle_duration_sec=self._config.warn_period)
             return
-        if frame != OBSTACLE_FRAME:
+        if frame != self._config.frame_id:
             self._dropped['unknown_frame'] += int(array.size)
             self.get_logger().warn(f'obstacle cloud in frame {frame!r} dropped (expected '
-                                   f'{OBSTACLE_FRAME!r})',
+                                   f'{self._config.frame_id!r})',
                                    throttle_duration_sec=self._config.warn_period)
             return
         good, bad = split_valid(array)
@@ -215,13 +214,12 @@ class AvoiderNode(ManagedNode):
         self._intent_pub.publish(Header(stamp=stamp, frame_id=self._traffic_names[oid]))
 
     def _on_odom(self, msg):
-        why = refusal(msg, frame=self._odom_frame)
+        why = refusal(msg, frame=self._config.frame_id)
         if why:                     # a stranger's message must not become a decision step
             self._dropped['odometry'] += 1
             self.get_logger().warn(f'odometry ignored: {why}',
                                    throttle_duration_sec=self._config.warn_period)
             return
-        self._odom_frame = msg.header.frame_id
         self._pending.append((self._wall.now().nanoseconds * 1e-9, msg))
         self._run_pending(timeout=False)
 
@@ -291,7 +289,7 @@ class AvoiderNode(ManagedNode):
         out = step.interrupt
         if out is not None:
             self._q_pub.publish(interrupt_message(msg.header.stamp, out.start, out.curvature,
-                                                  out.via, OBSTACLE_FRAME, out.q_index))
+                                                  out.via, self._config.frame_id, out.q_index))
             self._issued += 1
             self._path_fresh = False
             q = out.q

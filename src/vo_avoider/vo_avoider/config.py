@@ -11,7 +11,8 @@ import math
 
 from ph_planner.design import OBJECTIVES
 from uav_common import schema
-from uav_common.schema import choice, flag, number, strings
+from uav_common.schema import choice, flag, number, strings, text
+from uav_common.topics import MAP_FRAME
 
 #: Turn-side rules of section 2.3 (ERRATA "Two turn-side rules").
 TURN_SIDE_RULES = ('less_angle', 'opposite_obstacle_velocity')
@@ -132,6 +133,9 @@ class AvoiderConfig:
     status_period: float = number(0.5, 0.0, 60.0,
                                   'minimum period of the status message [s] (0: every odom)')
     warn_period: float = number(2.0, 0.0, 60.0, 'throttle of bad-detection warnings [s]')
+    frame_id: str = text(MAP_FRAME, 'node: frame of the odometry and obstacle clouds taken; a '
+                                "message in another frame (or none) is refused as a "
+                                "stranger's (counted in the status)", read_only=True)
     pair_wait: float = number(0.05, 0.0, 60.0,
                               'node: wall time an odometry message waits for the obstacle '
                               'cloud of its own stamp before the latest one is used [s]; in '
@@ -140,6 +144,8 @@ class AvoiderConfig:
 
     def __post_init__(self):
         schema.validate(self)
+        if not self.frame_id:
+            raise ValueError("frame_id='' must name a frame (e.g. 'map')")
         if self.alert_m > self.alert_n:
             raise ValueError(f'alert_m={self.alert_m} must be <= alert_n={self.alert_n}')
         if self.band_lookahead > self.band_lookahead_max:

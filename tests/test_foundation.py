@@ -245,3 +245,21 @@ def test_orphan_shared_memory_is_removed_and_held_segments_stay(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         'fastrtps_port7001', 'fastrtps_port7001_el', 'fastrtps_port7010',
         'sem.fastrtps_port7001_mutex']
+
+
+def test_settling_waits_for_a_young_orphan_and_removes_it(tmp_path):
+    import os
+    import time
+
+    from uav_common.procs import clean_orphan_shm, settle_orphan_shm
+
+    (tmp_path / 'fastrtps_port7020').write_bytes(b'x')      # unowned, 0.6 s young
+    young = time.time() - 0.4
+    os.utime(tmp_path / 'fastrtps_port7020', (young, young))
+    (tmp_path / 'fastrtps_port7021').write_bytes(b'x')      # owned: its lock file is there
+    (tmp_path / 'fastrtps_port7021_el').write_bytes(b'x')
+    # removed only after waiting for its age: a single clean spares it
+    assert clean_orphan_shm(tmp_path, min_age=1.0) == 0
+    assert settle_orphan_shm(tmp_path, min_age=1.0, wait=5.0) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['fastrtps_port7021',
+                                                          'fastrtps_port7021_el']

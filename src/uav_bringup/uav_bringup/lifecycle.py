@@ -61,13 +61,15 @@ class LifecycleManager:
                 return [f for f in fqns if f not in pending]
             self._spin(0.02)
 
-    def _ask(self, fqns, which, request, deadline):
+    def _ask(self, fqns, which, request, deadline, resend):
         """
         Send ``request()`` to each node's service and return {fqn: response} of those answered.
 
-        A request unanswered after ATTEMPT_S is withdrawn and, for get_state, sent again until
-        the deadline: a server whose response writer has not matched the client's reader yet
-        drops the response (ros2/rmw_fastrtps#467, tests/ros/conftest.py's Probe.call).
+        A request unanswered after ATTEMPT_S is withdrawn and, with ``resend`` (a query such as
+        get_state), sent again until the deadline: a server whose response writer has not
+        matched the client's reader yet drops the response (ros2/rmw_fastrtps#467,
+        tests/ros/conftest.py's Probe.call). A transition is sent once (``resend`` false): its
+        caller judges a lost answer by the node's state, never by sending it again blindly.
         """
         ready = self._ready(fqns, deadline, which)
         answers = {}
@@ -81,7 +83,7 @@ class LifecycleManager:
                 elif not fut.done():
                     self._pair(f)[which].remove_pending_request(fut)
             pending = [f for f in pending if f not in answers]
-            if which == 1:          # a transition is not resent blindly: the caller checks
+            if not resend:
                 break
         return answers
 
@@ -89,7 +91,7 @@ class LifecycleManager:
         """Return {fqn: state label, or None when the node did not answer within timeout}."""
         from lifecycle_msgs.srv import GetState
 
-        answers = self._ask(fqns, 0, GetState.Request, time.monotonic() + timeout)
+        answers = self._ask(fqns, 0, GetState.Request, time.monotonic() + timeout, resend=True)
         out = dict.fromkeys(fqns)
         for f, resp in answers.items():
             out[f] = resp.current_state.label
@@ -116,7 +118,7 @@ class LifecycleManager:
         out = dict.fromkeys(fqns)
         pending = list(fqns)
         while pending and time.monotonic() < deadline:
-            for f, resp in self._ask(pending, 1, request, deadline).items():
+            for f, resp in self._ask(pending, 1, request, deadline, resend=False).items():
                 out[f] = bool(resp.success)
             lost = [f for f in pending if out[f] is None]
             if not lost:

@@ -156,12 +156,35 @@ def clean_orphan_shm(shm_dir=SHM_DIR, min_age=1.0):
     A segment ``fastrtps_X`` has a lock file ``fastrtps_X_el``; if that file can be locked
     exclusively no live process holds it (TOOLCHAIN.md), so both files can go. Lock files
     younger than ``min_age`` seconds are left alone: a process that is starting has created its
-    file but may not hold the lock yet.
+    file but may not hold the lock yet. Then the files without a lock that no process maps
+    (:func:`_clean_unmapped`).
 
     """
+    return _clean(Path(shm_dir), min_age)[0]
+
+
+def settle_orphan_shm(shm_dir=SHM_DIR, min_age=1.0, wait=1.5):
+    """
+    :func:`clean_orphan_shm`, then again once the orphans it had to spare for their age are old.
+
+    For a process whose children are all gone (uav-mission on its way out): the port segments
+    of a node that died are written by the others until they stop, so at the first pass they
+    can be younger than ``min_age`` and are spared; if any unowned file was spared so, wait
+    (at most ``wait`` seconds) until it is ``min_age`` old and clean once more.
+    Returns how many files were removed.
+    """
+    removed, spared = _clean(Path(shm_dir), min_age)
+    if spared > 0.0:
+        time.sleep(min(wait, spared + 0.05))
+        removed += _clean(Path(shm_dir), min_age)[0]
+    return removed
+
+
+def _clean(shm_dir, min_age):
+    """Return (files removed, seconds until the youngest orphan spared for its age is old)."""
     removed = 0
     now = time.time()
-    for lock in Path(shm_dir).glob('fastrtps_*_el'):
+    for lock in shm_dir.glob('fastrtps_*_el'):
         try:
             if now - lock.stat().st_mtime < min_age:
                 continue
@@ -181,35 +204,8 @@ def clean_orphan_shm(shm_dir=SHM_DIR, min_age=1.0):
                         pass
         except OSError:
             continue
-    return removed + _clean_unmapped(Path(shm_dir), now, min_age)
-
-
-def settle_orphan_shm(shm_dir=SHM_DIR, min_age=1.0, wait=1.5):
-    """
-    :func:`clean_orphan_shm`, then again once the orphans it had to spare for their age are old.
-
-    For a process whose children are all gone (uav-mission on its way out): the port segments
-    of a node that died are written by the others until they stop, so at the first pass they
-    can be younger than ``min_age`` and are spared; if any unowned file was spared so, wait
-    (at most ``wait`` seconds) until it is ``min_age`` old and clean once more.
-    Returns how many files were removed.
-    """
-    removed = clean_orphan_shm(shm_dir, min_age)
-    now = time.time()
-    mapped = _mapped_shm_files() if Path(shm_dir) == Path(SHM_DIR) else set()
-    young = []
-    for path in list(Path(shm_dir).glob('fastrtps_*')) + list(Path(shm_dir).glob(
-            'sem.fastrtps_*')):
-        try:
-            age = now - path.stat().st_mtime
-        except OSError:
-            continue
-        if age < min_age and path.name not in mapped and not path.name.endswith('_el'):
-            young.append(min_age - age)
-    if young:
-        time.sleep(min(wait, max(young) + 0.05))
-        removed += clean_orphan_shm(shm_dir, min_age)
-    return removed
+    more, spared = _clean_unmapped(shm_dir, now, min_age)
+    return removed + more, spared
 
 
 def _mapped_shm_files():
@@ -232,27 +228,31 @@ def _clean_unmapped(shm_dir, now, min_age):
     Remove Fast DDS files left without a lock file (a SIGKILLed port owner's) and unmapped.
 
     A live user of a port segment or of its named semaphore maps it, so a ``fastrtps_*`` or
-    ``sem.fastrtps_*`` file older than ``min_age`` that has no ``_el`` lock file and that no
-    process maps is an orphan.
+    ``sem.fastrtps_*`` file that has no ``_el`` lock file and that no process maps is an
+    orphan; it is removed once ``min_age`` old. Returns (removed, spared): spared the seconds
+    until the youngest orphan left for its age is ``min_age`` old (0.0: none left).
     """
     candidates = [p for p in list(shm_dir.glob('fastrtps_*')) + list(shm_dir.glob(
         'sem.fastrtps_*')) if not p.name.endswith('_el')]
     if not candidates:
-        return 0
+        return 0, 0.0
     mapped = _mapped_shm_files() if shm_dir == Path(SHM_DIR) else set()
-    removed = 0
+    removed, spared = 0, 0.0
     for path in candidates:
         base = path.name[4:] if path.name.startswith('sem.') else path.name
         base = base[:-len('_mutex')] if base.endswith('_mutex') else base
         try:
-            if now - path.stat().st_mtime < min_age or path.name in mapped or \
-                    (shm_dir / f'{base}_el').exists():
+            if path.name in mapped or (shm_dir / f'{base}_el').exists():
+                continue
+            age = now - path.stat().st_mtime
+            if age < min_age:
+                spared = max(spared, min_age - age)
                 continue
             os.unlink(path)
             removed += 1
         except OSError:
             continue
-    return removed
+    return removed, spared
 
 
 #: /proc/net tables: (protocol, file, address width in hex digits)

@@ -25,7 +25,8 @@ MUTATION_MODULES ?= cones frenet dynamics laws quintic interrupt design bands
 MUTATION_SRC_cones := src/vo_avoider/vo_avoider/cones.py
 MUTATION_TESTS_cones := tests/vo_avoider/test_vo_cones.py
 MUTATION_SRC_dynamics := src/uav_sim/uav_sim/dynamics.py
-MUTATION_TESTS_dynamics := tests/uav_sim/test_dynamics.py tests/uav_sim/test_roll_in.py
+MUTATION_TESTS_dynamics := tests/uav_sim/test_dynamics.py tests/uav_sim/test_roll_in.py \
+	tests/uav_sim/test_dynamics_mutation.py
 MUTATION_SRC_frenet := src/backstep_tracker/backstep_tracker/frenet.py
 MUTATION_TESTS_frenet := tests/backstep_tracker/test_tracker_frenet.py \
 	tests/backstep_tracker/test_tracker_paths.py

@@ -60,3 +60,74 @@ def test_zero_limit_is_the_unlimited_tracker():
 def test_the_limit_is_validated():
     with pytest.raises(ValueError, match='yaw_accel_limit'):
         TrackerConfig(yaw_accel_limit=-0.1)
+
+
+# ---- the preview (feed-forward of dkappa/ds) of a yaw-acceleration-limited vehicle ----------
+
+class _StepCurvature:
+    """A duck-typed path whose curvature steps from 0 to ``kappa`` at ``s0`` (for the envelope)."""
+
+    def __init__(self, s0, kappa, length=2000.0):
+        self.s0, self.kappa, self.length = s0, kappa, length
+
+    def evaluate(self, s):
+        s = np.asarray(s, dtype=float)
+        zero = np.zeros_like(s)
+        return zero, zero, zero, np.where(s >= self.s0, self.kappa, 0.0)
+
+
+@pytest.mark.parametrize('kappa', [0.008, -0.006])
+@pytest.mark.parametrize('before', [0.0, 5.0, 17.3, 40.0])
+def test_the_envelope_against_its_closed_form(kappa, before):
+    from backstep_tracker.laws import PREVIEW_DT, reachable_envelope
+
+    v, lim, accel, horizon = 40.0, 0.5, 0.616, 3.0
+    path = _StepCurvature(100.0 + before, kappa)
+    lo, hi = reachable_envelope(path, 100.0, v, lim, accel, horizon)
+    # the first preview sample at or after the step, at t_first = ceil((before / v) / dt) dt
+    k_first = max(1, math.ceil(before / v / PREVIEW_DT - 1e-9))
+    t_first = k_first * PREVIEW_DT
+    w = kappa * v
+    before_lo, before_hi = (-accel * PREVIEW_DT, accel * PREVIEW_DT) if k_first > 1 \
+        else (-math.inf, math.inf)
+    assert lo == pytest.approx(max(before_lo, w - accel * t_first), abs=1e-12)
+    assert hi == pytest.approx(min(before_hi, w + accel * t_first), abs=1e-12)
+
+
+def test_on_an_arc_the_envelope_is_one_step_of_slew_around_its_rate():
+    from backstep_tracker.laws import PREVIEW_DT, reachable_envelope
+
+    path = _StepCurvature(-1.0, 0.005)
+    lo, hi = reachable_envelope(path, 0.0, 40.0, 0.5, 0.616, 3.0)
+    assert (lo, hi) == pytest.approx((0.2 - 0.616 * PREVIEW_DT, 0.2 + 0.616 * PREVIEW_DT),
+                                     abs=1e-12)
+
+
+def _fly_line_then_arc(preview, accel=0.616, v=40.0, radius=150.0):
+    """Fly a straight line into a 150 m arc with the slew-limited tracker; return errors."""
+    a = np.linspace(0.0, 0.5 * math.pi, 800)
+    line = np.stack([np.linspace(-400.0, 0.0, 801)[:-1], np.zeros(800)], 1)
+    arc = np.stack([radius * np.sin(a), radius * (1.0 - np.cos(a))], 1)
+    path = PolylinePath(np.concatenate([line, arc]), chord=1.0)
+    cfg = TrackerConfig(speed=v, yaw_accel_limit=accel, yaw_accel_preview=preview)
+    tracker = Tracker(cfg, path)
+    x, y, psi, omega = -400.0, 0.0, 0.0, 0.0
+    errors, steps = [], []
+    for k in range(int(700.0 / v / DT)):
+        cmd = tracker.step(VehicleState(x, y, psi, v), k * DT)
+        errors.append(abs(cmd.y_e))
+        steps.append(abs(cmd.omega - omega))
+        # the vehicle slews its yaw rate at accel too (independent kinematic step)
+        omega += min(max(cmd.omega - omega, -accel * DT), accel * DT)
+        x += v * math.cos(psi) * DT
+        y += v * math.sin(psi) * DT
+        psi += omega * DT
+    return max(errors), max(steps[1:])
+
+
+def test_the_preview_halves_the_error_of_a_turn_entry_within_the_slew_limit():
+    plain, plain_step = _fly_line_then_arc(0.0)
+    ahead, ahead_step = _fly_line_then_arc(3.0)
+    assert plain > 1.0                       # entering the arc late: metres off
+    assert ahead < 0.5 * plain
+    assert max(plain_step, ahead_step) <= 0.616 * DT * (1 + 1e-9)

@@ -35,6 +35,13 @@ class TrackerConfig:
                                     'largest change of the command per second, |omega_k - '
                                     "omega_k-1| <= limit dt (the roll-limited vehicle's "
                                     'yaw_accel_limit); 0 = none [rad/s^2]')
+    yaw_accel_preview: float = number(3.0, 0.0, 30.0,
+                                      'with yaw_accel_limit > 0: look this far ahead along '
+                                      "the path and keep the command where every coming "
+                                      "curvature's yaw rate kappa v stays reachable at that "
+                                      'limit (the slew starts before a curvature change '
+                                      'instead of after it; the feed-forward of dkappa/ds); '
+                                      '0 = no preview [s]')
     k_s: float = number(1.0, 0.0, 20.0,
                         'virtual-target gain k of s_dot = v cos psi_e - k x_e [1/s]')
     # The paper's law (20), completed per ERRATA.

@@ -485,6 +485,40 @@ class TrackerCommand:
     diagnostics: dict = field(default_factory=dict)
 
 
+#: [s] time step of the preview samples of :func:`reachable_envelope` (the command's step).
+PREVIEW_DT = 0.02
+
+
+def reachable_envelope(path, s, v, limit, accel, horizon, dt=PREVIEW_DT):
+    """
+    Return (lo, hi): the yaw rates now from which every coming path curvature stays reachable.
+
+    The feed-forward of a yaw-acceleration-limited vehicle (issue 18: the tracker's command
+    respects the limit with the path's dkappa/ds fed forward). Along the path ahead, at the
+    times t_k = k dt (k = 1 .. horizon / dt, the UAV at speed ``v`` reaching s + v t_k), the
+    yaw rate the path asks is omega_k = clip(kappa(s + v t_k) v, -limit, limit); a command
+    omega now can reach it by then iff |omega - omega_k| <= accel t_k, so
+
+        lo = max_k (omega_k - accel t_k),   hi = min_k (omega_k + accel t_k).
+
+    A command kept in [lo, hi] starts each ramp early enough to meet the coming curvature,
+    centring the error of a turn entry on it instead of letting it build up after (the plain
+    slew only reacts). lo > hi means no command reaches every coming rate in time (a path
+    beyond the vehicle's rate bound); the caller then takes the middle. The path's end:
+    curvature 0 beyond it (the tracker holds the final heading there).
+    """
+    n = max(1, int(math.ceil(horizon / dt)))
+    t = dt * np.arange(1, n + 1)
+    ahead = s + v * t
+    inside = ahead <= path.length
+    if not np.any(inside):
+        return -limit, limit
+    _, _, _, kappa = path.evaluate(ahead[inside])
+    want = np.clip(np.asarray(kappa, dtype=float) * v, -limit, limit)
+    reach = accel * t[inside]
+    return float(np.max(want - reach)), float(np.min(want + reach))
+
+
 class Tracker:
     """
     Run one law on one path: virtual target, saturation, path switch and end of path.
@@ -633,6 +667,15 @@ class Tracker:
         if cfg.curvature_limit > 0.0:       # a ground curvature the planner's paths keep
             lim = min(lim, cfg.curvature_limit * _speed(state, cfg))
         omega = min(max(raw, -lim), lim)
+        if cfg.yaw_accel_limit > 0.0 and cfg.yaw_accel_preview > 0.0 and not self.goal_reached:
+            # the path's own yaw rate now, moved into the envelope of the rates coming; the
+            # feedback of the law stays on top of it
+            v = _speed(state, cfg)
+            lo, hi = reachable_envelope(path, self.s, v, lim, cfg.yaw_accel_limit,
+                                        cfg.yaw_accel_preview)
+            ff = min(max(c * v, -lim), lim)
+            lead = (min(max(ff, lo), hi) if lo <= hi else 0.5 * (lo + hi)) - ff
+            omega = min(max(omega + lead, -lim), lim)
         limited = False
         if cfg.yaw_accel_limit > 0.0 and self._omega_last is not None:
             step = cfg.yaw_accel_limit * dt

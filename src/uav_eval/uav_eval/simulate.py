@@ -47,16 +47,15 @@ from ph_planner.path import G2_TOL
 from ph_planner.replan import Planner, PlanningConfig
 from uav_eval.encounters import gust_rng
 from uav_sim.dynamics import VehicleModel
+from uav_sim.fleet import World
 from uav_sim.obstacles import (
     COLLISION,
     GOAL_REACHED,
     TIMEOUT,
-    MissionMonitor,
     MissionSpec,
     constant_turn,
     constant_velocity,
     measure,
-    obstacle_states,
 )
 from uav_sim.stepper import Vehicle
 from vo_avoider.avoider import Avoider, Kind, ObstacleSet, UavState
@@ -449,14 +448,15 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
     f_rng = feed_rng(enc) if stress.noisy else None
     spec = MissionSpec(goal=(enc.goal[0], enc.goal[1]), goal_tolerance=enc.goal_tolerance,
                        safety_radius=enc.safety_radius, timeout=enc.timeout)
-    truth = obstacle_states(tracks, 0.0)
-    # The simulator's monitor decides the outcome (first event: collision, goal, timeout).
-    # The batch run then flies on through a collision (the obstacles are ghosts) so that the
-    # clearance and the path length are those of the whole flight; a second monitor without
-    # obstacles ends the flight at the goal or the timeout.
+    # The simulator's world step (uav_sim.fleet.World, one vehicle): its monitor decides the
+    # outcome (first event: collision, goal, timeout). The batch run then flies on through a
+    # collision (fly_through: the obstacles are ghosts) so that the clearance and the path
+    # length are those of the whole flight; a second monitor without obstacles ends the
+    # flight at the goal or the timeout.
+    world = World([''], [vehicle], [spec], tracks, enc.safety_radius, dt, fly_through=True)
+    monitor, flight = world.monitors[0], world.flights[0]
+    truth = world.truth
     xy0 = vehicle.state[:2]
-    monitor = MissionMonitor(spec, 0.0, xy0, truth)
-    flight = MissionMonitor(spec, 0.0, xy0, truth[:0])
     radii_all = truth['radius'] + enc.safety_radius
     min_clear = float(np.min(np.hypot(truth['x'] - xy0[0], truth['y'] - xy0[1])
                              - radii_all)) if len(tracks) else math.inf
@@ -532,12 +532,11 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
             rec.trajectory.append([t, odom.x, odom.y])
         if vehicle.k:
             rec.max_cmd_step = max(rec.max_cmd_step, abs(omega_cmd - vehicle.omega_cmd))
-        new = vehicle.step(omega_cmd)
+        vehicle.hold(omega_cmd)
+        world.advance()
+        new = vehicle.odometry()
         rec.flown += math.hypot(new.x - odom.x, new.y - odom.y)
-        truth = obstacle_states(tracks, new.t)
-        xy = vehicle.state[:2]
-        monitor.update(new.t, xy, truth)
-        flight.update(new.t, xy, truth[:0])
+        truth = world.truth
         if len(tracks):
             min_clear = min(min_clear, float(np.min(
                 np.hypot(truth['x'] - new.x, truth['y'] - new.y) - radii_all)))

@@ -134,13 +134,10 @@ def test_every_broadcast_form_of_a_step_equals_the_step_of_each_uav(name):
                                        rtol=0, atol=ATOL_REFERENCE, err_msg=label)
 
 
-@pytest.mark.xfail(raises=ValueError, strict=True,
-                   reason='dynamics.derivatives sizes its output without the wind: one UAV '
-                          'under many winds raises (reported in docs/mutation_survivors.md)')
 @pytest.mark.parametrize('name', list(MODELS))
 def test_one_uav_under_many_winds_equals_the_step_under_each(name):
-    # documented (wind: shape (..., 2); every function broadcasts over leading axes) but
-    # broken: a ValueError 'could not broadcast', which this strict xfail expects until fixed
+    # documented (wind: shape (..., 2); every function broadcasts over leading axes); before
+    # the fix (found by mutation testing) a ValueError 'could not broadcast'
     model = MODELS[name]
     states, cmds, speeds, winds = _scene(6, 29)
     got = rk4_step(3.1, states[0], 0.02, float(cmds[0]), float(speeds[0]), winds, model)

@@ -170,9 +170,11 @@ def derivatives(t, state, omega_cmd, speed, wind, model):
                            model.sideslip_phase)
     v_air = (1.0 + model.speed_error) * np.asarray(speed, dtype=float)
     psi, omega = state[..., 2], state[..., 3]
-    out = np.empty(np.broadcast_shapes(state.shape, np.shape(omega_cmd) + (STATE_SIZE,),
-                                       np.shape(v_air) + (STATE_SIZE,)))
     wind = np.asarray(wind, dtype=float)
+    # the wind's leading axes count too: one UAV under many winds is many UAVs
+    out = np.empty(np.broadcast_shapes(state.shape, np.shape(omega_cmd) + (STATE_SIZE,),
+                                       np.shape(v_air) + (STATE_SIZE,),
+                                       wind.shape[:-1] + (STATE_SIZE,)))
     out[..., 0] = v_air * np.cos(psi) + wind[..., 0]
     out[..., 1] = v_air * np.sin(psi) + wind[..., 1]
     out[..., 2] = omega + beta_dot

@@ -57,6 +57,8 @@ STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 PATH_FRAME = topics.PATH_FRAME
+#: planned_path stamps kept for the pairing with planned_path/ph (which lags a few at most).
+KEEP_STAMPS = 16
 
 try:  # the exact PH path of the planner, when that package provides it
     from ph_planner.path import PHPath
@@ -105,7 +107,8 @@ class TrackerNode(ManagedNode):
         self._last = None           # last TrackerCommand
         self._warning = ''
         self._ticks = 0
-        self._path_stamps = []      # header stamps of the planned_path messages, in order
+        self._path_stamps = {}      # index -> header stamp of the recent planned_path
+        self._n_path = 0            # planned_path messages taken
         self._ignored = {}          # topic -> messages refused (convert_ros.refusal)
         self._refusal_said = {}     # topic -> monotonic time of its last refusal warning
         self._n_ph = 0              # planned_path/ph messages received
@@ -162,7 +165,7 @@ class TrackerNode(ManagedNode):
     def _ph_stamp(self):
         """Stamp of the planned_path paired with the latest planned_path/ph, or None."""
         n = self._n_ph
-        return self._path_stamps[n - 1] if 0 < n <= len(self._path_stamps) else None
+        return self._path_stamps.get(n - 1) if 0 < n <= self._n_path else None
 
     def _on_path(self, msg):
         # a stranger's message (no poses, another frame) must not shift the pairing with the
@@ -171,10 +174,15 @@ class TrackerNode(ManagedNode):
         if why:
             self._refuse('planned_path', why)
             return
-        self._path_stamps.append(msg.header.stamp)
+        self._path_stamps[self._n_path] = msg.header.stamp
+        self._n_path += 1
+        # keep the stamps the pairing can still ask for (the segments lag by a few at most)
+        oldest = min(self._n_path, self._n_ph) - KEEP_STAMPS
+        for old in [i for i in self._path_stamps if i < oldest]:
+            del self._path_stamps[old]
         if self._follows_ph():
             # The exact segments of the same plan win; give them their stamp if they came first.
-            if self._n_ph == len(self._path_stamps):
+            if self._n_ph == self._n_path:
                 if self._pending is not None and self._pending[2] is None:
                     self._pending = (*self._pending[:2], msg.header.stamp)
                     self._apply_pending()

@@ -42,7 +42,8 @@ MUTATION_SRC_interrupt := src/vo_avoider/vo_avoider/interrupt.py
 MUTATION_TESTS_interrupt := tests/vo_avoider/test_vo_decision.py \
 	tests/vo_avoider/test_interrupt_properties.py
 MUTATION_SRC_design := src/ph_planner/ph_planner/design.py
-MUTATION_TESTS_design := tests/ph_planner/test_design.py tests/ph_planner/test_g2_transition.py
+MUTATION_TESTS_design := tests/ph_planner/test_design.py tests/ph_planner/test_g2_transition.py \
+	tests/ph_planner/test_design_mutation.py
 MUTATION_SRC_bands := src/vo_avoider/vo_avoider/bands.py
 MUTATION_TESTS_bands := tests/vo_avoider/test_bands.py tests/vo_avoider/test_bands_roll_in.py \
 	tests/vo_avoider/test_bands_mutation.py

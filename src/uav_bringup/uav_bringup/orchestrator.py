@@ -724,11 +724,29 @@ class Orchestrator:
         if spec.package in mission_mod.SCHEMAS:
             values['autostart'] = False         # a lifecycle node: uav-mission manages it
             values['heartbeat_timeout'] = self.mission.scenario.heartbeat_timeout
+        if spec.name == self.mission.scenario.sim_node and not spec.vehicle and \
+                self._recorder_reads_odometry():
+            # the clock starts once the recorder reads every odometry: the bag has step 0
+            from uav_bringup.cli_common import RECORDER_NODE
+            values['start_readers'] = [RECORDER_NODE]
         if values:
             f = self.run_dir / 'params' / f'{spec.label}_mission.yaml'
             f.write_text(overrides_yaml(values))
             extra.append(f)
         return spec.ros_arguments(extra)
+
+    def _recorder_reads_odometry(self):
+        """Say whether a recorder runs and records every vehicle's odometry topic."""
+        if self.recorder is None:
+            return False
+        from uav_bringup.cli_common import absolute_topic, records_topic
+
+        rec = self.mission.recording
+        chosen = tuple(absolute_topic(t) for t in rec.topics)
+        exclude = re.compile(rec.exclude) if rec.exclude else None
+        names = [v.name for v in self.mission.vehicles] or ['']
+        return all(records_topic(absolute_topic(f'{n}/{topics.ODOM}' if n else topics.ODOM),
+                                 chosen, not chosen, exclude) for n in names)
 
     def _argv(self, label, resume=None):
         """

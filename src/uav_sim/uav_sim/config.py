@@ -123,6 +123,10 @@ class SimConfig:
             'every other flying vehicle to hold the path of j stamped t_k, and the clock '
             "starts only once each holds every other vehicle's first path ('' = none)",
         read_only=True)
+    start_readers: tuple = strings(
+        (), "hold the clock until every node named here reads each vehicle's odometry (and "
+            "the simulator's writer matched it): uav-mission names its recorder, so the bag "
+            'holds the flight from step 0', read_only=True, nonempty=True)
     start_topic: str = text('', "hold the clock until a std_msgs/Empty arrives on this "
                                   "topic (latched; the orchestrator's go) ('' = do not wait)",
                               read_only=True)

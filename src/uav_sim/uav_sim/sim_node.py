@@ -298,6 +298,10 @@ class SimNode(ManagedNode):
         odom = slot.topic(topics.ODOM)
         if self.count_subscribers(odom) == 0:
             return [f'a subscriber of {odom}']
+        readers = {i.node_name for i in self.get_subscriptions_info_by_topic(odom)}
+        waited = [f'{name} reading {odom}' for name in c.start_readers if name not in readers]
+        if waited:
+            return waited
         if c.mode != 'lockstep':
             return []
         out = [f'a publisher of {slot.topic(t)}' for t in (topics.CMD, *c.lockstep_wait_topics)

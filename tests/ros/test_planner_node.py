@@ -34,6 +34,9 @@ class Listener:
                               LATCHED_QOS)
 
     def last_status(self):
+        """Return (level, message, values) of the latest status; (None, '', {}) before any."""
+        if not self.status:     # its reader can match after the path's (waited on first)
+            return None, '', {}
         st = self.status[-1].status[0]
         level = st.level if isinstance(st.level, int) else ord(st.level)   # byte field
         return level, st.message, {kv.key: kv.value for kv in st.values}

@@ -735,18 +735,22 @@ class Orchestrator:
             extra.append(f)
         return spec.ros_arguments(extra)
 
-    def _recorder_reads_odometry(self):
-        """Say whether a recorder runs and records every vehicle's odometry topic."""
-        if self.recorder is None:
-            return False
+    def _recorded(self):
+        """Return the predicate topic -> whether the mission's recording takes it."""
         from uav_bringup.cli_common import absolute_topic, records_topic
 
         rec = self.mission.recording
         chosen = tuple(absolute_topic(t) for t in rec.topics)
         exclude = re.compile(rec.exclude) if rec.exclude else None
+        return lambda topic: records_topic(topic, chosen, not chosen, exclude)
+
+    def _recorder_reads_odometry(self):
+        """Say whether a recorder runs and records every vehicle's odometry topic."""
+        if self.recorder is None:
+            return False
+        wants = self._recorded()
         names = [v.name for v in self.mission.vehicles] or ['']
-        return all(records_topic(absolute_topic(f'{n}/{topics.ODOM}' if n else topics.ODOM),
-                                 chosen, not chosen, exclude) for n in names)
+        return all(wants(f'/{n}/{topics.ODOM}' if n else f'/{topics.ODOM}') for n in names)
 
     def _argv(self, label, resume=None):
         """
@@ -1153,14 +1157,7 @@ class Orchestrator:
         """
         if self.recorder is None:
             return
-        from uav_bringup.cli_common import absolute_topic, records_topic
-
-        rec = self.mission.recording
-        chosen = tuple(absolute_topic(t) for t in rec.topics)
-        exclude = re.compile(rec.exclude) if rec.exclude else None
-
-        def wants(topic):
-            return records_topic(topic, chosen, not chosen, exclude)
+        wants = self._recorded()
         missing = watcher.unrecorded_topics(wants)
         while missing and time.monotonic() < deadline:
             if self.recorder.poll() is not None:

@@ -12,8 +12,12 @@ import json
 import math
 import os
 from pathlib import Path
+import re
+import signal
 import subprocess
 import sys
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -51,21 +55,52 @@ scenario: {{mode: lockstep, timeout: 30.0, startup_timeout: 120.0, seed: 0,
 """)
 
 
+#: [s] wall time the recorded run's recorder is stopped (SIGSTOP) once the clock starts: the
+#: flight goes on in lockstep without it, and the bag must still hold every step (the writers'
+#: history, topics.WRITER_DEPTH, and the stopping nodes' drain; with a history of 200 a 1.5 s
+#: stop lost 244 odometry messages of each vehicle)
+RECORDER_STALL_S = 1.5
+
+
 @pytest.fixture(scope='session')
 def fleet_run(tmp_path_factory):
     d = tmp_path_factory.mktemp('fleet2')
     _write_mission(d, VEHICLES)
-    return _run(d, 'per_node', record=True)
+    return _run(d, 'per_node', record=True, stall_recorder=RECORDER_STALL_S)
 
 
-def _run(d, process, record=False):
-    out = subprocess.run([str(BIN / 'uav-mission'), str(d / 'fleet2.yaml'),
-                          *(['--record', str(d / 'bag')] if record else ['--no-record']),
-                          '--log-dir', str(d / process), '--no-progress', '--process', process],
-                         env=dict(os.environ), capture_output=True, text=True,
-                         timeout=RUN_TIMEOUT_S)
+def _run(d, process, record=False, stall_recorder=0.0):
+    argv = [str(BIN / 'uav-mission'), str(d / 'fleet2.yaml'),
+            *(['--record', str(d / 'bag')] if record else ['--no-record']),
+            '--log-dir', str(d / process), '--no-progress', '--process', process]
+    proc = subprocess.Popen(argv, env=dict(os.environ), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    lines, recorder, stalled = [], None, False
+    timer = threading.Timer(RUN_TIMEOUT_S, proc.kill)
+    timer.start()
+    try:
+        for line in proc.stdout:
+            lines.append(line)
+            found = re.search(r'started uav_bag \(pid (\d+)\)', line)
+            if found:
+                recorder = int(found[1])
+            if stall_recorder and recorder and not stalled and 'starting the clock' in line:
+                stalled = True
+                os.kill(recorder, signal.SIGSTOP)
+                try:
+                    time.sleep(stall_recorder)
+                finally:
+                    os.kill(recorder, signal.SIGCONT)
+        proc.wait()
+    finally:
+        timer.cancel()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    out = subprocess.CompletedProcess(argv, proc.returncode, ''.join(lines), '')
     path = d / process / 'result.json'
-    assert path.is_file(), out.stdout[-3000:] + out.stderr[-3000:]
+    assert path.is_file(), out.stdout[-6000:]
+    assert not stall_recorder or stalled, 'the recorder was never stopped: ' + out.stdout[-3000:]
     return out, json.loads(path.read_text())
 
 
@@ -135,6 +170,7 @@ def test_the_fleet_bag_plots_every_vehicle_and_the_separation(fleet_run, tmp_pat
         flown = data[v]['fig3_planning']['flown']
         want = np.array(res['vehicles'][v]['trajectory'])[:, 1:3]
         assert flown.shape == want.shape and np.allclose(flown, want, atol=1e-9)
+    assert res['bag_lost'] == {}, res['bag_lost']
     fleet = data['fleet']['fleet_tracks']
     assert fleet['closest_pair'] == ('uav1', 'uav2')
     # sampled at the steps: at or above the monitor's interpolated minimum, within 0.1 m

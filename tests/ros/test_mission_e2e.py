@@ -395,6 +395,7 @@ def test_mission_bag_opens_in_rosbags_and_mcap_and_every_message_decodes(paper_r
     _, res = paper_run
     assert counts['/uav/odom'] == res['steps']
     assert res['bag_repair'] is None         # the recorder finished its bag itself
+    assert res['bag_lost'] == {}             # and the mission's own count agrees
 
 
 def test_plot_of_the_mission_bag_draws_what_the_bag_holds(paper_run, tmp_path):

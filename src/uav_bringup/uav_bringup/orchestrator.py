@@ -871,6 +871,35 @@ class Orchestrator:
                       f'reindexed ({done.message_count} messages'
                       f'{", the last record was cut" if done.truncated else ""})')
 
+    def _bag_lost(self):
+        """
+        Return {odometry topic: messages the bag misses} against what the watcher heard.
+
+        The watcher's queues are deep and it is not in the lockstep, so it hears every step; a
+        recorder that lagged further than the writers' history (``topics.WRITER_DEPTH``) lost
+        the overwritten samples. Empty when the bag has every step (or none is recorded: None).
+        """
+        if self.recorder is None or self.watcher is None or not self._recorder_reads_odometry():
+            return None
+        from uav_bringup.bag_info import BagError, summarize
+        from uav_common import topics
+        try:
+            counts = {t.name: t.count for t in summarize(self.bag_dir).topics}
+        except (BagError, OSError, ValueError) as exc:
+            self.term.say(f"[uav-mission] warning: cannot count the bag's messages: {exc}")
+            return None
+        lost = {}
+        for ns, data in self.watcher.fleet.items():
+            topic = f'{ns}/{topics.ODOM}' if ns else f'/{topics.ODOM}'
+            missing = len(data['odom']) - counts.get(topic, 0)
+            if missing > 0:
+                lost[topic] = missing
+                self.term.say(f'[uav-mission] warning: the bag misses {missing} of the '
+                              f'{len(data["odom"])} {topic} messages the mission heard (its '
+                              'recorder lagged further than the writers keep, or past '
+                              'their end)')
+        return lost
+
     def _check_children(self):
         """Return a failure dict for a node that exited, after a respawn if allowed."""
         for name, child in list(self.children.items()):
@@ -1233,6 +1262,7 @@ class Orchestrator:
                 res['pids'][name] = int(child.pid)
         res['bag'] = str(self.bag_dir) if self.recorder is not None else None
         res['bag_repair'] = self.bag_repair
+        res['bag_lost'] = self._bag_lost()
         res['wall_time_s'] = wall
         code = EXIT_CODES['startup_failed'] if res['startup_failed'] else \
             EXIT_CODES.get(res['outcome'], EXIT_CODES['node_failed'])

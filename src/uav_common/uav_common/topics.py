@@ -48,9 +48,12 @@ INTENT_ACK = {'reliability': 'reliable', 'durability': 'transient_local', 'depth
 #: History depth of the publishers of the flight's streams (odometry, commands, tracking
 #: errors, the obstacle feed): a reliable KEEP_LAST writer overwrites a sample that a slow
 #: reader has not acknowledged once its history is full, and a lockstep flight runs several
-#: times faster than real time, so a recorder descheduled for 50 ms lost 9 odometry messages
-#: in the middle of a bag with 10. Readers keep their depth (a late controller takes the
-#: newest, not a backlog).
-WRITER_DEPTH = 200
+#: times faster than real time (about 350 steps/s of wall time for two UAVs), so a recorder
+#: descheduled for 50 ms lost 9 odometry messages in the middle of a bag with 10, a CI run lost
+#: 51 with 200, and a recorder stopped (SIGSTOP) for 1.5 s mid-flight lost 244 with 200 and
+#: none with 5000 (about 14 s of wall time). Payloads are allocated as the history fills, so a
+#: deep history costs memory only while a reader lags. Readers keep their depth (a late
+#: controller takes the newest, not a backlog).
+WRITER_DEPTH = 5000
 #: Reader depth of the latched streams (the writers keep 1): room for every writer's last one.
 LATCHED_READER_DEPTH = 10

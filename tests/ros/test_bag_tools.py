@@ -1,5 +1,6 @@
 """uav-bag record and play over real DDS: counts, latching, SIGINT and SIGKILL, replay."""
 
+import json
 import os
 import re
 import signal
@@ -22,8 +23,10 @@ from rosbags.interfaces import (
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
 
 from uav_bringup.bag_info import reindex, summarize
+from uav_bringup.cli_common import COUNTS_TOPIC
 from uav_common import topics
 from uav_common.convert_ros import pose_stamped, seconds_to_stamp
 from uav_common.procs import clean_orphan_shm
@@ -85,17 +88,24 @@ def test_record_counts_latched_qos_and_sigint_metadata(start_node, probe, tmp_pa
     out = tmp_path / 'bag'
     rec = start_node('uav-bag', 'record', PATH_TOPIC, ODOM_TOPIC, '-o', out,
                      '--progress-period', '0.2')
+    said = []                           # the recorder's COUNTS_TOPIC: what it has written
+    node.create_subscription(String, COUNTS_TOPIC, lambda m: said.append(json.loads(m.data)),
+                             QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                        durability=DurabilityPolicy.TRANSIENT_LOCAL))
     _wait_subscribed(probe, path_pub, odom_pub)
     n = 300
     for i in range(n):
         odom_pub.publish(_odom(i))
     _wait_recorded(probe, rec, lambda p: p[1] >= n + 1)
+    mine = {PATH_TOPIC: 1, ODOM_TOPIC: n}
+    assert probe.spin_until(lambda: any({t: c['topics'].get(t) for t in mine} == mine
+                                        for c in said), timeout=DEADLINE), said[-3:]
     assert rec.stop() == 0
     assert 'bag written' in rec.output()
 
     s = summarize(out)                  # metadata.yaml is complete
     counts = {t.name: t.count for t in s.topics}
-    assert counts == {PATH_TOPIC: 1, ODOM_TOPIC: n}
+    assert counts == {PATH_TOPIC: 1, ODOM_TOPIC: n}   # its own counts topic is not recorded
     assert s.message_count == n + 1
     qos = {t.name: t.offered_qos for t in s.topics}
     assert [q.durability for q in qos[PATH_TOPIC]] == [QosDurability.TRANSIENT_LOCAL]

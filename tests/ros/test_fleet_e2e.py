@@ -57,8 +57,8 @@ scenario: {{mode: lockstep, timeout: 30.0, startup_timeout: 120.0, seed: 0,
 
 #: [s] wall time the recorded run's recorder is stopped (SIGSTOP) once the clock starts: the
 #: flight goes on in lockstep without it, and the bag must still hold every step (the writers'
-#: history, topics.WRITER_DEPTH, and the stopping nodes' drain; with a history of 200 a 1.5 s
-#: stop lost 244 odometry messages of each vehicle)
+#: history, topics.WRITER_DEPTH, and uav-mission's wait for the recorder's counts before it
+#: stops the nodes; with a history of 200 a 1.5 s stop lost 244 odometry messages per vehicle)
 RECORDER_STALL_S = 1.5
 
 
@@ -155,7 +155,13 @@ def test_one_process_per_vehicle_flies_the_same_odometry(fleet_run, tmp_path):
 
 
 def test_the_fleet_bag_plots_every_vehicle_and_the_separation(fleet_run, tmp_path):
-    from uav_bringup.bag_plot import FIGURE_NAMES, FLEET_FIGURES, fleet_namespaces, plot_bag
+    from uav_bringup.bag_plot import (
+        FIGURE_NAMES,
+        FLEET_FIGURES,
+        fleet_namespaces,
+        load_mission,
+        plot_bag,
+    )
 
     _out, res = fleet_run
     bag = res['bag']
@@ -169,7 +175,12 @@ def test_the_fleet_bag_plots_every_vehicle_and_the_separation(fleet_run, tmp_pat
         # each vehicle's figures show its own track: the bag's odometry is the result's
         flown = data[v]['fig3_planning']['flown']
         want = np.array(res['vehicles'][v]['trajectory'])[:, 1:3]
-        assert flown.shape == want.shape and np.allclose(flown, want, atol=1e-9)
+        stamps = load_mission(bag, f'/{v}').odom[:, 0]
+        missing = sorted(set(np.round(np.array(res['vehicles'][v]['trajectory'])[:, 0], 3))
+                         - set(np.round(stamps, 3)))
+        assert flown.shape == want.shape and np.allclose(flown, want, atol=1e-9), (
+            f'{v}: the bag has {len(flown)} of {len(want)} odometry steps; missing stamps '
+            f'{missing[:5]} ... {missing[-5:]} ({len(missing)}); bag_lost {res["bag_lost"]}')
     assert res['bag_lost'] == {}, res['bag_lost']
     fleet = data['fleet']['fleet_tracks']
     assert fleet['closest_pair'] == ('uav1', 'uav2')

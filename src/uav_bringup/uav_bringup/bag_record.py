@@ -24,6 +24,7 @@ one 1 MiB chunk.
 """
 
 from dataclasses import dataclass
+import json
 from pathlib import Path
 import re
 import sys
@@ -32,6 +33,7 @@ import time
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import (
     Qos,
     QosDurability,
@@ -45,6 +47,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from uav_bringup.bag_info import flush_writer
 from uav_bringup.cli_common import (
+    COUNTS_PERIOD_S,
+    COUNTS_TOPIC,
     RECORDER_NODE,
     ToolError,
     absolute_topic,
@@ -218,6 +222,13 @@ class Recorder(Node):
         self.create_timer(options.progress_period, self._progress, clock=steady)
         if options.duration is not None:
             self.create_timer(options.duration, self.stop, clock=steady)
+        from std_msgs.msg import String
+        self._string = String
+        self._counts_pub = self.create_publisher(String, COUNTS_TOPIC, QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._counts_sent = -1
+        self.create_timer(COUNTS_PERIOD_S, self._publish_counts, clock=steady)
         self._discover()
 
     # -- discovery --------------------------------------------------------------------------
@@ -273,6 +284,14 @@ class Recorder(Node):
         """Write the open MCAP chunk to the file now (bounds what SIGKILL can lose)."""
         if flush_writer(self._writer):
             self.flushed = self.total
+
+    def _publish_counts(self):
+        """Say what is written so far on COUNTS_TOPIC (only when it changed)."""
+        if self.total == self._counts_sent or self._closed:
+            return
+        self._counts_sent = self.total
+        self._counts_pub.publish(self._string(data=json.dumps(
+            {'total': self.total, 'topics': self.counts})))
 
     def stop(self):
         """Ask the spin loop to end (the bag is finalized by :meth:`close`)."""

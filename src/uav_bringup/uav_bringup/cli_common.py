@@ -114,6 +114,13 @@ def is_hidden(name):
 
 #: Node name of ``uav-bag record`` (the orchestrator waits for its subscriptions).
 RECORDER_NODE = 'uav_bag_recorder'
+#: What ``uav-bag record`` has written: std_msgs/String, JSON ``{"total": n, "topics": {topic:
+#: n}}``, reliable, transient local, depth 1, at most every COUNTS_PERIOD_S while it grows (the
+#: orchestrator waits on it for the bag to hold every step before it stops the nodes). Not
+#: recorded itself.
+COUNTS_TOPIC = f'/{RECORDER_NODE}/counts'
+#: [s] period of the recorder's counts (published only when they changed).
+COUNTS_PERIOD_S = 0.1
 
 
 def records_topic(topic, topics=(), all_topics=False, exclude=None, include_hidden=False):
@@ -121,9 +128,10 @@ def records_topic(topic, topics=(), all_topics=False, exclude=None, include_hidd
     Return True when ``uav-bag record`` records ``topic`` (absolute name).
 
     ``topics`` absolute names, ``exclude`` a compiled regular expression (``re.search``) or
-    None; the one rule of the recorder and of the orchestrator's wait for it.
+    None; the one rule of the recorder and of the orchestrator's wait for it. The recorder's
+    own COUNTS_TOPIC is never recorded.
     """
-    if exclude is not None and exclude.search(topic):
+    if topic == COUNTS_TOPIC or exclude is not None and exclude.search(topic):
         return False
     if topics and topic in topics:
         return True

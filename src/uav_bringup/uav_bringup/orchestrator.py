@@ -53,6 +53,8 @@ CRASH_TAIL = 15          # log lines shown for a crashed node
 PROGRESS_TTY_S = 0.2     # [s] progress refresh on a terminal
 PROGRESS_PLAIN_S = 5.0   # [s] progress line period otherwise
 DRAIN_S = 10.0           # [s] wall, longest wait for queued odometry after the mission end
+BAG_CATCH_UP_S = 20.0    # [s] wall, longest wait at the end for the recorder to write every step
+BAG_CATCH_UP_INTERRUPTED_S = 3.0   # [s] the same after Ctrl-C or SIGTERM
 PAPER_Q = (215.0, 200.0)
 PAPER_ALPHA_DEG = 76.4
 
@@ -317,6 +319,11 @@ class Watcher:
                                          durability=SENSOR_QOS.durability))
         n.create_subscription(DiagnosticArray, topics.MISSION_STATUS, self._on_status,
                               LATCHED_QOS)
+        from std_msgs.msg import String
+
+        from uav_bringup.cli_common import COUNTS_TOPIC
+        self.recorder_counts = None   # {topic: messages} the recorder says it has written
+        n.create_subscription(String, COUNTS_TOPIC, self._on_recorder_counts, LATCHED_QOS)
         self._start_pub = n.create_publisher(Empty, START_TOPIC, LATCHED_QOS)
         self._empty = Empty
         # the bond (uav_common.managed_ros): the nodes end themselves when these stop
@@ -386,6 +393,13 @@ class Watcher:
                 out[kv.key] = kv.value
             out.setdefault('message', st.message)
         return out
+
+    def _on_recorder_counts(self, msg):
+        try:
+            counts = json.loads(msg.data)['topics']
+            self.recorder_counts = {str(k): int(v) for k, v in counts.items()}
+        except (ValueError, TypeError, KeyError, AttributeError):
+            pass                             # not the recorder's (a stranger's message)
 
     def _on_odom(self, msg, ns=''):
         from uav_common.convert_ros import odometry_to_state, refusal
@@ -871,6 +885,39 @@ class Orchestrator:
                       f'reindexed ({done.message_count} messages'
                       f'{", the last record was cut" if done.truncated else ""})')
 
+    def _odometry_topics(self, watcher):
+        """Return {vehicle namespace: its odometry topic (absolute)}."""
+        return {ns: f'{ns}/{topics.ODOM}' if ns else f'/{topics.ODOM}' for ns in watcher.fleet}
+
+    def _wait_for_bag(self, watcher, outcome):
+        """
+        Hold the stop until the recorder has written every odometry step the mission heard.
+
+        The recorder is not in the lockstep and may lag (a busy machine; a CI run's bag missed
+        51 steps): a reliable writer repairs what a reader missed only while it exists, so the
+        nodes are stopped once the recorder's counts (COUNTS_TOPIC) reach the watcher's, or
+        after BAG_CATCH_UP_S (BAG_CATCH_UP_INTERRUPTED_S after Ctrl-C) with a warning;
+        ``bag_lost`` in the result says what the bag misses.
+        """
+        if self.recorder is None or not self._recorder_reads_odometry():
+            return
+        limit = BAG_CATCH_UP_INTERRUPTED_S if outcome == 'interrupted' else BAG_CATCH_UP_S
+        end = time.monotonic() + limit
+        odom = self._odometry_topics(watcher)
+        while self.recorder.poll() is None:
+            written = watcher.recorder_counts or {}
+            behind = sum(max(0, len(watcher.fleet[ns]['odom']) - written.get(t, 0))
+                         for ns, t in odom.items())
+            if not behind:
+                return
+            if time.monotonic() > end:
+                self.term.say(f'[uav-mission] warning: the recorder is still {behind} odometry '
+                              f'messages behind after {limit:g} s; stopping anyway')
+                return
+            self.term.progress(f'waiting for the recorder: {behind} odometry messages to '
+                               'write')
+            watcher.spin_once(0.05)
+
     def _bag_lost(self):
         """
         Return {odometry topic: messages the bag misses} against what the watcher heard.
@@ -882,15 +929,14 @@ class Orchestrator:
         if self.recorder is None or self.watcher is None or not self._recorder_reads_odometry():
             return None
         from uav_bringup.bag_info import BagError, summarize
-        from uav_common import topics
         try:
             counts = {t.name: t.count for t in summarize(self.bag_dir).topics}
         except (BagError, OSError, ValueError) as exc:
             self.term.say(f"[uav-mission] warning: cannot count the bag's messages: {exc}")
             return None
         lost = {}
-        for ns, data in self.watcher.fleet.items():
-            topic = f'{ns}/{topics.ODOM}' if ns else f'/{topics.ODOM}'
+        for ns, topic in self._odometry_topics(self.watcher).items():
+            data = self.watcher.fleet[ns]
             missing = len(data['odom']) - counts.get(topic, 0)
             if missing > 0:
                 lost[topic] = missing
@@ -1107,6 +1153,10 @@ class Orchestrator:
                     watcher.spin_once(0.01)   # take what is already queued
             except Exception:  # noqa: BLE001 - shutting down anyway
                 pass
+            try:
+                self._wait_for_bag(watcher, outcome)
+            except Exception as err:  # noqa: BLE001 - the way out goes on
+                self.term.say(f'[uav-mission] warning: waiting for the recorder: {err}')
             try:
                 self._bring_down()
             except Exception as err:  # noqa: BLE001 - the processes are stopped anyway

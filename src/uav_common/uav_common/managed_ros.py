@@ -32,7 +32,7 @@ all, activates them all, and deactivates and cleans them up on the way out.
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
-from uav_common.node_main_ros import NodeStartError, drain
+from uav_common.node_main_ros import NodeStartError
 
 #: The parameter every managed node has besides its schema.
 AUTOSTART = 'autostart'
@@ -178,7 +178,6 @@ class ManagedNode(LifecycleNode):
         self._lc_live = []
 
     def _lc_drop_publishers(self):
-        drain(self._lc_publishers)       # a lagging recorder gets the last samples first
         for pub in self._lc_publishers:
             try:
                 self.destroy_lifecycle_publisher(pub)

@@ -11,7 +11,6 @@ parameters) logs the reason and exits with status 2.
 import os
 import signal
 import sys
-import time
 
 import rclpy
 from rclpy.exceptions import NameValidationException, ParameterException
@@ -213,37 +212,10 @@ def _spin(make, args, name):
         return 2
     finally:
         orphaned = _orphaned(nodes)
-        drain([pub for node in nodes for pub in getattr(node, 'publishers', ())])
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
     return ORPHAN_EXIT if orphaned else 0
-
-
-#: [s] longest a stopping node waits for its readers to acknowledge what it published
-DRAIN_S = 1.5
-
-
-def drain(publishers, budget=DRAIN_S):
-    """
-    Wait (at most ``budget`` seconds in all) until every reliable reader acknowledged every sample.
-
-    A reliable writer resends what a reader missed only while it exists: a recorder that lags
-    when the simulator stops (or its lifecycle publishers are destroyed at cleanup) would
-    otherwise lose the flight's last steps. Best-effort publishers, and publishers whose
-    readers are up to date, return at once.
-    """
-    from rclpy.duration import Duration
-
-    deadline = time.monotonic() + budget
-    for pub in list(publishers):
-        left = deadline - time.monotonic()
-        if left <= 0.0:
-            return
-        try:
-            pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
-        except Exception:  # noqa: BLE001 - stopping anyway: a destroyed publisher is fine
-            pass
 
 
 #: Exit status of a process whose node lost its lifecycle manager's heartbeat (managed_ros).

@@ -19,7 +19,7 @@ setup(
     extras_require={'test': ['pytest', 'hypothesis']},
     entry_points={
         'console_scripts': [
-            'uav-mission = uav_bringup.orchestrator:main',
+            'uav-mission = uav_bringup.mission_cli:main',
             'uav-bag = uav_bringup.bag:main',
             'uav-topic = uav_bringup.topic:main',
             'uav-param = uav_bringup.node_tools:param_main',

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from uav_bringup import orchestrator
+from uav_bringup import mission_cli
 from uav_bringup.mission import (
     MissionError,
     load_mission,
@@ -151,27 +151,27 @@ def test_uav_mission_refuses_a_bad_file_before_starting_anything(tmp_path, capsy
     path = _mission(tmp_path, GOOD.replace('mode: lockstep', 'mode: fast'),
                     {'sim.yaml': SIM_PARAMS})
     run_dir = tmp_path / 'run'
-    code = orchestrator.main([str(path), '--log-dir', str(run_dir), '--no-record'])
+    code = mission_cli.main([str(path), '--log-dir', str(run_dir), '--no-record'])
     err = capsys.readouterr().err
-    assert code == orchestrator.EXIT_CODES['usage']
+    assert code == mission_cli.EXIT_CODES['usage']
     assert 'scenario.mode' in err and 'fast' in err and str(path) in err
     assert not run_dir.exists()   # nothing was started: no run folder, no logs
 
 
 def test_missing_mission_file_is_a_clear_error(tmp_path, capsys):
-    code = orchestrator.main([str(tmp_path / 'nope.yaml'), '--no-record'])
-    assert code == orchestrator.EXIT_CODES['usage']
+    code = mission_cli.main([str(tmp_path / 'nope.yaml'), '--no-record'])
+    assert code == mission_cli.EXIT_CODES['usage']
     assert 'nope.yaml' in capsys.readouterr().err
 
 
 def test_check_validates_the_default_mission(capsys):
-    assert orchestrator.main(['--check']) == 0
+    assert mission_cli.main(['--check']) == 0
     assert 'mission_paper.yaml' in capsys.readouterr().out
 
 
 def test_orchestrator_hands_loopback_discovery_to_its_children(tmp_path, monkeypatch):
     """The default reaches every child whatever the caller's shell says (issue 2, item 5)."""
-    from uav_bringup import orchestrator as orch_mod
+    orch_mod = mission_cli      # the command line and what it imports
 
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'SUBNET')
     monkeypatch.setenv('ROS_STATIC_PEERS', '192.0.2.7')
@@ -190,7 +190,7 @@ def test_orchestrator_hands_loopback_discovery_to_its_children(tmp_path, monkeyp
 
 def test_the_domain_is_the_option_then_the_environment_then_random(tmp_path, capsys):
     """Issue 14: uav-mission honours ROS_DOMAIN_ID when it is set."""
-    pick = orchestrator.mission_domain
+    pick = mission_cli.mission_domain
     assert pick(7, {'ROS_DOMAIN_ID': '42'}) == 7
     assert pick(None, {'ROS_DOMAIN_ID': ' 42 '}) == 42
     assert pick(None, {'ROS_DOMAIN_ID': '0'}) == 0
@@ -201,17 +201,17 @@ def test_the_domain_is_the_option_then_the_environment_then_random(tmp_path, cap
             pick(None, {'ROS_DOMAIN_ID': bad})
     with pytest.raises(ValueError, match='--domain-id 300'):
         pick(300, {})
-    mission = orchestrator.load_mission(orchestrator.find_mission(None))
-    args = orchestrator.build_parser().parse_args(['--log-dir', str(tmp_path), '--no-record'])
-    orch = orchestrator.Orchestrator(args, mission,
-                                     orchestrator.Terminal(quiet=True, progress=False))
+    mission = mission_cli.load_mission(mission_cli.find_mission(None))
+    args = mission_cli.build_parser().parse_args(['--log-dir', str(tmp_path), '--no-record'])
+    orch = mission_cli.Orchestrator(args, mission,
+                                     mission_cli.Terminal(quiet=True, progress=False))
     assert orch.domain_id == int(os.environ['ROS_DOMAIN_ID'])   # the suite's own domain
     assert orch.env['ROS_DOMAIN_ID'] == os.environ['ROS_DOMAIN_ID']
 
 
 def test_a_bad_domain_in_the_environment_is_a_usage_error(monkeypatch, capsys):
     monkeypatch.setenv('ROS_DOMAIN_ID', 'twelve')
-    assert orchestrator.main(['--no-record', '--no-progress']) == 2
+    assert mission_cli.main(['--no-record', '--no-progress']) == 2
     err = capsys.readouterr().err
     assert "ROS_DOMAIN_ID='twelve'" in err and 'Traceback' not in err
 
@@ -242,7 +242,7 @@ def test_a_large_file_is_refused_before_it_is_read(tmp_path):
 
 def test_the_roll_limited_mission_checks_and_an_unflyable_plan_is_refused(tmp_path):
     roll = ROOT / 'config' / 'mission_paper_roll.yaml'
-    assert orchestrator.main([str(roll), '--check']) == 0
+    assert mission_cli.main([str(roll), '--check']) == 0
     text = roll.read_text().replace('params: [paper/', f'params: [{ROOT}/config/paper/')
     bad = tmp_path / 'bad.yaml'
     # transitions faster than the vehicle can roll: refused before start, naming both values

@@ -252,31 +252,10 @@ def run_fleet_chunk(seed, indices, traffic=True, intent=True):
 
 def run_fleet_batch(n, seed=0, workers=2, chunk=2, progress=None, traffic=True, intent=True):
     """Fly fleet encounters 0 .. n-1 of ``seed`` (a local pool of ``workers``); sorted records."""
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    import os
+    from uav_eval.runner import chunks, progress_tick, run_parts
 
-    from uav_common.procs import die_with_parent
-    from uav_eval.runner import chunks
-
-    parts = chunks(int(n), int(chunk))
-    records, done = [], 0
-    if workers == 1:
-        for part in parts:
-            records.extend(run_fleet_chunk(seed, part, traffic, intent))
-            done += len(part)
-            if progress is not None:
-                progress(done, int(n))
-    else:
-        # no worker outlives the run, whatever ends it (uav_common.procs.die_with_parent)
-        with ProcessPoolExecutor(max_workers=int(workers), initializer=die_with_parent,
-                                 initargs=(os.getpid(),)) as pool:
-            futures = {pool.submit(run_fleet_chunk, seed, p, traffic, intent): p
-                       for p in parts}
-            for fut in as_completed(futures):
-                records.extend(fut.result())
-                done += len(futures[fut])
-                if progress is not None:
-                    progress(done, int(n))
+    records = run_parts(run_fleet_chunk, chunks(int(n), int(chunk)), workers,
+                        progress_tick(progress, n), seed, traffic=traffic, intent=intent)
     return sorted(records, key=lambda r: r['index'])
 
 

@@ -88,31 +88,48 @@ def run_batch(n, seed=0, configs=tuple(CONFIGURATIONS), workers=DEFAULT_WORKERS,
     configs = tuple(configs)
     _check(n, configs, workers, chunk)
     parts = chunks(int(n), int(chunk))
-    done = 0
-    records = []
-
-    def tick(part):
-        nonlocal done
-        done += len(part)
-        if progress is not None:
-            progress(done, int(n))
-
+    tick = progress_tick(progress, n)
     if scheduler is not None:
         records = _run_dask(scheduler, seed, parts, configs, tick, stress)
-    elif workers == 1:
-        for part in parts:
-            records.extend(run_chunk(seed, part, configs, stress))
-            tick(part)
     else:
-        # no worker outlives the run, whatever ends it (uav_common.procs.die_with_parent)
-        with ProcessPoolExecutor(max_workers=int(workers), initializer=die_with_parent,
-                                 initargs=(os.getpid(),)) as pool:
-            futures = {pool.submit(run_chunk, seed, part, configs, stress): part
-                       for part in parts}
-            for fut in as_completed(futures):
-                records.extend(fut.result())
-                tick(futures[fut])
+        records = run_parts(run_chunk, parts, workers, tick, seed, configs=configs,
+                            stress=stress)
     return _sorted(records, configs)
+
+
+def progress_tick(progress, total):
+    """Return ``tick(part)``: count the part's encounters, then ``progress(done, total)``."""
+    done = [0]
+
+    def tick(part):
+        done[0] += len(part)
+        if progress is not None:
+            progress(done[0], int(total))
+
+    return tick
+
+
+def run_parts(task, parts, workers, tick, seed, **options):
+    """
+    Return the records of ``task(seed, part, **options)`` over ``parts``, in finishing order.
+
+    In this process when ``workers`` is 1, else on a local pool of ``workers`` processes that
+    none outlives (uav_common.procs.die_with_parent); ``tick(part)`` after each part. The one
+    local scheduler of the single-UAV and the fleet evaluations.
+    """
+    records = []
+    if int(workers) == 1:
+        for part in parts:
+            records.extend(task(seed, part, **options))
+            tick(part)
+        return records
+    with ProcessPoolExecutor(max_workers=int(workers), initializer=die_with_parent,
+                             initargs=(os.getpid(),)) as pool:
+        futures = {pool.submit(task, seed, part, **options): part for part in parts}
+        for fut in as_completed(futures):
+            records.extend(fut.result())
+            tick(futures[fut])
+    return records
 
 
 def _run_dask(scheduler, seed, parts, configs, tick, stress):

@@ -51,9 +51,9 @@ INTENT_ACK = {'reliability': 'reliable', 'durability': 'transient_local', 'depth
 #: times faster than real time (about 350 steps/s of wall time for two UAVs), so a recorder
 #: descheduled for 50 ms lost 9 odometry messages in the middle of a bag with 10, a CI run lost
 #: 51 with 200, and a recorder stopped (SIGSTOP) for 1.5 s mid-flight lost 244 with 200 and
-#: none with 5000 (about 14 s of wall time). Payloads are allocated as the history fills, so a
-#: deep history costs memory only while a reader lags. Readers keep their depth (a late
-#: controller takes the newest, not a backlog).
+#: none with 5000 (about 14 s of wall time; the memory a lagging reader then costs the writer
+#: was not measured). Readers keep their depth (a late controller takes the newest, not a
+#: backlog). uav-mission also waits at the end for its recorder to catch up (orchestrator).
 WRITER_DEPTH = 5000
 #: Reader depth of the latched streams (the writers keep 1): room for every writer's last one.
 LATCHED_READER_DEPTH = 10

@@ -125,8 +125,21 @@ class Orchestrator:
         if self.recorder is None:
             return False
         wants = self._recorded()
-        names = [v.name for v in self.mission.vehicles] or ['']
-        return all(wants(f'/{n}/{topics.ODOM}' if n else f'/{topics.ODOM}') for n in names)
+        return all(wants(t) for t in self._odometry_topics().values())
+
+    def _odometry_topics(self):
+        """Return {vehicle namespace: its odometry topic (absolute)} ('' for a single UAV)."""
+        return {ns: f'{ns}/{topics.ODOM}' if ns else f'/{topics.ODOM}'
+                for ns in self.mission.namespaces}
+
+    def _odometry_missing(self, watcher, written):
+        """Return {odometry topic: steps the watcher heard beyond ``written`` [topic: n]}."""
+        out = {}
+        for ns, topic in self._odometry_topics().items():
+            heard = len(watcher.fleet[ns]['odom'])
+            if heard > written.get(topic, 0):
+                out[topic] = heard - written.get(topic, 0)
+        return out
 
     def _argv(self, label, resume=None):
         """
@@ -247,10 +260,6 @@ class Orchestrator:
                       f'reindexed ({done.message_count} messages'
                       f'{", the last record was cut" if done.truncated else ""})')
 
-    def _odometry_topics(self, watcher):
-        """Return {vehicle namespace: its odometry topic (absolute)}."""
-        return {ns: f'{ns}/{topics.ODOM}' if ns else f'/{topics.ODOM}' for ns in watcher.fleet}
-
     def _wait_for_bag(self, watcher, outcome):
         """
         Hold the stop until the recorder has written every odometry step the mission heard.
@@ -265,11 +274,8 @@ class Orchestrator:
             return
         limit = BAG_CATCH_UP_INTERRUPTED_S if outcome == 'interrupted' else BAG_CATCH_UP_S
         end = time.monotonic() + limit
-        odom = self._odometry_topics(watcher)
         while self.recorder.poll() is None:
-            written = watcher.recorder_counts or {}
-            behind = sum(max(0, len(watcher.fleet[ns]['odom']) - written.get(t, 0))
-                         for ns, t in odom.items())
+            behind = sum(self._odometry_missing(watcher, watcher.recorder_counts or {}).values())
             if not behind:
                 return
             if time.monotonic() > end:
@@ -296,16 +302,11 @@ class Orchestrator:
         except (BagError, OSError, ValueError) as exc:
             self.term.say(f"[uav-mission] warning: cannot count the bag's messages: {exc}")
             return None
-        lost = {}
-        for ns, topic in self._odometry_topics(self.watcher).items():
-            data = self.watcher.fleet[ns]
-            missing = len(data['odom']) - counts.get(topic, 0)
-            if missing > 0:
-                lost[topic] = missing
-                self.term.say(f'[uav-mission] warning: the bag misses {missing} of the '
-                              f'{len(data["odom"])} {topic} messages the mission heard (its '
-                              'recorder lagged further than the writers keep, or past '
-                              'their end)')
+        lost = self._odometry_missing(self.watcher, counts)
+        for topic, missing in lost.items():
+            self.term.say(f'[uav-mission] warning: the bag misses {missing} {topic} messages '
+                          'the mission heard (its recorder lagged further than the writers '
+                          'keep, or past their end)')
         return lost
 
     def _check_children(self):

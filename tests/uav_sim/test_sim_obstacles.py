@@ -32,6 +32,7 @@ def test_constant_velocity_obstacle_moves_linearly():
 
 
 @example([(0.0, 0.0), (0.0, 0.0), (1e-300, 0.0)], 1.0)  # repeated and nearly repeated points
+@example([(0.0, 257.0), (0.0, 1e-05), (0.0, 0.0)], 1.0)     # a 10 um segment after 257 m
 @given(st.lists(st.tuples(st.floats(-500, 500), st.floats(-500, 500)), min_size=2, max_size=6),
        st.floats(1.0, 80.0))
 def test_scripted_obstacle_passes_its_waypoints_at_its_speed(waypoints, speed):
@@ -47,7 +48,12 @@ def test_scripted_obstacle_passes_its_waypoints_at_its_speed(waypoints, speed):
         tm = 0.5 * (times[k] + times[k + 1])
         p, v = tr.state(tm)
         assert np.allclose(p, 0.5 * (wp[k] + wp[k + 1]), rtol=0, atol=1e-9 * (1 + seg[k]))
-        assert math.hypot(*v) == pytest.approx(speed, rel=1e-9)
+        # the track passes its knots at their (rounded) times, so a segment's speed is its
+        # length over a difference of two rounded times: off by up to (k + 2) ulp of the
+        # largest time relative to its duration (a 10 um segment after 257 s: 2.5e-9)
+        duration = times[k + 1] - times[k]
+        ulps = (k + 2) * np.finfo(float).eps * max(times[-1], 1.0) / duration
+        assert math.hypot(*v) == pytest.approx(speed, rel=1e-9 + ulps)
     p, v = tr.state(times[-1] + 10.0)
     assert np.allclose(p, wp[-1]) and np.all(v == 0.0)
     p, v = tr.state(-3.0)

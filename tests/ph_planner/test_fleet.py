@@ -79,6 +79,54 @@ def test_circle_swap_is_separated_and_checked_by_dense_sampling(n):
     assert dense <= report['min_pair_separation_m'] + 80.0 * 0.01 + 0.02
 
 
+def test_the_margin_bound_is_below_the_exact_margin_and_close_to_it():
+    """The grid-only bound never exceeds the exact margin nor a dense sampling of the flights."""
+    from ph_planner.path import plan_path
+    from ph_planner.safety import min_separation, separation_margin_bound
+
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(12):
+        poses = []
+        for _ in range(2):
+            a = rng.uniform(-math.pi, math.pi)
+            x0, y0 = 300 * math.cos(a), 300 * math.sin(a)
+            x1, y1 = -x0 + rng.normal(0, 60), -y0 + rng.normal(0, 60)
+            course = math.atan2(y1 - y0, x1 - x0)
+            poses.append(((x0, y0, course + rng.normal(0, 0.3)),
+                          (x1, y1, course + rng.normal(0, 0.3))))
+        pa, pb = (plan_path([s, g], KMAX).path for s, g in poses)
+        va, vb = rng.uniform(20.0, 50.0, 2)
+        t0 = float(rng.uniform(0.0, 3.0))
+        bound = separation_margin_bound(pa, va, pb, vb, RS, RS, t_start_b=t0)
+        exact = min_separation(pa, va, pb, vb, RS, RS, t_start_b=t0).margin
+        t = np.arange(0.0, max(pa.length / va, t0 + pb.length / vb), 1e-3)
+        xa, ya, _, _ = pa.evaluate(np.clip(t * va, 0.0, pa.length))
+        xb, yb, _, _ = pb.evaluate(np.clip((t - t0) * vb, 0.0, pb.length))
+        dense = float(np.min(np.hypot(xa - xb, ya - yb))) - 2 * RS
+        assert bound <= exact + 1e-9 and bound <= dense + 1e-9
+        h = min(1.0, RS / (va + vb)) / 4.0
+        chord = (pa.max_abs_curvature() + pb.max_abs_curvature()) / 8.0
+        assert bound >= exact - (va + vb) * h - 3.0 * chord - 1e-9
+        checked += exact < 50.0
+    assert checked >= 3          # some pairs come close, where the bound matters
+
+
+def test_the_plan_is_the_same_as_with_exact_margins_everywhere(monkeypatch):
+    """The bound only skips refinements whose result cannot change the plan."""
+    def plans():
+        from ph_planner.replan import clear_plan_cache
+
+        clear_plan_cache()
+        plan = plan_fleet(circle_swap(4), KMAX, RS)
+        return [[seg.control_points.tolist() for seg in p.segments] for p in plan.paths], \
+            plan.rounds, {k: c.distance for k, c in plan.pairs.items()}
+
+    fast = plans()
+    monkeypatch.setattr(fleet, 'separation_margin_bound', lambda *a, **k: -math.inf)
+    assert plans() == fast
+
+
 def test_lengths_are_the_exact_arc_lengths():
     report = fleet_report(plan_fleet(circle_swap(3), KMAX, RS), KMAX, RS)
     for v in report['vehicles']:

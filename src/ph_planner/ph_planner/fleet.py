@@ -33,7 +33,7 @@ import math
 import numpy as np
 
 from ph_planner.replan import PlanningConfig, plan_route
-from ph_planner.safety import min_separation
+from ph_planner.safety import min_separation, separation_margin_bound
 
 #: Sideways offsets [m] of a candidate via pose, tried to the right first, then to the left.
 OFFSETS = (20.0, 40.0, 70.0, 110.0, 160.0, 230.0)
@@ -131,11 +131,23 @@ def _deficit(margins, target):
     return float(sum(max(0.0, target - m) for m in margins))
 
 
-def _against(k, path, paths, vehicles, radius):
-    """Margins of vehicle k flying ``path`` against every other vehicle, {m: margin}."""
-    return {m: min_separation(path, vehicles[k].speed, paths[m], vehicles[m].speed,
-                              radius, radius).margin
-            for m in range(len(vehicles)) if m != k}
+def _against(k, path, paths, vehicles, radius, target):
+    """
+    Margins of vehicle k flying ``path`` against every other vehicle, {m: margin}.
+
+    Only the shortfall below ``target`` counts (:func:`_deficit`), so a pair whose grid
+    already proves a margin >= ``target`` (:func:`ph_planner.safety.separation_margin_bound`)
+    keeps that bound instead of the exact value: the same deficits, hence the same plan, at
+    about a third of the cost (the exact refinement is half of the fleet planner's time).
+    """
+    out = {}
+    for m in range(len(vehicles)):
+        if m == k:
+            continue
+        args = (path, vehicles[k].speed, paths[m], vehicles[m].speed, radius, radius)
+        bound = separation_margin_bound(*args)
+        out[m] = bound if bound >= target else min_separation(*args).margin
+    return out
 
 
 def _candidates(vehicle, path, via, t_conflict):
@@ -220,7 +232,7 @@ def plan_fleet(vehicles, kappa_max, safety_radius, margin=1.0, max_rounds=None, 
                 result = plan_route([vehicles[k].start, *cand, vehicles[k].goal], config)
                 if not result.ok:
                     continue
-                mine = _against(k, result.path, paths, vehicles, radius)
+                mine = _against(k, result.path, paths, vehicles, radius, margin)
                 key = (-_deficit(mine.values(), margin), -result.path.length)
                 if best is None or key > best[0]:
                     best = (key, k, cand, result.path, mine)

@@ -225,60 +225,91 @@ def min_separation(path_a, speed_a, path_b, speed_b, radius_a, radius_b, t_start
     of the best found) is refined with Brent's method (xtol 1e-9 s).
 
     """
-    for name, v in (('speed_a', speed_a), ('speed_b', speed_b)):
-        if not (math.isfinite(v) and v > 0):
-            raise ValueError(f'{name}={v!r} must be a finite value > 0 [m/s]')
-    required = _radius_sum(radius_a, radius_b)
-    t_end = max(path_a.length / speed_a, t_start_b + path_b.length / speed_b)
-    scale = max(min(radius_a, radius_b), 1.0)
-    h = min(1.0, scale / (speed_a + speed_b)) / 4.0
-    n = int(math.ceil(t_end / h)) + 1
-    times = np.linspace(0.0, t_end, n)
-
-    def positions(t):
-        t = np.asarray(t, dtype=float)
-        xa, ya, _, _ = path_a.evaluate(np.clip(t * speed_a, 0, path_a.length))
-        xb, yb, _, _ = path_b.evaluate(np.clip((t - t_start_b) * speed_b, 0, path_b.length))
-        return xa, ya, xb, yb
-
-    def dist(t):
-        xa, ya, xb, yb = positions(t)
-        return np.hypot(xa - xb, ya - yb)
-
-    # grid values from each path's 1 m arc-length samples, linearly interpolated: a chord of
-    # length l deviates from the curve by at most l^2 kappa / 8 (the swept bound), so each
-    # grid value is within ``chord_err`` of the exact one; the refinement below is exact
-    spacing = 1.0
-    chord_err = spacing ** 2 * (path_a.max_abs_curvature() + path_b.max_abs_curvature()) / 8.0
-
-    def grid_positions(path, s):
-        table = path.samples(spacing)
-        return np.interp(s, table[:, 0], table[:, 1]), np.interp(s, table[:, 0], table[:, 2])
-
-    xa, ya = grid_positions(path_a, np.clip(times * speed_a, 0, path_a.length))
-    xb, yb = grid_positions(path_b, np.clip((times - t_start_b) * speed_b, 0, path_b.length))
-    dvals = np.hypot(xa - xb, ya - yb)
+    grid = _SeparationGrid(path_a, speed_a, path_b, speed_b, radius_a, radius_b, t_start_b)
+    times, dvals, n = grid.times, grid.dvals, grid.times.size
     cands = [int(np.argmin(dvals))]
     interior = np.flatnonzero((dvals[1:-1] <= dvals[:-2]) & (dvals[1:-1] <= dvals[2:])) + 1
     cands += interior.tolist()
-    best_t, best_d = times[cands[0]], dvals[cands[0]]
+    best_t = times[cands[0]]
     # the distance changes by at most (v_a + v_b) h between nodes, so a bracket whose node is
     # farther than that above the best value found cannot hold the minimum: it is skipped
-    best_d = float(dist(best_t))
-    slack = (speed_a + speed_b) * h + 2.0 * chord_err
+    best_d = float(grid.dist(best_t))
+    slack = (speed_a + speed_b) * grid.h + 2.0 * grid.chord_err
     for i in sorted(set(cands), key=lambda k: dvals[k]):
         if dvals[i] - slack > best_d:
             break
         lo, hi = times[max(i - 1, 0)], times[min(i + 1, n - 1)]
         if hi <= lo:
             continue
-        res = minimize_scalar(lambda t: float(dist(t)), bounds=(lo, hi), method='bounded',
+        res = minimize_scalar(lambda t: float(grid.dist(t)), bounds=(lo, hi), method='bounded',
                               options={'xatol': 1e-9})
         if res.fun < best_d:
             best_t, best_d = float(res.x), float(res.fun)
-    xa, ya, xb, yb = (float(v) for v in positions(best_t))
-    return Clearance(float(best_d), required, float(min(best_t * speed_a, path_a.length)),
+    xa, ya, xb, yb = (float(v) for v in grid.positions(best_t))
+    return Clearance(float(best_d), grid.required, float(min(best_t * speed_a, path_a.length)),
                      float(best_t), (xa, ya), (xb, yb))
+
+
+def separation_margin_bound(path_a, speed_a, path_b, speed_b, radius_a, radius_b,
+                            t_start_b=0.0):
+    """
+    Return a proven lower bound of ``min_separation(...).margin`` [m], from its grid alone.
+
+    The grid of :func:`min_separation` (node spacing at most h, each value within the chord
+    error of the exact distance) without the refinement: between two nodes the distance
+    changes by at most (v_a + v_b) h / 2 from the nearer one, so the exact minimum is at least
+    the smallest node value less that and twice the chord error (the slack the refinement
+    uses). About a fifth of the cost of :func:`min_separation` where that refines; the fleet
+    planner asks it first and refines only the pairs it cannot prove clear
+    (:func:`ph_planner.fleet.plan_fleet`).
+    """
+    grid = _SeparationGrid(path_a, speed_a, path_b, speed_b, radius_a, radius_b, t_start_b)
+    return float(np.min(grid.dvals) - 0.5 * (speed_a + speed_b) * grid.h
+                 - 2.0 * grid.chord_err - grid.required)
+
+
+class _SeparationGrid:
+    """The time grid of :func:`min_separation` and the exact distance (one place for both)."""
+
+    def __init__(self, path_a, speed_a, path_b, speed_b, radius_a, radius_b, t_start_b):
+        for name, v in (('speed_a', speed_a), ('speed_b', speed_b)):
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f'{name}={v!r} must be a finite value > 0 [m/s]')
+        self.required = _radius_sum(radius_a, radius_b)
+        self.path_a, self.speed_a, self.path_b, self.speed_b = path_a, speed_a, path_b, speed_b
+        self.t_start_b = t_start_b
+        t_end = max(path_a.length / speed_a, t_start_b + path_b.length / speed_b)
+        scale = max(min(radius_a, radius_b), 1.0)
+        self.h = min(1.0, scale / (speed_a + speed_b)) / 4.0
+        n = int(math.ceil(t_end / self.h)) + 1
+        self.times = times = np.linspace(0.0, t_end, n)
+        # grid values from each path's 1 m arc-length samples, linearly interpolated: a chord
+        # of length l deviates from the curve by at most l^2 kappa / 8 (the swept bound), so
+        # each grid value is within ``chord_err`` of the exact one; the refinement is exact
+        spacing = 1.0
+        self.chord_err = spacing ** 2 * (path_a.max_abs_curvature()
+                                         + path_b.max_abs_curvature()) / 8.0
+
+        def grid_positions(path, s):
+            table = path.samples(spacing)
+            return (np.interp(s, table[:, 0], table[:, 1]),
+                    np.interp(s, table[:, 0], table[:, 2]))
+
+        xa, ya = grid_positions(path_a, np.clip(times * speed_a, 0, path_a.length))
+        xb, yb = grid_positions(path_b, np.clip((times - t_start_b) * speed_b, 0,
+                                                path_b.length))
+        self.dvals = np.hypot(xa - xb, ya - yb)
+
+    def positions(self, t):
+        t = np.asarray(t, dtype=float)
+        xa, ya, _, _ = self.path_a.evaluate(np.clip(t * self.speed_a, 0, self.path_a.length))
+        xb, yb, _, _ = self.path_b.evaluate(np.clip((t - self.t_start_b) * self.speed_b, 0,
+                                                    self.path_b.length))
+        return xa, ya, xb, yb
+
+    def dist(self, t):
+        xa, ya, xb, yb = self.positions(t)
+        return np.hypot(xa - xb, ya - yb)
 
 
 def _point(value, name):

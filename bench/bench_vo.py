@@ -68,6 +68,9 @@ def main():
                     help='instead: fly 2 s (100 steps) among N obstacles in range with the '
                          "node's default cap (max_obstacles 20 nearest) and time every step "
                          '(issue 14: 200 in range at <= 20 ms per step)')
+    ap.add_argument('--straight', action='store_true',
+                    help='with --capped: the UAV flies straight ahead whatever path it was given '
+                         '(the earlier form of this benchmark) instead of along it')
     args = ap.parse_args()
     if args.capped:
         return _capped(args)
@@ -136,9 +139,12 @@ def _capped(args):
     """
     Per-step cost of the default avoider (cap 20) among ``args.capped`` obstacles in range.
 
-    The UAV state moves straight ahead at SPEED; after an interrupt the verified path is the
-    path of the next steps (as the planner publishes it), so the steps that follow re-check
-    it.
+    The UAV flies the path it was given at SPEED, exactly (position, course and curvature
+    from the path, as a perfect tracker would): after an interrupt the verified path is the
+    path of the next steps (as the planner publishes it), flown from the UAV's place on it,
+    so the steps that follow re-check it. With ``--straight`` the UAV moves straight ahead
+    whatever the path (the first form of this benchmark: its offset from a new path grows,
+    and it re-decides more often than a vehicle that follows the path).
     """
     cfg = AvoiderConfig(detection_range=400.0)
     nominal = plan_path([(0.0, 0.0, math.pi / 2), GOAL], cfg.kappa_max).path
@@ -152,22 +158,32 @@ def _capped(args):
         clear_plan_cache()
         av = Avoider(cfg)
         obs = ObstacleSet(np.arange(n), pos, vel, radii)
-        path, fresh, total = nominal, True, 0.0
+        path, fresh, total, s = nominal, True, 0.0, 0.0
+        state = UavState(0.0, 0.0, 0.0, pose[2], SPEED)
         for j in range(100):
             t = 0.02 * j
             t0 = time.perf_counter()
-            step = av.step(UavState(t, 0.0, SPEED * t, pose[2], SPEED), obs.at(t), path, fresh)
+            step = av.step(state, obs.at(t), path, fresh)
             dt = time.perf_counter() - t0
             total += dt
             (decisions if step.interrupt is not None else steps).append(dt)
             if step.interrupt is not None:      # the planner's path (the verified one) next
                 path = step.interrupt.path
+                s = path.project((state.x, state.y))
+            t_next = 0.02 * (j + 1)
+            if args.straight:
+                state = UavState(t_next, 0.0, SPEED * t_next, pose[2], SPEED)
+            else:
+                s = min(s + SPEED * 0.02, path.length)
+                x, y, h, k = path.evaluate(s)
+                state = UavState(t_next, x, y, h, SPEED, k)
         per_scene.append(total / 100)
     print('', file=sys.stderr)
     print('| obstacles in range (cap) | step without a decision | step with a decision | '
           'mean per step over a 2 s flight |')
     print('|---|---|---|---|')
-    print(f'| {n} ({cfg.max_obstacles}) | {_ms(steps)[0]:.2f} / {_ms(steps)[1]:.2f} ms '
+    flown = 'straight ahead' if args.straight else 'along its path'
+    print(f'| {n} ({cfg.max_obstacles}), {flown} | {_ms(steps)[0]:.2f} / {_ms(steps)[1]:.2f} ms '
           f'({len(steps)}) | '
           + (f'{_ms(decisions)[0]:.1f} / {_ms(decisions)[1]:.1f} ms ({len(decisions)})'
              if decisions else '-')

@@ -121,9 +121,41 @@ class FleetPlanningError(ValueError):
     """A vehicle's own path cannot be planned (its reason is in the message)."""
 
 
-def _pair(paths, vehicles, i, j, radius):
-    return min_separation(paths[i], vehicles[i].speed, paths[j], vehicles[j].speed,
-                          radius, radius)
+class _Pairs:
+    """
+    The pairs' separations during planning: exact below the target margin, bounded above it.
+
+    A pair whose grid bound (:func:`ph_planner.safety.separation_margin_bound`) reaches the
+    target is left unrefined until the end (:meth:`exact`), since the planner only uses the
+    pairs below the target: the closest pair (which is then exact, its bound being below its
+    margin) and the sum of shortfalls (zero for the others). The exact pairs are kept in
+    (i, j) order, so the closest pair is chosen among ties as from the full table.
+    """
+
+    def __init__(self, paths, vehicles, radius, target):
+        self.paths, self.vehicles, self.radius, self.target = paths, vehicles, radius, target
+        self.known, self.bounded = {}, {}
+
+    def refresh(self, i, j):
+        args = (self.paths[i], self.vehicles[i].speed, self.paths[j], self.vehicles[j].speed,
+                self.radius, self.radius)
+        if separation_margin_bound(*args) >= self.target:
+            self.bounded[(i, j)] = args
+            self.known.pop((i, j), None)
+        else:
+            self.known[(i, j)] = min_separation(*args)
+            self.bounded.pop((i, j), None)
+
+    def below(self):
+        """(i, j) -> Clearance of every pair not proven at the target, in (i, j) order."""
+        return {key: self.known[key] for key in sorted(self.known)}
+
+    def exact(self):
+        """(i, j) -> Clearance of every pair, all exact, in (i, j) order."""
+        for key, args in self.bounded.items():
+            self.known[key] = min_separation(*args)
+        self.bounded = {}
+        return self.below()
 
 
 def _deficit(margins, target):
@@ -218,8 +250,11 @@ def plan_fleet(vehicles, kappa_max, safety_radius, margin=1.0, max_rounds=None, 
         via.append([])
     plan = FleetPlan(vehicles, paths, via)
     n = len(vehicles)
-    plan.pairs = {(i, j): _pair(paths, vehicles, i, j, radius)
-                  for i in range(n) for j in range(i + 1, n)}
+    table = _Pairs(paths, vehicles, radius, margin)
+    for i in range(n):
+        for j in range(i + 1, n):
+            table.refresh(i, j)
+    plan.pairs = table.below()
     rounds = 4 * n if max_rounds is None else int(max_rounds)
     while plan.rounds < rounds:
         i, j, c = plan.worst or (0, 0, None)
@@ -249,9 +284,10 @@ def plan_fleet(vehicles, kappa_max, safety_radius, margin=1.0, max_rounds=None, 
         paths[k], via[k] = path, cand
         for m in range(n):
             if m != k:
-                a, b = min(k, m), max(k, m)
-                plan.pairs[(a, b)] = _pair(paths, vehicles, a, b, radius)
+                table.refresh(min(k, m), max(k, m))
+        plan.pairs = table.below()
         plan.rounds += 1
+    plan.pairs = table.exact()
     return plan
 
 

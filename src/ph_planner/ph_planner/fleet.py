@@ -12,6 +12,9 @@ The rule (one place, called by ``ph-plan --fleet``):
 2. every pair is checked with the exact separation of :func:`ph_planner.safety.min_separation`:
    all vehicles start at t = 0 and fly their paths at their constant speeds, a vehicle that
    arrived holds its goal (the strict reading: a goal on another's path is a conflict);
+   while planning, a pair that the grid of
+   :func:`ph_planner.safety.separation_margin_bound` proves at the target is not refined
+   (only the pairs below the target steer the plan); the result's pairs are all exact;
 3. while the worst pair is closer than 2 R_s + ``margin``, one vehicle of that pair gets a via
    pose beside its own path at the time of the closest approach: offset sideways by 20-230 m,
    **to its right first** (the right-of-way rule of the air, so that in a symmetric encounter

@@ -40,8 +40,10 @@ async def _session(port, subprotocol, want, seconds=25.0):
     import websockets
 
     channels, got = {}, {}
+    # close_timeout: the bridge's server (the Foxglove SDK's) does not always answer the close
+    # frame, and websockets then waits its default 10 s per session before dropping the socket
     async with websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=[subprotocol],
-                                  max_size=None) as ws:
+                                  max_size=None, close_timeout=1.0) as ws:
         assert ws.subprotocol == subprotocol
         loop = asyncio.get_running_loop()
         end = loop.time() + seconds

@@ -262,6 +262,30 @@ def _validate(path):
     check_mission_parameters(load_mission(path, known=None))
 
 
+def test_a_respawned_avoider_resumes_the_turn_sense_of_its_last_status(tmp_path):
+    """Issue 14 (respawn that resumes): the last turn_sense heard becomes resume_sense."""
+    mission = mission_cli.load_mission(mission_cli.find_mission(None))
+    args = mission_cli.build_parser().parse_args(['--log-dir', str(tmp_path), '--no-record'])
+    orch = mission_cli.Orchestrator(args, mission,
+                                     mission_cli.Terminal(quiet=True, progress=False))
+    avoider = next(s for s in mission.nodes if s.package == 'vo_avoider')
+
+    class Heard:            # what the watcher holds once the flight has started
+        fleet = {ns: {'odom': [(1.0, 0.0, 0.0, 0.0, 40.0, 0.0)]} for ns in mission.namespaces}
+        avoider_last = {}
+
+    orch.watcher = Heard()
+    assert orch._resume_parameters(avoider) == ({}, '')          # nothing heard: a new start
+    Heard.avoider_last = {avoider.namespace: {'turn_sense': '-1'}}
+    values, note = orch._resume_parameters(avoider)
+    assert values == {'resume_sense': -1} and 'clockwise' in note
+    Heard.avoider_last = {avoider.namespace: {'turn_sense': '0'}}
+    assert orch._resume_parameters(avoider) == ({}, '')
+    # the node takes it: a parameter of its schema, in range
+    from vo_avoider.config import AvoiderConfig
+    assert AvoiderConfig(resume_sense=-1).resume_sense == -1
+
+
 def test_a_resumed_route_keeps_only_the_via_poses_ahead_of_the_vehicle():
     from uav_bringup.orchestrator import vias_ahead
 

@@ -367,7 +367,11 @@ class Orchestrator:
           before. When its vehicle's tracker is respawned with it (``together``: one process
           holds them, ``per_vehicle`` or ``single``), the path died with them: it plans anew
           from the first odometry it takes to the goal, through the via poses of its plan
-          still ahead of the vehicle (:func:`vias_ahead`).
+          still ahead of the vehicle (:func:`vias_ahead`);
+        - the avoider: the turn sense of its last decision (``resume_sense``, from the
+          ``turn_sense`` of the last status the orchestrator heard from it), so that the
+          persistence of its bands decision holds over the restart; the path in force and
+          the feed it takes again (its re-check works from them).
 
         What is not taken over (a gust's state, a lagging yaw rate, the minimum clearance so
         far, which the orchestrator keeps) is said in docs/uav_bringup.md.
@@ -394,6 +398,12 @@ class Orchestrator:
                      'via_yaw': [v[2] for v in vias]},
                     f'with a new plan from where the vehicle is ({x:.1f}, {y:.1f}), '
                     f'{len(vias)} via pose(s) ahead')
+        if spec.package == 'vo_avoider':
+            sense = avoider_sense(self.watcher.avoider_last.get(spec.namespace))
+            if not sense:
+                return {}, ''
+            return ({'resume_sense': sense},
+                    f"turning {'anticlockwise' if sense > 0 else 'clockwise'} as before")
         if spec.label != m.scenario.sim_node:
             return {}, ''
         self.watcher.drain()      # the last odometry the dead simulator sent: go on from there
@@ -687,6 +697,20 @@ class Orchestrator:
         self.term.say(f'[uav-mission] result JSON {path}; node logs {self.run_dir / "logs"}; '
                       f'exit code {code}')
         return res
+
+
+def avoider_sense(status):
+    """
+    Return the turn sense (-1, 0 or +1) an avoider's status values report, 0 when unknown.
+
+    ``status`` is the dict of one ``vo_avoider/status`` message's values (or None); a value
+    that is missing or not one of the three is read as 0 (no persistence), never an error.
+    """
+    try:
+        sense = int((status or {}).get('turn_sense', 0))
+    except (TypeError, ValueError):
+        return 0
+    return sense if sense in (-1, 1) else 0
 
 
 def vias_ahead(vias, pose):

@@ -90,6 +90,7 @@ class Watcher:
         self.ignored_odometry = 0  # odometry messages refused (no or another frame)
         self.planner_status = []
         self.avoider_status = []
+        self.avoider_last = {}    # vehicle namespace -> its avoider's latest status values
         self.status = None        # latest mission status values
         self.closest = math.inf   # current centre distance to the closest obstacle
         self.min_center_own = math.inf
@@ -128,7 +129,7 @@ class Watcher:
                                   QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
                                              durability=LATCHED_QOS.durability))
             n.create_subscription(DiagnosticArray, mine(ns, topics.AVOIDER_STATUS),
-                                  lambda m: self.avoider_status.append(self._values(m)),
+                                  lambda m, ns=ns: self._on_avoider_status(m, ns),
                                   QoSProfile(depth=1000, reliability=STATUS_QOS.reliability,
                                              durability=STATUS_QOS.durability))
         n.create_subscription(PointCloud2, topics.OBSTACLES, self._on_obstacles,
@@ -289,6 +290,11 @@ class Watcher:
 
     def _on_status(self, msg):
         self.status = self._values(msg)
+
+    def _on_avoider_status(self, msg, ns):
+        values = self._values(msg)
+        self.avoider_status.append(values)
+        self.avoider_last[ns] = values
 
     def _on_error(self, msg, ns=''):
         from uav_common.convert_ros import msg_to_record

@@ -380,7 +380,7 @@ class Avoider:
         self.path = None               # the path the decision takes as flown
         self.mismatches = 0            # received paths that differ from the verified one
         self._replaced = None          # the path in force when the last interrupt was issued
-        self.sense = 0                 # turn sense in force
+        self.sense = int(self.config.resume_sense)    # turn sense in force (over a respawn)
         self._alerts = deque(maxlen=self.config.alert_n)
         self._last_resume_try = -math.inf
         self._next_try = -math.inf

@@ -319,7 +319,8 @@ class AvoiderNode(ManagedNode):
                   _kv('predicted_clearance', float(step.clearance)),
                   _kv('alerts', int(step.alerts)),
                   _kv('interrupt_points_issued', self._issued),
-                  _kv('path_mismatches', self._avoider.mismatches)]
+                  _kv('path_mismatches', self._avoider.mismatches),
+                  _kv('turn_sense', int(self._avoider.sense))]
         if step.interrupt is not None:
             i = step.interrupt
             values += [_kv('kind', i.kind.value), _kv('side', _SIDE_NAME[int(i.sense)]),

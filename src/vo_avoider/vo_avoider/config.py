@@ -110,6 +110,10 @@ class AvoiderConfig:
         "as the path) for the simulator's lockstep; a path stamped S is used from the "
         "odometry after S on (vo_avoider.intent). uav-mission sets it when the scenario has "
         'traffic', read_only=True)
+    resume_sense: int = number(
+        0, -1, 1, 'bands: turn sense in force at the start (+1 anticlockwise, -1 clockwise, 0 '
+        'none): the persistence of the last decision. uav-mission sets it when it respawns '
+        "the avoider, from the turn_sense of the dead node's last status", read_only=True)
     q_heading: str = choice('turned', Q_HEADINGS,
                              'paper: heading at Q, UAV heading rotated by alpha, or the chord '
                              'P_d->Q')

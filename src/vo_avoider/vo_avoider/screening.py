@@ -26,6 +26,12 @@ Q_DELAYS = (0.5, 2.0, 4.0)
 Q_EARLY = (1.0, 3.0, 6.0)
 #: [s] time step of the sampled Dubins return legs of :func:`refine`.
 RETURN_DT = 0.25
+#: [rad] a first leg whose Dubins path turns more than the manoeuvre's own turn plus this is a
+#: loop (:func:`refine`).
+LOOP_TURN = math.pi / 2.0
+#: [rad] total turning of a leg beyond which the realization inserts Dubins via poses
+#: (ph_planner.dubins.route_poses' default, which the avoider's realization uses).
+ROUTE_SINGLE_TURN = math.pi / 2.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,8 +157,17 @@ def refine(cands, rows, bands, speed, positions, velocities, radii, goal, radius
     every RETURN_DT seconds; the allowance (|v| + |v_j|) RETURN_DT / 2 is subtracted, so the
     proxy stays conservative). Returns (clearance, length) arrays for ``rows``.
 
+    The first leg, from the UAV (at the origin, course ``bands.course``) to Q, is realized the
+    same way: where its Dubins path at ``radius`` turns by more than ROUTE_SINGLE_TURN, the
+    realization follows it, so its length counts instead of the proxy's arc and straight leg.
+    A Q too close for the Dubins turn to reach its heading directly gets a loop (a full circle
+    first: a path of 1831 m for a 609 m route in the evaluation's encounter 1:576, which then
+    timed out); a first leg that turns more than the manoeuvre's own turn plus LOOP_TURN is
+    such a loop, and its candidate is given a clearance of -inf here: it is not among the
+    candidates that clear, and is realized only after them (ours, 2026-12-18).
+
     """
-    from ph_planner.dubins import sample, shortest
+    from ph_planner.dubins import sample, shortest, turning
 
     pos = np.asarray(positions, dtype=float).reshape(-1, 2)
     vel = np.asarray(velocities, dtype=float).reshape(-1, 2)
@@ -161,9 +176,13 @@ def refine(cands, rows, bands, speed, positions, velocities, radii, goal, radius
     goal = np.asarray(goal, dtype=float)
     clear = np.empty(len(rows))
     length = np.empty(len(rows))
+    start = (0.0, 0.0, float(bands.course))
     for n, j in enumerate(rows):
         i, k = int(cands.sense_index[j]), int(cands.k[j])
         q = (float(cands.q[j, 0]), float(cands.q[j, 1]), float(bands.headings[i, k]))
+        word0, pieces0 = shortest(start, q, radius)
+        turn0 = turning(word0, pieces0, radius)
+        first = float(sum(pieces0)) if turn0 > ROUTE_SINGLE_TURN else speed * cands.t_q[j]
         word, pieces = shortest(q, goal, radius)
         pts, s = sample(q, word, pieces, radius, speed * RETURN_DT)
         t = cands.t_q[j] + s / speed
@@ -172,6 +191,7 @@ def refine(cands, rows, bands, speed, positions, velocities, radii, goal, radius
             d = np.hypot(pts[:, 0] - pos[o, 0] - vel[o, 0] * t,
                          pts[:, 1] - pos[o, 1] - vel[o, 1] * t)
             worst = min(worst, float(d.min()) - rad[o] - allowance[o])
-        clear[n] = min(float(cands.clear_to_q[j]), worst)
-        length[n] = speed * cands.t_q[j] + sum(pieces)
+        loop = turn0 > float(bands.amounts[k]) + LOOP_TURN
+        clear[n] = -math.inf if loop else min(float(cands.clear_to_q[j]), worst)
+        length[n] = first + sum(pieces)
     return clear, length

@@ -4,7 +4,8 @@ Who gives way between two vehicles of a fleet: the traffic rule of the bands dec
 A crossing pair is mirror-symmetric: without a convention each vehicle's best turn is the
 mirror of the other's, so both turn towards the other's tail and meet again (measured over DDS
 before the rule: a collision, docs/uav_bringup.md). With ``traffic_rule: right`` both turn
-right, whichever side the other comes from.
+right, whichever side the other comes from. The turn sense a respawned avoider resumes with
+(``resume_sense``) is tested here too, on the same crossing.
 """
 
 import pytest
@@ -18,11 +19,17 @@ SPEED = 40.0
 R_S = 5.0
 
 
-def _first_turn(obstacle_id, side, rule):
-    """Return the first turn sense against a vehicle crossing from ``side`` (+1: left)."""
+def _first_turn(obstacle_id, side, rule, resume_sense=0):
+    """
+    Return the first turn sense against a vehicle crossing from ``side`` (+1: left).
+
+    ``resume_sense``: the turn sense the avoider starts with (a respawned node's).
+    """
     goal = (600.0, 0.0, 0.0)
     path = plan_path([(-300.0, 0.0, 0.0), goal], 0.01).path
-    av = Avoider(AvoiderConfig(detection_range=900.0, traffic_rule=rule))
+    av = Avoider(AvoiderConfig(detection_range=900.0, traffic_rule=rule,
+                               resume_sense=resume_sense))
+    assert av.sense == resume_sense
     # the other vehicle crosses the route at right angles and meets us at (0, 0) at t = 7.5 s
     other = ObstacleSet([obstacle_id], [[0.0, -side * 300.0]], [[0.0, side * SPEED]], [R_S])
     for k in range(20):
@@ -55,3 +62,26 @@ def test_the_rule_is_a_documented_parameter():
     with pytest.raises(ValueError, match='traffic_rule'):
         AvoiderConfig(traffic_rule='left')
     assert AvoiderConfig().traffic_rule == 'right'
+
+
+@pytest.mark.parametrize('side', [1, -1])
+def test_a_resumed_sense_is_kept_where_it_has_a_verified_manoeuvre(side):
+    """
+    The turn sense carried over a respawn (``resume_sense``, issue 14: respawn that resumes).
+
+    uav-mission passes the dead avoider's last ``turn_sense`` to the new one; the bands
+    decision then keeps that sense where it has a verified manoeuvre, as the old node would.
+    """
+    free = _first_turn(7, side, 'none')          # what a fresh avoider picks by geometry alone
+    assert _first_turn(7, side, 'none', free) == free
+    assert _first_turn(7, side, 'none', -free) == -free     # the other sense avoids it too
+
+
+def test_the_resumed_sense_is_read_leniently_and_range_checked():
+    from uav_bringup.orchestrator import avoider_sense
+
+    assert [avoider_sense({'turn_sense': v}) for v in ('1', '-1', '0', '2', 'x', '')] == \
+        [1, -1, 0, 0, 0, 0]
+    assert avoider_sense(None) == 0 and avoider_sense({}) == 0
+    with pytest.raises(ValueError, match='resume_sense'):
+        AvoiderConfig(resume_sense=2)

@@ -33,7 +33,6 @@ import time
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import (
     Qos,
     QosDurability,
@@ -58,6 +57,7 @@ from uav_bringup.cli_common import (
     stop_on_signals,
 )
 from uav_bringup.msgtypes import MessageTypeError, adapted_qos, get_message_class, qos_to_dict
+from uav_common.qos_ros import LATCHED_QOS
 
 #: Queue depth of each recording subscription (a burst larger than this is dropped).
 DEFAULT_DEPTH = 1000
@@ -224,9 +224,7 @@ class Recorder(Node):
             self.create_timer(options.duration, self.stop, clock=steady)
         from std_msgs.msg import String
         self._string = String
-        self._counts_pub = self.create_publisher(String, COUNTS_TOPIC, QoSProfile(
-            depth=1, reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._counts_pub = self.create_publisher(String, COUNTS_TOPIC, LATCHED_QOS)
         self._counts_sent = -1
         self.create_timer(COUNTS_PERIOD_S, self._publish_counts, clock=steady)
         self._discover()

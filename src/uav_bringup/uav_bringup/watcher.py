@@ -62,13 +62,12 @@ class Watcher:
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import QoSProfile
         from rclpy.signals import SignalHandlerOptions
         from sensor_msgs.msg import PointCloud2
         from std_msgs.msg import Empty, Float64MultiArray
 
         from uav_common import topics
-        from uav_common.qos_ros import LATCHED_QOS, SENSOR_QOS, STATE_QOS, STATUS_QOS
+        from uav_common.qos_ros import LATCHED_QOS, STATE_QOS, profile
 
         self._rclpy = rclpy
         self.context = Context()
@@ -79,8 +78,7 @@ class Watcher:
         self.goal = goal
         self.detection_range, self.avoider_config = detection, avoider_config
         # Deep queues: the orchestrator is not in the lockstep handshake and must lose nothing.
-        deep = QoSProfile(depth=100000, reliability=STATE_QOS.reliability,
-                          durability=STATE_QOS.durability)
+        deep = profile(topics.STATE, 100000)
         self.odom_wall = []
         self.by_stamp = {}        # stamp ns -> [odom row or None, obstacle rows or None]
         self.interrupts = []      # (stamp ns, x, y, yaw, wall, vehicle namespace)
@@ -114,27 +112,21 @@ class Watcher:
                                   lambda m, ns=ns: self._on_odom(m, ns), deep)
             n.create_subscription(Float64MultiArray, mine(ns, topics.TRACKING_ERROR),
                                   lambda m, ns=ns: self._on_error(m, ns),
-                                  QoSProfile(depth=100000, reliability=STATUS_QOS.reliability,
-                                             durability=STATUS_QOS.durability))
+                                  profile(topics.STATUS, 100000))
             n.create_subscription(PathMsg, mine(ns, topics.INTERRUPT_POINT),
                                   lambda m, ns=ns: self._on_interrupt(m, ns),
-                                  QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
-                                             durability=LATCHED_QOS.durability))
+                                  profile(topics.LATCHED, 100))
             n.create_subscription(PathMsg, mine(ns, topics.PLANNED_PATH),
                                   lambda m, ns=ns: self._on_path(m, ns),
-                                  QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
-                                             durability=LATCHED_QOS.durability))
+                                  profile(topics.LATCHED, 100))
             n.create_subscription(DiagnosticArray, mine(ns, topics.PLANNER_STATUS),
                                   lambda m: self.planner_status.append(self._values(m)),
-                                  QoSProfile(depth=100, reliability=LATCHED_QOS.reliability,
-                                             durability=LATCHED_QOS.durability))
+                                  profile(topics.LATCHED, 100))
             n.create_subscription(DiagnosticArray, mine(ns, topics.AVOIDER_STATUS),
                                   lambda m, ns=ns: self._on_avoider_status(m, ns),
-                                  QoSProfile(depth=1000, reliability=STATUS_QOS.reliability,
-                                             durability=STATUS_QOS.durability))
+                                  profile(topics.STATUS, 1000))
         n.create_subscription(PointCloud2, topics.OBSTACLES, self._on_obstacles,
-                              QoSProfile(depth=100000, reliability=SENSOR_QOS.reliability,
-                                         durability=SENSOR_QOS.durability))
+                              profile(topics.SENSOR, 100000))
         n.create_subscription(DiagnosticArray, topics.MISSION_STATUS, self._on_status,
                               LATCHED_QOS)
         from std_msgs.msg import String

@@ -172,8 +172,8 @@ def _against(k, path, paths, vehicles, radius, target):
 
     Only the shortfall below ``target`` counts (:func:`_deficit`), so a pair whose grid
     already proves a margin >= ``target`` (:func:`ph_planner.safety.separation_margin_bound`)
-    keeps that bound instead of the exact value: the same deficits, hence the same plan, at
-    about a third of the cost (the exact refinement is half of the fleet planner's time).
+    keeps that bound instead of the exact value: the same deficits, hence the same plan
+    (docs/BENCHMARKS.md: 8 vehicles 417 -> 345 ms with this alone).
     """
     out = {}
     for m in range(len(vehicles)):

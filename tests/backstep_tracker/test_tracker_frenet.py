@@ -134,3 +134,35 @@ def test_error_rates_default_sideslip_rate_is_zero():
     assert dpsi == pytest.approx(0.01 * 45.0 - 0.3, abs=1e-15)     # c s' - omega
     assert (dx, dy, dpsi) == error_rates(*args, beta_dot=0.0)
     assert error_rates(*args, beta_dot=0.05)[2] == pytest.approx(dpsi - 0.05, abs=1e-15)
+
+
+def test_one_uav_at_one_arc_length_gets_python_floats():
+    # the tracker's step (one position, one course, one arc length) takes the scalar path and
+    # gets plain floats back (the node copies them into messages and JSON without conversion)
+    path = ExactPath(CircleCurve((0.0, 0.0), 300.0))
+    out = frenet_errors((310.0, 20.0), 1.4, path, 35.0)
+    assert [type(v) for v in out] == [float, float, float, float]
+    geo = frenet_errors(np.array([[310.0, 20.0]]), np.array([1.4]), path, np.array([35.0]))
+    np.testing.assert_allclose(out, [g[0] for g in geo], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize('form', ['one position, many arc lengths',
+                                  'two positions, one course, one arc length',
+                                  'one position, many courses and arc lengths'])
+def test_broadcast_forms_equal_the_scalar_calls(form):
+    # every documented mix of scalar and array arguments broadcasts, row by row, to the scalar
+    # call (the scalar fast path must not capture a call that has an array in it)
+    path = ExactPath(LemniscateCurve(a=300.0))
+    if form == 'one position, many arc lengths':
+        xy, psi, s = np.array([40.0, -15.0]), 0.3, np.array([20.0, 250.0, 700.0])
+        rows = [((40.0, -15.0), 0.3, float(v)) for v in s]
+    elif form == 'two positions, one course, one arc length':
+        xy, psi, s = np.array([[40.0, -15.0], [-120.0, 60.0]]), 0.3, 250.0
+        rows = [((float(p[0]), float(p[1])), 0.3, 250.0) for p in xy]
+    else:
+        xy, psi, s = [40.0, -15.0], np.array([0.3, -2.0]), np.array([20.0, 700.0])
+        rows = [((40.0, -15.0), float(p), float(v)) for p, v in zip(psi, s, strict=True)]
+    got = [np.broadcast_to(v, (len(rows),)) for v in frenet_errors(xy, psi, path, s)]
+    for k, (q, p, v) in enumerate(rows):
+        one = frenet_errors(q, p, path, v)
+        np.testing.assert_allclose([g[k] for g in got], one, rtol=0, atol=1e-12)

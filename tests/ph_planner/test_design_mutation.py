@@ -12,13 +12,19 @@ docs/mutation_survivors.md.
 
 import functools
 import math
+import warnings
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from ph_planner import design as design_module
 from ph_planner.design import (
+    TRANSITION_MIN_LENGTH,
+    TRANSITION_RATE_FRACTION,
     InfeasibleCurvatureError,
+    _exact_best,
+    _fit_g2,
     _newton_2d,
     _roots_in_brackets,
     batch_screen_curvature,
@@ -517,3 +523,162 @@ def test_poses_of_any_shape_with_three_entries_are_accepted():
 def test_bad_poses_and_boxes_are_named(start, goal, eps_bounds, match):
     with pytest.raises(ValueError, match=match):
         design_segment(start, goal, KMAX, eps_bounds=eps_bounds)
+
+
+# ---- the exact pick of a search pool: cost order, chunks and the rate checks -----------------
+#
+# design_segment's pool, built here from Hermite designs of START-GOAL whose order is set by
+# hand-made costs, so that the documented rule of _exact_best (in cost order; with a rate
+# bound, the first within it of the first RATE_CHECKS = 32 within the curvature bound, else
+# the first) picks a known candidate. Rates come from the independent finite differences.
+
+#: Tangent lengths of the pool's candidates [m]: a 7 x 7 grid around the chord.
+POOL_EPS = [(float(a), float(b)) for a in np.geomspace(0.3, 2.5, 7) * CHORD
+            for b in np.geomspace(0.3, 2.5, 7) * CHORD]
+
+
+@functools.lru_cache(maxsize=None)
+def _pool_rates():
+    return np.array([_dense_max_rate(ph_hermite(START, GOAL, *e).control_points)
+                     for e in POOL_EPS])
+
+
+def _rate_split():
+    """Return (bound, over, under): a rate bound and the candidates over and under it."""
+    rates = _pool_rates()
+    order = np.argsort(-rates)
+    # the widest relative gap that leaves at least 34 candidates over the bound and 2 under
+    gaps = [(rates[order[i]] / rates[order[i + 1]], i) for i in range(33, len(order) - 2)]
+    ratio, i = max(gaps)
+    assert ratio > 1.02                    # far from both neighbours: no sampling question
+    bound = math.sqrt(rates[order[i]] * rates[order[i + 1]])
+    return bound, [int(j) for j in order[:i + 1]], [int(j) for j in order[i + 1:]]
+
+
+def _pool(ranked, rate_bound):
+    """Return a pool of the candidates ``ranked`` (indices into POOL_EPS), cheapest first."""
+    stored = ranked[::-1]            # stored most expensive first: the cost sort must reorder
+    curves = [ph_hermite(START, GOAL, *POOL_EPS[j]) for j in stored]
+    return {'w': [np.array([[c.w0, c.w1, c.w2] for c in curves])],
+            'p0': complex(START[0], START[1]),
+            'le': [np.log(np.array([POOL_EPS[j] for j in stored]))],
+            'k': [np.zeros(len(stored))],
+            'c': [np.arange(len(stored), 0, -1, dtype=float)],
+            'rate_bound': float(rate_bound)}
+
+
+def _picked(pool, bound=1.0):
+    r = _exact_best(pool, bound)
+    return POOL_EPS.index(min(POOL_EPS, key=lambda e: abs(e[0] - r.eps_start)
+                              + abs(e[1] - r.eps_goal)))
+
+
+@pytest.mark.parametrize('checked', [32, 33])
+def test_the_rate_checks_stop_after_their_documented_count(checked):
+    # the first candidate within the rate bound is the `checked`-th one within the curvature
+    # bound: the 32nd is still checked and taken, the 33rd is not (then the cheapest)
+    bound, over, under = _rate_split()
+    ranked = over[:checked - 1] + [under[0]] + over[checked - 1:] + under[1:]
+    got = _picked(_pool(ranked, bound))
+    assert got == (under[0] if checked == 32 else ranked[0])
+
+
+def test_the_cheapest_within_the_bounds_is_taken_first():
+    bound, over, under = _rate_split()
+    ranked = under[:1] + over[:5] + under[1:]
+    assert _picked(_pool(ranked, bound)) == under[0]
+    assert _picked(_pool(ranked, 0.0)) == under[0]            # no rate bound: the cheapest
+    assert _picked(_pool(over[:5] + under[:1], 0.0)) == over[0]
+    assert _picked(_pool(over[:5] + under[:1], bound)) == under[0]
+
+
+def test_candidates_over_the_exact_curvature_bound_are_passed_over_chunk_by_chunk():
+    # screened k = 0 for every candidate, but only the 17th and later meet the exact bound:
+    # the second chunk of 16 is reached and its first candidate taken
+    exact = np.array([_dense_max_kappa(ph_hermite(START, GOAL, *e).control_points)
+                      for e in POOL_EPS])
+    order = np.argsort(-exact)
+    bound = math.sqrt(exact[order[15]] * exact[order[16]])
+    assert exact[order[15]] / exact[order[16]] > 1.001
+    ranked = [int(j) for j in order]
+    assert _picked(_pool(ranked, 0.0), bound) == ranked[16]
+    with pytest.raises(InfeasibleCurvatureError):
+        _exact_best(_pool(ranked[:16], 0.0), bound)
+
+
+# ---- the transition fit: its least-squares fallback and its guards ---------------------------
+
+#: (k0 [1/m], k1 [1/m], curvature-rate bound [1/m^2]) of transitions from TR_START; the last
+#: one is 222 m long.
+TRANSITIONS = [(0.0, 0.009, 1e-3), (-0.008, 0.004, 1e-3), (0.0, 0.002, 1e-5)]
+TR_START = (3.0, -4.0, 0.7)
+
+
+def _transition_length(k0, k1, rate):
+    """Return the documented transition length: |k1 - k0| / (0.9 rate), at least 1 m."""
+    return max(abs(k1 - k0) / (TRANSITION_RATE_FRACTION * rate), TRANSITION_MIN_LENGTH)
+
+
+@pytest.mark.parametrize('k0, k1, rate', TRANSITIONS)
+def test_the_least_squares_fallback_fits_the_same_transition(monkeypatch, k0, k1, rate):
+    want = design_transition(TR_START, k0, k1, KMAX, rate)
+    assert want is not None
+    monkeypatch.setattr(design_module, '_newton_2d', lambda *args: None)   # Newton fails
+    got = design_transition(TR_START, k0, k1, KMAX, rate)
+    assert got is not None
+    cp = got.curve.control_points
+    k = _kappa(cp, [0.0, 1.0])
+    assert abs(k[0] - k0) <= 1e-9 * KMAX and abs(k[1] - k1) <= 1e-9 * KMAX
+    np.testing.assert_allclose(cp, want.curve.control_points, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(cp[5], want.end[:2], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize('off', ['start', 'end'])
+def test_a_fit_that_converges_off_the_root_is_refused(monkeypatch, off):
+    # a solver that stops 1e-10 1/m from the asked curvature at one end (the other end kept
+    # to ~1e-16): over the documented 1e-9 kappa_max, so the fit must say None
+    k0, k1, rate = TRANSITIONS[1]
+    tr = design_transition(TR_START, k0, k1, KMAX, rate)
+    cp = tr.curve.control_points
+    x = np.log([5.0 * math.hypot(*(cp[1] - cp[0])), 5.0 * math.hypot(*(cp[5] - cp[4]))])
+
+    def ends(le):
+        c = ph_hermite(TR_START, tr.end, math.exp(le[0]), math.exp(le[1]))
+        return _kappa(c.control_points, [0.0, 1.0]) - np.array([k0, k1])
+
+    h = 1e-6
+    jac = np.column_stack([(ends(x + h * e) - ends(x - h * e)) / (2.0 * h) for e in np.eye(2)])
+    moved, kept = (0, 1) if off == 'start' else (1, 0)
+    d = np.array([-jac[kept, 1], jac[kept, 0]])
+    d /= np.linalg.norm(d)
+    x_off = x + 1e-10 / abs(jac[moved] @ d) * d
+    err = ends(x_off)
+    assert 5e-11 < abs(err[moved]) < 2e-10 and abs(err[kept]) < 1e-12
+    monkeypatch.setattr(design_module, '_newton_2d', lambda *args: x_off)
+    assert design_transition(TR_START, k0, k1, KMAX, rate) is None
+    monkeypatch.setattr(design_module, '_newton_2d', lambda *args: x)    # the root: accepted
+    assert design_transition(TR_START, k0, k1, KMAX, rate) is not None
+
+
+def test_a_fit_above_the_curvature_bound_is_refused():
+    k0, k1, rate = TRANSITIONS[0]
+    tr = design_transition(TR_START, k0, k1, KMAX, rate)
+    km = _dense_max_kappa(tr.curve.control_points)
+    length = _transition_length(k0, k1, rate)
+    assert _fit_g2(np.array(TR_START), tr.end, k0, k1, length, 1.001 * km, rate) is not None
+    assert _fit_g2(np.array(TR_START), tr.end, k0, k1, length, 0.75 * km, rate) is None
+
+
+def test_degenerate_candidates_screen_to_inf_without_a_warning():
+    # a hodograph that vanishes at t = 0 (w0 = 0: a cusp) has no curvature there: the screens
+    # say inf, silently (they run on thousands of candidates per design)
+    w0 = np.array([0.0 + 0.0j, 1.0 + 0.5j])
+    w1 = np.array([1.0 + 1.0j, 1.0 + 0.0j])
+    w2 = np.array([2.0 - 1.0j, 1.0 - 0.5j])
+    t = np.linspace(0.0, 1.0, 65)
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        k = batch_screen_curvature(w0, w1, w2, t)
+        r = batch_screen_curvature_rate(w0, w1, w2, t)
+    assert k[0] == np.inf and r[0] == np.inf
+    assert np.isfinite(k[1]) and np.isfinite(r[1])

@@ -100,8 +100,8 @@ class DesignResult:
 
 
 def _validate(start, goal, kappa_max, eps_bounds, eps_ratio=DEFAULT_EPS_RATIO):
-    start = np.asarray(start, dtype=float).reshape(-1)
-    goal = np.asarray(goal, dtype=float).reshape(-1)
+    start = np.asarray(start, dtype=float).ravel()
+    goal = np.asarray(goal, dtype=float).ravel()
     if start.shape != (3,) or goal.shape != (3,):
         raise ValueError(f'start and goal must be (x, y, heading), got {start.shape}, '
                          f'{goal.shape}')
@@ -284,7 +284,7 @@ def _exact_best(pool, bound):
     evaluations = k.size
     order = np.flatnonzero(k <= bound)
     order = order[np.argsort(c[order], kind='stable')]
-    rate_bound = pool.get('rate_bound', 0.0)
+    rate_bound = pool['rate_bound']
     first, checks = None, 0
 
     def result(i, km):
@@ -422,7 +422,6 @@ def design_transition(start, kappa_start, kappa_end, kappa_max, kappa_rate_max):
         return None
     length = max(abs(k1 - k0) / (TRANSITION_RATE_FRACTION * kappa_rate_max),
                  TRANSITION_MIN_LENGTH)
-    start = np.asarray(start, dtype=float)
     return _fit_g2(start, ramp_end(start, k0, k1, length), k0, k1, length, kappa_max,
                    kappa_rate_max)
 
@@ -572,8 +571,6 @@ def design_near_g2(start, goal, kappa_max, kappa_start, eps_start, eps_goal, rat
     k = float(kappa_start)
     if not math.isfinite(k) or abs(k) > kappa_max:
         return None
-    start = np.asarray(start, dtype=float)
-    goal = np.asarray(goal, dtype=float)
     found = []
     for keep_start in (True, False):
         def curve_for(e, keep_start=keep_start):
@@ -619,8 +616,8 @@ def _newton_2d(residual, centre, half_width):
     leaves the box, the Jacobian is singular, or NEWTON_STEPS pass without the residual
     falling under NEWTON_TOL (the caller then solves the bounded least squares).
     """
-    x = np.array([centre, centre], dtype=float)
-    r = np.asarray(residual(x), dtype=float)
+    x = np.full(2, float(centre))
+    r = np.asarray(residual(x))
     for _ in range(NEWTON_STEPS):
         if np.max(np.abs(r)) <= NEWTON_TOL:
             return x
@@ -629,7 +626,7 @@ def _newton_2d(residual, centre, half_width):
         for i in range(2):
             xh = x.copy()
             xh[i] += h[i]
-            jac[:, i] = (np.asarray(residual(xh), dtype=float) - r) / h[i]
+            jac[:, i] = (np.asarray(residual(xh)) - r) / h[i]
         try:
             step = np.linalg.solve(jac, -r)
         except np.linalg.LinAlgError:
@@ -637,7 +634,7 @@ def _newton_2d(residual, centre, half_width):
         x = x + step
         if not (np.all(np.isfinite(x)) and np.all(np.abs(x - centre) <= half_width)):
             return None
-        r = np.asarray(residual(x), dtype=float)
+        r = np.asarray(residual(x))
     return x if np.max(np.abs(r)) <= NEWTON_TOL else None
 
 
@@ -670,4 +667,4 @@ def _fit_g2(start, end, k0, k1, length, kappa_max, kappa_rate_max):
     rate = max_abs_curvature_rate(curve)
     if rate > kappa_rate_max:
         return None
-    return Transition(curve, np.asarray(end, dtype=float), km, rate)
+    return Transition(curve, end, km, rate)

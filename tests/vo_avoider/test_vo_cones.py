@@ -346,9 +346,11 @@ def test_bad_obstacles_are_named(args, match):
 
 
 def test_bad_uav_state_and_turn_settings_are_named():
-    with pytest.raises(ValueError, match='^uav_position must be a finite'):
+    # the message names the value it got
+    with pytest.raises(ValueError, match=r'^uav_position must be a finite .*got .*0\., nan'):
         collision_cones((0.0, math.nan), (40.0, 0.0), [[1.0, 2.0]], [[0.0, 0.0]], [5.0])
-    with pytest.raises(ValueError, match='^uav_velocity must be a finite'):
+    got_three = r'^uav_velocity must be a finite .*got .*40\.,\s+0\.,\s+1\.\]'
+    with pytest.raises(ValueError, match=got_three):
         collision_cones((0.0, 0.0), (40.0, 0.0, 1.0), [[1.0, 2.0]], [[0.0, 0.0]], [5.0])
     pos, vel = [[600.0, 10.0]], [[-30.0, 0.0]]
     rep = collision_cones((0.0, 0.0), (40.0, 0.0), pos, vel, [30.0])

@@ -13,7 +13,7 @@ driven by the law's own output. Nothing here calls the law's helpers.
 import cmath
 import math
 
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 import numpy as np
 import pytest
@@ -46,6 +46,11 @@ beta_dots = st.floats(-0.3, 0.3)
 
 def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+#: [rad] absolute rounding of _wrap: (a + pi) % (2 pi) - pi rounds at the scale of pi (one ulp
+#: of pi is 4.4e-16), however small a is; a gain times it is the rounding of a gain z2 term.
+WRAP_ROUNDING = 2.0 * math.ulp(math.pi)
 
 
 def _lam(a, b):
@@ -301,6 +306,10 @@ shapes = st.tuples(st.floats(0.1, 1.5), st.floats(1e-3, 0.1), st.floats(5.0, 500
 @settings(max_examples=100)
 @given(st.sampled_from(sorted(BOUNDED)), x1s, x2s, x3s, curvatures, speeds, beta_dots,
        st.booleans(), st.floats(0.0, 5.0), st.floats(0.1, 20.0), st.floats(1e-6, 1e-2), shapes)
+# a z2 of 1e-6 rad with a gain of 12: the omega difference is the wrap's rounding (found by the
+# derandomized examples of a mutation run; 1e-12 relative alone failed it by 3 %)
+@example('lsp', 0.0, 0.00390625, 0.0, 0.0, 5.0, 0.0, False, 0.0, 12.0, 0.0078125,
+         (0.25, 0.001, 5.0))
 def test_bounded_laws_are_the_backstepping_design(name, x1, x2, x3, c, v, beta_dot, use_beta,
                                                   k, gain, gamma, shape):
     """Omega = c s' - beta' - psi_d' - gamma v lambda x2 + gain z2, each term re-derived."""
@@ -329,7 +338,7 @@ def test_bounded_laws_are_the_backstepping_design(name, x1, x2, x3, c, v, beta_d
     assert abs(d['psi_d_dot'] - psi_d_dot) <= slope_tol
     size = abs(c * s_dot) + abs(bd) + abs(psi_d_dot) + gamma * v * abs(lam * x2) \
         + gain * abs(z2) + 1e-3
-    assert abs(out.omega - omega) <= 1e-12 * size + slope_tol
+    assert abs(out.omega - omega) <= 1e-12 * size + slope_tol + gain * WRAP_ROUNDING
     v2 = 0.5 * (x1 * x1 + x2 * x2) + 0.5 * z2 * z2 / gamma
     assert d['V2'] == pytest.approx(v2, rel=1e-12)
 

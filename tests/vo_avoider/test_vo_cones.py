@@ -2,7 +2,7 @@
 
 import math
 
-from hypothesis import assume, given
+from hypothesis import assume, event, given
 from hypothesis import strategies as st
 import numpy as np
 import pytest
@@ -143,19 +143,46 @@ speed_o = st.floats(0.0, 80.0)
 angle = st.floats(-math.pi, math.pi)
 
 
-@given(coord, coord, speed_o, angle, st.floats(10.0, 70.0), angle, st.floats(5.0, 60.0))
-def test_random_encounters(x, y, so, tho, v, th, radius):
-    # equal speeds put the cone's apex on the circle of reachable relative velocities (see
-    # _colliding_obstacle): the turn to it is decided by rounding
+def _closest_ahead(pos, w, t_max=1e4, n=200001):
+    """Return min over t in [0, t_max] of |pos - w t|, by a dense scan (not the closed form)."""
+    t = np.linspace(0.0, t_max, n)
+    d = np.hypot(pos[0] - w[0] * t, pos[1] - w[1] * t)
+    i = int(np.argmin(d))
+    lo, hi = t[max(i - 1, 0)], t[min(i + 1, n - 1)]      # refine the bracket of the minimum
+    t = np.linspace(lo, hi, 2001)
+    return float(np.min(np.hypot(pos[0] - w[0] * t, pos[1] - w[1] * t)))
+
+
+@given(coord, coord, speed_o, angle, st.floats(10.0, 70.0), angle, st.floats(5.0, 60.0),
+       st.booleans(), st.floats(0.5, 30.0), st.floats(-0.95, 0.95))
+def test_random_encounters(x, y, so, tho, v, th, radius, on_course, horizon, frac):
+    # Half the examples are put on a collision course by construction (a uniformly random
+    # scene is COLLIDING in about 2 % of draws); every example checks its status against an
+    # independent dense scan of the relative motion. Equal speeds put the cone's apex on the
+    # circle of reachable relative velocities (see _colliding_obstacle): excluded.
     assume(abs(v - so) > 1e-6 * v)
-    pos = np.array([x, y])
     vel = so * np.array([math.cos(tho), math.sin(tho)])
+    pos = _colliding_obstacle(v, th, vel, radius, horizon, frac) if on_course \
+        else np.array([x, y])
     rep, psi, phi = _scene((0, 0), th, v, pos, vel, radius)
     assert not np.isnan([psi, phi, rep.time_to_collision[0], rep.miss_distance[0]]).any()
-    if rep.status[0] != ConeStatus.COLLIDING:
-        return
-    # t_c is a root of |p - w t| = R, and the distance is larger before it
+    status = ConeStatus(int(rep.status[0]))
+    event(f'status {status.name}')
     w = heading_velocity(v, th) - vel
+    d0 = float(np.linalg.norm(pos))
+    if status == ConeStatus.INSIDE:
+        assert d0 <= radius * (1 + 1e-12)
+        return
+    assert d0 > radius
+    if status == ConeStatus.RECEDING:
+        assert pos @ w <= 0.0                 # the distance does not decrease
+        return
+    closest = _closest_ahead(pos, w, t_max=4.0 * d0 / float(np.linalg.norm(w)))
+    if status == ConeStatus.CLEAR:
+        assert pos @ w > 0.0 and closest >= radius * (1 - 1e-6)
+        return
+    assert status == ConeStatus.COLLIDING and closest < radius
+    # t_c is a root of |p - w t| = R, and the distance is larger before it
     tc = rep.time_to_collision[0]
     assert np.linalg.norm(pos - w * tc) == pytest.approx(radius, rel=1e-9)
     assert np.linalg.norm(pos - w * 0.5 * tc) > radius - 1e-9

@@ -187,7 +187,7 @@ class PaperBackstepping(Law):
         self._prev = None
 
     @staticmethod
-    def terms(x1, x2, x3, c, v, config, beta_dot=0.0):
+    def terms(x1, x2, x3, c, v, config):
         """Return a dict of s_dot, z1, z2, psi_d, A, B, V2 of the completed law (Notes)."""
         k, lam1 = config.k_s, config.lambda1
         s_dot = v * math.cos(x3) - k * x1
@@ -207,7 +207,7 @@ class PaperBackstepping(Law):
         x1, x2, x3, c = _errors(state, path, s, errors)
         v = _speed(state, config)
         beta_dot = _beta_dot(state, config)
-        t = self.terms(x1, x2, x3, c, v, config, beta_dot)
+        t = self.terms(x1, x2, x3, c, v, config)
         z1, z2 = t['z1'], t['z2']
         if config.psi_d_dot_method == 'solve':
             b = t['B']

@@ -168,11 +168,6 @@ def _quadratic_roots_01(a, b, c, out=None):
     return out
 
 
-def _phase(z):
-    """Return arg z [rad] (cmath.phase raises OverflowError on subnormal parts)."""
-    return math.atan2(z.imag, z.real)
-
-
 def _turning(w0, w1, w2):
     """
     Return (signed total turning, absolute turning) of the tangent [rad], exactly.

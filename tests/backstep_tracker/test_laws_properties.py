@@ -307,7 +307,7 @@ shapes = st.tuples(st.floats(0.1, 1.5), st.floats(1e-3, 0.1), st.floats(5.0, 500
 @given(st.sampled_from(sorted(BOUNDED)), x1s, x2s, x3s, curvatures, speeds, beta_dots,
        st.booleans(), st.floats(0.0, 5.0), st.floats(0.1, 20.0), st.floats(1e-6, 1e-2), shapes)
 # a z2 of 1e-6 rad with a gain of 12: the omega difference is the wrap's rounding (found by the
-# derandomized examples of a mutation run; 1e-12 relative alone failed it by 3 %)
+# derandomized examples of a mutation run; 1e-12 relative alone failed it by 1.3 %)
 @example('lsp', 0.0, 0.00390625, 0.0, 0.0, 5.0, 0.0, False, 0.0, 12.0, 0.0078125,
          (0.25, 0.001, 5.0))
 def test_bounded_laws_are_the_backstepping_design(name, x1, x2, x3, c, v, beta_dot, use_beta,

@@ -2,7 +2,7 @@
 
 import math
 
-from hypothesis import assume, event, given
+from hypothesis import assume, event, example, given
 from hypothesis import strategies as st
 import numpy as np
 import pytest
@@ -155,6 +155,9 @@ def _closest_ahead(pos, w, t_max=1e4, n=200001):
 
 @given(coord, coord, speed_o, angle, st.floats(10.0, 70.0), angle, st.floats(5.0, 60.0),
        st.booleans(), st.floats(0.5, 30.0), st.floats(-0.95, 0.95))
+# grazing lines (miss exactly R, decided by rounding), found by a review
+@example(1.0, 5.0, 1.2262890021269968, 0.0, 15.0, 0.0, 5.0, False, 1.0, 0.0)
+@example(-800.0, 5.0, 0.0, 0.0, 10.0, math.pi, 5.0, False, 1.0, 0.0)
 def test_random_encounters(x, y, so, tho, v, th, radius, on_course, horizon, frac):
     # Half the examples are put on a collision course by construction (a uniformly random
     # scene is COLLIDING in about 2 % of draws); every example checks its status against an
@@ -181,7 +184,9 @@ def test_random_encounters(x, y, so, tho, v, th, radius, on_course, horizon, fra
     if status == ConeStatus.CLEAR:
         assert pos @ w > 0.0 and closest >= radius * (1 - 1e-6)
         return
-    assert status == ConeStatus.COLLIDING and closest < radius
+    # a line that grazes the disc is decided by rounding (miss - R ~ -1e-15 m): the scan
+    # resolves about 1e-11 m, so COLLIDING is checked to a relative 1e-9
+    assert status == ConeStatus.COLLIDING and closest < radius * (1 + 1e-9)
     # t_c is a root of |p - w t| = R, and the distance is larger before it
     tc = rep.time_to_collision[0]
     assert np.linalg.norm(pos - w * tc) == pytest.approx(radius, rel=1e-9)
@@ -346,6 +351,8 @@ def test_boundary_cases_of_the_cone_test():
     assert on_circle.status[0] == ConeStatus.INSIDE         # d == R counts as inside
     side = collision_cones((0.0, 0.0), v, [[0.0, 100.0]], [[0.0, 0.0]], [20.0])
     assert side.status[0] == ConeStatus.RECEDING            # p . w == 0: not approaching
+    graze = collision_cones((0.0, 0.0), v, [[100.0, 20.0]], [[0.0, 0.0]], [20.0])
+    assert graze.status[0] == ConeStatus.CLEAR               # a line at exactly R grazes: clear
     slow = collision_cones((0.0, 0.0), (0.5, 0.0), [[1.0, 100.0]], [[0.0, 0.0]], [20.0])
     assert slow.status[0] == ConeStatus.CLEAR               # p . w = 0.5 > 0: approaching
     assert slow.time_closest[0] == pytest.approx(2.0, abs=1e-12)

@@ -56,7 +56,7 @@ def paper_heading_to_rep103(gamma):
     paper's figures.
 
     """
-    return wrap_angle(0.5 * math.pi - np.asarray(gamma))
+    return wrap_angle(0.5 * math.pi - np.asarray(gamma, dtype=float))
 
 
 def frenet_errors(xy, psi, path, s):
@@ -90,13 +90,13 @@ def frenet_errors(xy, psi, path, s):
         dx, dy = float(xo) - float(xy[0]), float(yo) - float(xy[1])
         cp, sp = math.cos(po), math.sin(po)
         return (dx * cp + dy * sp, dx * sp - dy * cp, wrap_angle(float(po) - psi), float(c))
-    q = np.asarray(xy)
+    q = np.asarray(xy, dtype=float)
     xo, yo, po, c = path.evaluate(s)
     dx, dy = xo - q[..., 0], yo - q[..., 1]
     cp, sp = np.cos(po), np.sin(po)
     x_e = dx * cp + dy * sp
     y_e = dx * sp - dy * cp
-    psi_e = wrap_angle(po - np.asarray(psi))
+    psi_e = wrap_angle(po - np.asarray(psi, dtype=float))
     return x_e, y_e, psi_e, c
 
 

@@ -329,9 +329,10 @@ def turn_angles(speed, heading, positions, velocities, report, max_turn=math.pi)
     rows = np.arange(idx.size)
     psi_a = np.where(has, lo[rows, first], math.inf)
     phi_a = np.where(has, TWO_PI - hi[rows, last], math.inf)
-    # An INSIDE obstacle may already have w outside its half-plane (receding): then the arcs
-    # at 0 and at 2 pi (one arc, split at the current heading) are outside, and psi = phi = 0
-    # without an override (mutation testing showed the one that was here never changed one).
+    # An INSIDE obstacle may already have w outside its half-plane (receding): no turn.
+    start_in = inside[:, 0] | (hi[:, 0] <= lo[:, 0])
+    psi_a = np.where(start_in, psi_a, 0.0)
+    phi_a = np.where(start_in, phi_a, 0.0)
     psi_a[psi_a > max_turn] = math.inf
     phi_a[phi_a > max_turn] = math.inf
     psi[idx] = psi_a

@@ -166,3 +166,17 @@ def test_broadcast_forms_equal_the_scalar_calls(form):
     for k, (q, p, v) in enumerate(rows):
         one = frenet_errors(q, p, path, v)
         np.testing.assert_allclose([g[k] for g in got], one, rtol=0, atol=1e-12)
+
+
+def test_single_precision_input_is_computed_in_double():
+    # float32 positions and courses (a logged or GPU-side array) are converted, not computed in
+    # float32: the errors equal those of the same values given as float64
+    path = ExactPath(LemniscateCurve(a=300.0))
+    xy32 = np.array([[310.3, 20.7], [-120.1, 60.2]], dtype=np.float32)
+    for psi32 in (np.float32(1.4), np.array([1.4, -2.1], dtype=np.float32)):
+        got = frenet_errors(xy32, psi32, path, 35.0)
+        want = frenet_errors(xy32.astype(float), np.asarray(psi32, dtype=float), path, 35.0)
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_allclose(g, w, rtol=0, atol=1e-12)
+    g32 = np.float32(0.7)
+    assert paper_heading_to_rep103(g32) == pytest.approx(0.5 * math.pi - float(g32), abs=1e-15)

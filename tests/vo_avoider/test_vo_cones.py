@@ -206,6 +206,16 @@ def test_random_encounters(x, y, so, tho, v, th, radius, on_course, horizon, fra
         # just before the exit the relative velocity is still inside the cone
         before = th + sign * a * (1.0 - 1e-6)
         assert boundary_offset(v, before, vel, rep.bearing[0], rep.half_angle[0]) < 0.0
+        # and, without the cone's own bearing and half-angle: after the turn the relative
+        # line passes at R, and every heading of a dense scan before it is still on a
+        # collision course (so a is the first exit)
+        wa = heading_velocity(v, th + sign * a) - vel
+        miss = abs(pos[0] * wa[1] - pos[1] * wa[0]) / np.linalg.norm(wa)
+        assert miss == pytest.approx(radius, abs=1e-6 * (d0 + radius) * v / np.linalg.norm(wa))
+        scan = th + sign * np.linspace(0.0, a * (1.0 - 1e-5), 4001)
+        ws = np.column_stack([v * np.cos(scan) - vel[0], v * np.sin(scan) - vel[1]])
+        lines = np.abs(pos[0] * ws[:, 1] - pos[1] * ws[:, 0]) / np.hypot(ws[:, 0], ws[:, 1])
+        assert np.all((ws @ pos > 0.0) & (lines < radius * (1 + 1e-9)))
 
 
 @given(st.floats(10.0, 70.0), angle, speed_o, angle, st.floats(5.0, 60.0),

@@ -327,6 +327,11 @@ class Orchestrator:
                 self.term.say(f'[uav-mission] {what} {name} exited with {code}; respawning '
                               f'({self.respawns[name]}/{limit})')
                 child.stop()
+                if self.watcher is not None:
+                    # what the dead process sent last, before deciding how each node resumes:
+                    # undrained, the watcher may not yet hold the odometry that says the
+                    # flight has started, and every node would then start anew
+                    self.watcher.drain()
                 resume = {}
                 for spec in specs:
                     values, note = self._resume_parameters(spec, specs)
@@ -406,8 +411,7 @@ class Orchestrator:
                     f"turning {'anticlockwise' if sense > 0 else 'clockwise'} as before")
         if spec.label != m.scenario.sim_node:
             return {}, ''
-        self.watcher.drain()      # the last odometry the dead simulator sent: go on from there
-        rows = heard()
+        rows = heard()            # drained by the caller: the last odometry the simulator sent
         dt = float(node_parameters(m, spec, self.mode).get('dt', 0.02))
         last = max(r[-1][0] for r in rows.values())
 

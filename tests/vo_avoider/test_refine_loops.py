@@ -13,11 +13,12 @@ import numpy as np
 import pytest
 
 from ph_planner.dubins import sample, shortest
+from vo_avoider.avoider import DUBINS_INFLATION
 from vo_avoider.bands import heading_bands
 from vo_avoider.screening import Candidates, refine
 
 SPEED, RATE = 40.0, 0.4                  # a 100 m turn; the realization's Dubins radius 120 m
-RADIUS = 1.2 * SPEED / RATE
+RADIUS = DUBINS_INFLATION * SPEED / RATE
 GOAL = np.array([3000.0, 1500.0, 0.0])
 
 

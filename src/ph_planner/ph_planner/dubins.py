@@ -161,7 +161,12 @@ def turning(word, lengths, radius):
                if kind != 'S')
 
 
-def route_poses(poses, radius, max_single_turn=math.pi / 2.0, return_index=False):
+#: [rad] total turning of a leg's shortest Dubins path beyond which :func:`route_poses`
+#: inserts via poses (its default; the avoider's screening prices first legs by the same rule).
+ROUTE_SINGLE_TURN = math.pi / 2.0
+
+
+def route_poses(poses, radius, max_single_turn=ROUTE_SINGLE_TURN, return_index=False):
     """
     Insert Dubins via poses between consecutive ``poses`` (n, 3) where one PH segment may fail.
 

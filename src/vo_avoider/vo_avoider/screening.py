@@ -29,9 +29,6 @@ RETURN_DT = 0.25
 #: [rad] a first leg whose Dubins path turns more than the manoeuvre's own turn plus this is a
 #: loop (:func:`refine`).
 LOOP_TURN = math.pi / 2.0
-#: [rad] total turning of a leg beyond which the realization inserts Dubins via poses
-#: (ph_planner.dubins.route_poses' default, which the avoider's realization uses).
-ROUTE_SINGLE_TURN = math.pi / 2.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,7 +164,7 @@ def refine(cands, rows, bands, speed, positions, velocities, radii, goal, radius
     candidates that clear, and is realized only after them (ours, 2026-12-18).
 
     """
-    from ph_planner.dubins import sample, shortest, turning
+    from ph_planner.dubins import ROUTE_SINGLE_TURN, sample, shortest, turning
 
     pos = np.asarray(positions, dtype=float).reshape(-1, 2)
     vel = np.asarray(velocities, dtype=float).reshape(-1, 2)

@@ -92,3 +92,36 @@ def test_no_package_imports_the_evaluation(path):
     bad = [f'{path.relative_to(SRC)}:{line} imports {module}'
            for line, module, _ in _imports(path) if module.split('.')[0] == 'uav_eval']
     assert bad == []
+
+
+#: What uav_bringup (the orchestration, bag and view tools) may import from the stack's other
+#: packages: their parameter schemas and the fleet planning call; uav_common freely.
+BRINGUP_MAY_IMPORT = ('ph_planner.config', 'ph_planner.fleet', 'vo_avoider.config',
+                      'backstep_tracker.config', 'uav_sim.config')
+STACK_PACKAGES = ('ph_planner', 'vo_avoider', 'backstep_tracker', 'uav_sim', 'uav_eval')
+
+
+def _internal_imports(path):
+    return [f'{path.relative_to(SRC)}:{line} imports {module}'
+            for line, module, _ in _imports(path)
+            if module.split('.')[0] in STACK_PACKAGES and module not in BRINGUP_MAY_IMPORT]
+
+
+@pytest.mark.parametrize('path', sorted(SRC.glob('uav_bringup/uav_bringup/*.py')),
+                         ids=lambda p: p.name)
+def test_bringup_imports_no_packages_internals(path):
+    assert _internal_imports(path) == []
+
+
+def test_internals_checker_catches_one(tmp_path):
+    bad = tmp_path / 'uav_bringup' / 'uav_bringup' / 'w.py'
+    bad.parent.mkdir(parents=True)
+    bad.write_text('from vo_avoider.config import AvoiderConfig\n'
+                   'def f():\n    from vo_avoider.report import printed_decision\n'
+                   'import uav_eval.simulate\n')
+    global SRC
+    saved, SRC = SRC, tmp_path
+    try:
+        assert len(_internal_imports(bad)) == 2
+    finally:
+        SRC = saved

@@ -1,5 +1,6 @@
 """uav-bag plot: the figures' data equal the bag's, cross-checked against the written truth."""
 
+import json
 import math
 
 import matplotlib.patches as mpatches
@@ -103,9 +104,10 @@ def test_the_drawn_curves_are_the_bag_data(mission):
 def test_plot_writes_six_pngs(mission, tmp_path):
     path, _ = mission
     files, _ = plot_bag(path, tmp_path / 'out', dpi=40)
-    assert set(files) == set(FIGURE_NAMES)
-    for f in files.values():
-        assert f.read_bytes()[:8] == PNG_MAGIC
+    assert set(files) == set(FIGURE_NAMES) | {'metrics'}
+    for name in FIGURE_NAMES:
+        assert files[name].read_bytes()[:8] == PNG_MAGIC
+    assert json.loads(files['metrics'].read_text())['flown_length_m'] > 0.0
     assert bag.main(['plot', str(path), '-o', str(tmp_path / 'cli'), '--dpi', '40']) == 0
     assert sorted(p.stem for p in (tmp_path / 'cli').glob('*.png')) == sorted(FIGURE_NAMES)
 
@@ -133,3 +135,19 @@ def test_join_curvature_jumps_from_control_points_equal_the_planners():
             assert np.max(np.abs(got)) > 1e-3
         else:
             assert np.max(np.abs(got)) < 1e-9
+
+
+def test_mission_metrics_from_the_bag_against_numpy(mission):
+    # the synthetic bag has no mission status and no goal_reached column: every tracker
+    # record counts, the outcome is unknown and there is no overhead
+    from uav_bringup.bag_plot import mission_metrics
+    path, truth = mission
+    m = mission_metrics(load_mission(path))
+    y_e, omega = truth.errors[:, 2], truth.errors[:, 5]
+    assert m['outcome'] == 'unknown' and m['overhead'] is None
+    assert m['cross_track_steps'] == len(y_e)
+    assert m['cross_track_rms_m'] == pytest.approx(math.sqrt(np.mean(y_e ** 2)), rel=1e-12)
+    assert m['cross_track_max_m'] == np.max(np.abs(y_e))
+    assert m['max_command_step'] == pytest.approx(np.max(np.abs(np.diff(omega))), rel=1e-12)
+    flown = np.sum(np.hypot(*np.diff(truth.odom[:, 1:3], axis=0).T))
+    assert m['flown_length_m'] == pytest.approx(flown, rel=1e-12)

@@ -17,7 +17,9 @@ BIN = Path(sys.executable).parent
 #: [m] batch vs DDS: the batch runs the nodes' cores in the same lockstep order, so only
 #: floating-point summation order can differ (measured ~1e-12 m).
 ATOL = 1e-6
-RTOL_CROSS_TRACK = 1e-3      # cross-track RMS: the orchestrator samples tracker/errors
+#: The flight figures both take from uav_common.flight_metrics (the result keys).
+FLIGHT_FIGURES = ('cross_track_rms_m', 'cross_track_max_m', 'max_command_step',
+                  'flown_length_m', 'nominal_length_m', 'overhead')
 CLEARANCE_MARGIN = 5.0       # [m] the avoider's default clearance_margin
 
 
@@ -39,10 +41,8 @@ def _agree(dds, batch, run):
         assert dds['outcome'] == 'goal_reached' and batch['goal_reached']
         # the DDS run stops at a collision, the batch flies on: compare clean runs only
         assert dds['min_clearance_m'] == pytest.approx(batch['min_clearance_m'], abs=ATOL)
-        assert dds['cross_track_rms_m'] == pytest.approx(batch['cross_track_rms_m'],
-                                                         rel=RTOL_CROSS_TRACK)
-        assert dds['cross_track_max_m'] == pytest.approx(batch['cross_track_max_m'],
-                                                         rel=RTOL_CROSS_TRACK)
+        for key in FLIGHT_FIGURES:       # overhead is relative: 1e-6 of a 1 km path is 1 mm
+            assert dds[key] == pytest.approx(batch[key], abs=ATOL), key
 
 
 @pytest.mark.parametrize('kind', ['head_on', 'crossing', 'overtaking', 'faster'])

@@ -182,6 +182,10 @@ def test_the_fleet_bag_plots_every_vehicle_and_the_separation(fleet_run, tmp_pat
             f'{v}: the bag has {len(flown)} of {len(want)} odometry steps; missing stamps '
             f'{missing[:5]} ... {missing[-5:]} ({len(missing)}); bag_lost {res["bag_lost"]}')
     assert res['bag_lost'] == {}, res['bag_lost']
+    # each vehicle's flight figures from the bag alone equal the result's (one FlightMetrics)
+    for v in VEHICLES:
+        for key in ('cross_track_rms_m', 'max_command_step', 'flown_length_m', 'overhead'):
+            assert data['metrics'][v][key] == res['vehicles'][v][key], (v, key)
     fleet = data['fleet']['fleet_tracks']
     assert fleet['closest_pair'] == ('uav1', 'uav2')
     # sampled at the steps: at or above the monitor's interpolated minimum, within 0.1 m

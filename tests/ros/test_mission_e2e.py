@@ -424,6 +424,15 @@ def test_plot_of_the_mission_bag_draws_what_the_bag_holds(paper_run, tmp_path):
     _, res = paper_run
     np.testing.assert_allclose(data['fig3_planning']['interrupt'], res['interrupt_points'][0],
                                rtol=0, atol=1e-9)
+    # metrics.json: the result's flight figures again, from the bag alone (the same
+    # FlightMetrics fed the same samples: equal to the last bit when the bag misses nothing)
+    import json
+    metrics = json.loads((tmp_path / 'metrics.json').read_text())
+    assert metrics['outcome'] == res['outcome'] == 'goal_reached'
+    for key in ('cross_track_rms_m', 'cross_track_max_m', 'max_command_step', 'flown_length_m',
+                'nominal_length_m', 'overhead'):
+        assert metrics[key] == res[key], key
+    assert 0.0 < res['overhead'] < 0.5
 
 
 def _alive(pid):

@@ -48,9 +48,17 @@ from uav_common import convert_ros, topics
 from uav_common.managed_ros import ManagedNode
 from uav_common.node_main_ros import run_node
 from uav_common.params_ros import check_parameters, declare_from_schema
-from uav_common.qos_ros import COMMAND_PUB_QOS, LATCHED_SUB_QOS, STATE_QOS, STATUS_QOS
+from uav_common.qos_ros import (
+    COMMAND_PUB_QOS,
+    LATCHED_SUB_QOS,
+    RECORD_PUB_QOS,
+    STATE_QOS,
+    STATUS_QOS,
+)
 
-ERROR_NAMES = ('t', 'x_e', 'y_e', 'psi_e', 's', 'omega')
+#: tracker/errors: ``goal_reached`` is 1.0 once the tracker holds the end of its path (the
+#: steps uav_common.flight_metrics leaves out of the cross-track figures), else 0.0.
+ERROR_NAMES = ('t', 'x_e', 'y_e', 'psi_e', 's', 'omega', 'goal_reached')
 #: Step acknowledgements (lockstep handshake with uav_sim); transient-local so that the first
 #: path ack reaches a simulator that matches later.
 STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -118,7 +126,7 @@ class TrackerNode(ManagedNode):
         cmd_type = Twist if self._config.plain_twist else TwistStamped
         self._cmd_pub = self.create_lifecycle_publisher(cmd_type, topics.CMD, COMMAND_PUB_QOS)
         self._err_pub = self.create_lifecycle_publisher(Float64MultiArray,
-                                                        topics.TRACKING_ERROR, COMMAND_PUB_QOS)
+                                                        topics.TRACKING_ERROR, RECORD_PUB_QOS)
         self._status_pub = self.create_lifecycle_publisher(DiagnosticArray,
                                                            topics.TRACKER_STATUS, STATUS_QOS)
         self._step_pub = (self.create_lifecycle_publisher(Header, self._config.step_topic,
@@ -276,7 +284,7 @@ class TrackerNode(ManagedNode):
             return 0.0, cfg.speed
         self._last = cmd
         self._warning = '; '.join(cmd.warnings)
-        row = [t, cmd.x_e, cmd.y_e, cmd.psi_e, cmd.s, cmd.omega]
+        row = [t, cmd.x_e, cmd.y_e, cmd.psi_e, cmd.s, cmd.omega, float(cmd.goal_reached)]
         if all(math.isfinite(v) for v in row):
             self._err_pub.publish(convert_ros.record_to_msg(ERROR_NAMES, row))
         return cmd.omega, cmd.speed

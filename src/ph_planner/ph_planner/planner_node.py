@@ -200,7 +200,7 @@ class PlannerNode(ManagedNode):
         if last is not None:
             p = last.plan
             values.update({
-                'length': f'{p.path.length:.9g}',
+                'length': repr(float(p.path.length)),   # exact: the result's overhead
                 'max_curvature': f'{p.path.max_abs_curvature():.9g}',
                 'segments': str(len(p.path.segments)),
                 'eps': ';'.join(f'{a:.6g},{b:.6g}' for a, b in p.eps),

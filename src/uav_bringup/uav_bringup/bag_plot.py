@@ -15,6 +15,12 @@ Python dependencies. The topics read, by their names in :mod:`uav_common.topics`
 - ``tracker/errors`` (std_msgs/Float64MultiArray of :func:`uav_common.convert_ros.record_to_msg`,
   names from ``layout.dim[0].label``): t, x_e, y_e, psi_e, omega for figures 4-7.
 
+``metrics.json`` beside the figures holds the flight figures (cross-track RMS and max, largest
+command step, flown length, path overhead) computed from the bag by
+:mod:`uav_common.flight_metrics`, the definition ``uav-mission``'s result and ``uav-eval`` use;
+also read: ``uav_sim/mission_status`` (outcome, end event, goal distance) and
+``ph_planner/status`` (the first plan's length).
+
 Times on the figures are message stamps (simulated time), not the bag's receive times.
 
 Figures (paper section 5): fig3 planning (planned, replanned and flown paths, obstacle track,
@@ -32,6 +38,7 @@ met).
 """
 
 from dataclasses import dataclass
+import json
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +54,8 @@ DEFAULT_SAFETY_RADIUS = 5.0
 #: Default half width [m] of figure 8's zoomed panel.
 DEFAULT_ZOOM = 80.0
 FLEET_FIGURES = ('fleet_tracks', 'fleet_separation')
+#: The flight figures file written beside the PNGs (:func:`mission_metrics`).
+METRICS_FILE = 'metrics.json'
 FIGURE_NAMES = ('fig3_planning', 'fig4_x_error', 'fig5_y_error', 'fig6_heading_error',
                 'fig7_control_input', 'fig8_path_tracking')
 ERROR_COLUMNS = ('t', 'x_e', 'y_e', 'psi_e', 'omega')
@@ -76,6 +85,10 @@ class MissionData:
         s [m], omega [rad/s]).
     ph_paths : tuple of ndarray, shape (m_i, 6, 2)
         The control points of every ``planned_path/ph`` message in bag order.
+    status : dict of str to str
+        The values of the last mission status (``uav_sim/mission_status``), {} without one.
+    nominal_length : float or None
+        ``length`` of the first planner status that has one: the first plan's length [m].
 
     """
 
@@ -85,6 +98,51 @@ class MissionData:
     interrupts: np.ndarray
     errors: dict
     ph_paths: tuple = ()
+    status: dict = None
+    nominal_length: float = None
+
+
+def mission_metrics(mission, vehicle=''):
+    """
+    Return the flight figures of a bag's mission, as ``uav-mission``'s result gives them.
+
+    The same :class:`uav_common.flight_metrics.FlightMetrics` the result and the evaluation
+    use, fed from the bag: every ``tracker/errors`` row (time order) and every odometry
+    position; the end event, goal distance and outcome from the last mission status
+    (``<vehicle>.`` keys for a fleet's vehicle).
+
+    Returns
+    -------
+    dict
+        ``outcome`` and the keys of :meth:`FlightMetrics.figures`.
+
+    """
+    from uav_common.flight_metrics import FlightMetrics
+
+    status = mission.status or {}
+    key = (lambda k: f'{vehicle}.{k}') if vehicle else (lambda k: k)
+    outcome = status.get(key('outcome'))
+
+    def num(k):
+        try:
+            return float(status[key(k)])
+        except (KeyError, ValueError):
+            return None
+
+    end = num('event_time') if outcome not in (None, 'running') else None
+    metrics = FlightMetrics(end)
+    err = mission.errors
+    if 'y_e' in err:
+        at_goal = err.get('goal_reached', np.zeros(len(err['t'])))
+        omega = err.get('omega', np.full(len(err['t']), np.nan))
+        for i in np.argsort(err['t'], kind='stable'):
+            metrics.command(float(err['t'][i]), float(err['y_e'][i]), float(omega[i]),
+                            bool(at_goal[i]))
+    for row in mission.odom[np.argsort(mission.odom[:, 0], kind='stable')]:
+        metrics.position(float(row[1]), float(row[2]))
+    return {'outcome': outcome or 'unknown',
+            **metrics.figures(mission.nominal_length, num('goal_distance'),
+                              outcome == 'goal_reached')}
 
 
 def join_curvature_jumps(control_points):
@@ -141,8 +199,11 @@ def load_mission(bag, namespace=''):
                                               topics.INTERRUPT_POINT, topics.TRACKING_ERROR,
                                               topics.PLANNED_PATH_PH)}
     mine[topics.OBSTACLES] = _name(topics.OBSTACLES)
+    mine[topics.MISSION_STATUS] = _name(topics.MISSION_STATUS)
+    mine[topics.PLANNER_STATUS] = namespace + _name(topics.PLANNER_STATUS)
     wanted = set(mine.values())
     paths, odom, obstacles, interrupts, rows, ph = [], [], [], [], [], []
+    status, nominal = {}, None
     names = None
     with Reader(bag) as reader:
         conns = [c for c in reader.connections if c.topic in wanted]
@@ -155,6 +216,14 @@ def load_mission(bag, namespace=''):
                                        for p in msg.poses]).reshape(-1, 3))
             elif topic == mine[topics.PLANNED_PATH_PH]:
                 ph.append(msg_to_segments(msg))
+            elif topic == mine[topics.MISSION_STATUS]:
+                status = _status_values(msg)
+            elif topic == mine[topics.PLANNER_STATUS]:
+                if nominal is None and 'length' in (v := _status_values(msg)):
+                    try:
+                        nominal = float(v['length'])
+                    except ValueError:
+                        pass
             elif topic == mine[topics.ODOM]:
                 p = msg.pose.pose
                 odom.append((_stamp(msg.header), p.position.x, p.position.y,
@@ -186,7 +255,13 @@ def load_mission(bag, namespace=''):
         errors = {n: table[:, i].copy() for i, n in enumerate(names)}
     return MissionData(tuple(paths), np.asarray(odom, dtype=float).reshape(-1, 4),
                        np.asarray(obstacles, dtype=float).reshape(-1, 5),
-                       np.asarray(interrupts, dtype=float).reshape(-1, 3), errors, tuple(ph))
+                       np.asarray(interrupts, dtype=float).reshape(-1, 3), errors, tuple(ph),
+                       status, nominal)
+
+
+def _status_values(msg):
+    """Return the key/value pairs of a DiagnosticArray's statuses as one dict."""
+    return {kv.key: kv.value for st in msg.status for kv in st.values}
 
 
 def _uav_at(odom, t):
@@ -475,13 +550,17 @@ def plot_bag(bag, out_dir, safety_radius=DEFAULT_SAFETY_RADIUS, zoom=DEFAULT_ZOO
     """
     Write the six PNG files of a mission bag into ``out_dir`` (a fleet's: see the module).
 
+    Also writes ``metrics.json``: the flight figures of :func:`mission_metrics` (a fleet's: per
+    vehicle name), the same numbers ``uav-mission``'s result gives for the same flight.
+
     Returns
     -------
     files : dict of str to Path
-        The PNG written for each figure name (``<vehicle>/<figure>`` for a fleet's).
+        The PNG written for each figure name (``<vehicle>/<figure>`` for a fleet's), and
+        ``metrics``, the JSON file.
     data : dict
         The plotted arrays (:func:`figure_data`; a fleet's: ``fleet`` from
-        :func:`fleet_figure_data` and per vehicle name its figure data).
+        :func:`fleet_figure_data` and per vehicle name its figure data), and ``metrics``.
 
     """
     import matplotlib.pyplot as plt
@@ -497,10 +576,17 @@ def plot_bag(bag, out_dir, safety_radius=DEFAULT_SAFETY_RADIUS, zoom=DEFAULT_ZOO
             fig.savefig(files[prefix + name], dpi=dpi)
             plt.close(fig)
 
+    def save_metrics(metrics):
+        files['metrics'] = out_dir / METRICS_FILE
+        files['metrics'].write_text(json.dumps(metrics, indent=1) + '\n')
+        data['metrics'] = metrics
+
     namespaces = fleet_namespaces(bag)
     if not namespaces:
-        data = figure_data(load_mission(bag), safety_radius, zoom)
+        mission = load_mission(bag)
+        data = figure_data(mission, safety_radius, zoom)
         save(build_figures(data), out_dir)
+        save_metrics(mission_metrics(mission))
         return files, data
     missions = {ns.strip('/'): load_mission(bag, ns) for ns in namespaces}
     data = {'fleet': fleet_figure_data(missions, safety_radius)}
@@ -508,4 +594,5 @@ def plot_bag(bag, out_dir, safety_radius=DEFAULT_SAFETY_RADIUS, zoom=DEFAULT_ZOO
     for name, mission in missions.items():
         data[name] = figure_data(mission, safety_radius, zoom)
         save(build_figures(data[name]), out_dir / name, prefix=f'{name}/')
+    save_metrics({name: mission_metrics(mission, name) for name, mission in missions.items()})
     return files, data

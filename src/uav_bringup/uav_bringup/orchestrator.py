@@ -122,21 +122,33 @@ class Orchestrator:
 
     def _recorder_reads_odometry(self):
         """Say whether a recorder runs and records every vehicle's odometry topic."""
+        odom = [t for t, (_, key) in self._flight_topics().items() if key == 'odom']
+        return len(odom) == len(self.mission.namespaces)
+
+    def _flight_topics(self):
+        """
+        Return {absolute topic: (vehicle namespace, watcher list)} of the counted streams.
+
+        The flight's streams the watcher hears in full and the bag must hold in full: each
+        vehicle's odometry (``odom``) and tracker errors (``errors``, the cross-track figures
+        of ``uav-bag plot``'s metrics.json) that the recording takes; {} without a recorder.
+        """
         if self.recorder is None:
-            return False
+            return {}
         wants = self._recorded()
-        return all(wants(t) for t in self._odometry_topics().values())
-
-    def _odometry_topics(self):
-        """Return {vehicle namespace: its odometry topic (absolute)} ('' for a single UAV)."""
-        return {ns: f'{ns}/{topics.ODOM}' if ns else f'/{topics.ODOM}'
-                for ns in self.mission.namespaces}
-
-    def _odometry_missing(self, watcher, written):
-        """Return {odometry topic: steps the watcher heard beyond ``written`` [topic: n]}."""
         out = {}
-        for ns, topic in self._odometry_topics().items():
-            heard = len(watcher.fleet[ns]['odom'])
+        for ns in self.mission.namespaces:
+            for key, name in (('odom', topics.ODOM), ('errors', topics.TRACKING_ERROR)):
+                topic = f'{ns}/{name}' if ns else f'/{name}'
+                if wants(topic):
+                    out[topic] = (ns, key)
+        return out
+
+    def _flight_missing(self, watcher, written):
+        """Return {counted topic: messages the watcher heard beyond ``written`` [topic: n]}."""
+        out = {}
+        for topic, (ns, key) in self._flight_topics().items():
+            heard = len(watcher.fleet[ns][key])
             if heard > written.get(topic, 0):
                 out[topic] = heard - written.get(topic, 0)
         return out
@@ -262,7 +274,7 @@ class Orchestrator:
 
     def _wait_for_bag(self, watcher, outcome):
         """
-        Hold the stop until the recorder has written every odometry step the mission heard.
+        Hold the stop until the recorder has written every counted message the mission heard.
 
         The recorder is not in the lockstep and may lag (a busy machine; a CI run's bag missed
         51 steps): a reliable writer repairs what a reader missed only while it exists, so the
@@ -270,31 +282,33 @@ class Orchestrator:
         after BAG_CATCH_UP_S (BAG_CATCH_UP_INTERRUPTED_S after Ctrl-C) with a warning;
         ``bag_lost`` in the result says what the bag misses.
         """
-        if self.recorder is None or not self._recorder_reads_odometry():
+        if not self._flight_topics():
             return
         limit = BAG_CATCH_UP_INTERRUPTED_S if outcome == 'interrupted' else BAG_CATCH_UP_S
         end = time.monotonic() + limit
         while self.recorder.poll() is None:
-            behind = sum(self._odometry_missing(watcher, watcher.recorder_counts or {}).values())
+            behind = sum(self._flight_missing(watcher, watcher.recorder_counts or {}).values())
             if not behind:
                 return
             if time.monotonic() > end:
-                self.term.say(f'[uav-mission] warning: the recorder is still {behind} odometry '
-                              f'messages behind after {limit:g} s; stopping anyway')
+                self.term.say(f'[uav-mission] warning: the recorder is still {behind} '
+                              f'odometry/tracker messages behind after {limit:g} s; stopping '
+                              'anyway')
                 return
-            self.term.progress(f'waiting for the recorder: {behind} odometry messages to '
-                               'write')
+            self.term.progress(f'waiting for the recorder: {behind} odometry/tracker '
+                               'messages to write')
             watcher.spin_once(0.05)
 
     def _bag_lost(self):
         """
-        Return {odometry topic: messages the bag misses} against what the watcher heard.
+        Return {counted topic: messages the bag misses} against what the watcher heard.
 
         The watcher's queues are deep and it is not in the lockstep, so it hears every step; a
         recorder that lagged further than the writers' history (``topics.WRITER_DEPTH``) lost
-        the overwritten samples. Empty when the bag has every step (or none is recorded: None).
+        the overwritten samples. The counted topics are :meth:`_flight_topics`' (odometry and
+        tracker errors). Empty when the bag has them all (None when none is recorded).
         """
-        if self.recorder is None or self.watcher is None or not self._recorder_reads_odometry():
+        if self.watcher is None or not self._flight_topics():
             return None
         from uav_bringup.bag_info import BagError, summarize
         try:
@@ -302,7 +316,7 @@ class Orchestrator:
         except (BagError, OSError, ValueError) as exc:
             self.term.say(f"[uav-mission] warning: cannot count the bag's messages: {exc}")
             return None
-        lost = self._odometry_missing(self.watcher, counts)
+        lost = self._flight_missing(self.watcher, counts)
         for topic, missing in lost.items():
             self.term.say(f'[uav-mission] warning: the bag misses {missing} {topic} messages '
                           'the mission heard (its recorder lagged further than the writers '
@@ -498,14 +512,13 @@ class Orchestrator:
                      float(pp.get('goal_yaw', 17.0 * math.pi / 18.0)))
         else:
             goal3 = (*goal, 17.0 * math.pi / 18.0)
-        avoider_cfg, detection = self._avoider_config()
         for k, v in self.env.items():
             if k.startswith('ROS_') or k == 'PYTHONUNBUFFERED':
                 os.environ[k] = v
         self.term.say(f'[uav-mission] mission {m.name} ({m.path}), mode {self.mode}, '
                       f'ROS_DOMAIN_ID={self.domain_id}, discovery {self.args.discovery_range}, '
                       f'run folder {self.run_dir}')
-        watcher = Watcher(goal3, detection, avoider_cfg, m.namespaces)
+        watcher = Watcher(goal3, m.namespaces)
         self.watcher = watcher
         from uav_bringup.lifecycle import LifecycleManager
         self.lifecycle = LifecycleManager(watcher.node, watcher.spin_once)
@@ -548,20 +561,6 @@ class Orchestrator:
             settle_orphan_shm()
         res = self._finish(res, outcome, reason, time.monotonic() - t0)
         return res['exit_code']
-
-    def _avoider_config(self):
-        av = [n for n in self.mission.nodes if n.package == 'vo_avoider']
-        try:
-            from vo_avoider.config import AvoiderConfig, paper_scenario
-        except ImportError:
-            return None, math.inf
-        if not av:
-            cfg = paper_scenario().config
-        else:
-            values = node_parameters(self.mission, av[0])
-            cfg = AvoiderConfig().updated(
-                {k: v for k, v in values.items() if k not in mission_mod.COMMON_PARAMETERS})
-        return cfg, cfg.detection_range
 
     def _startup(self, watcher, t0):
         m = self.mission

@@ -28,9 +28,9 @@ from uav_bringup.view import (
     build_scene,
 )
 from uav_common import topics
+from uav_common.avoider_status import parse_free_bands
 from uav_common.convert_ros import interrupt_q, odometry_course, path_to_array
 from uav_common.obstacles_ros import cloud_to_obstacles
-from vo_avoider.report import parse_free_bands
 
 #: [s] how soon a client's subscription makes the bridge subscribe the ROS topic.
 DEMAND_PERIOD_S = 0.05

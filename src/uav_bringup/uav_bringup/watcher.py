@@ -4,8 +4,9 @@
 It subscribes to every vehicle's odometry, tracking errors, paths, interrupts and statuses, the
 obstacle feed, the mission status and the recorder's counts; publishes the start and the
 lifecycle heartbeat; and turns what it stored into the result dictionary (:meth:`Watcher.result`).
-It steers nothing (the orchestrator reads it); the one thing it computes is the paper's printed
-decision at the first detection, for the result's ``paper_method``.
+It steers nothing (the orchestrator reads it) and decides nothing: the result's ``paper_method``
+(the paper's printed decision at the first detection) is what the avoider's status says
+(:mod:`uav_common.avoider_status`).
 """
 
 import json
@@ -17,12 +18,17 @@ import time
 from uav_bringup.report import PAPER_ALPHA_DEG, PAPER_Q
 from uav_common import topics
 from uav_common.angles import wrap_angle
+from uav_common.avoider_status import from_status_values
+from uav_common.flight_metrics import FlightMetrics
 
 START_TOPIC = topics.START
 #: The simulator's lockstep counts (mission status) copied into the result's ``lockstep``.
 LOCKSTEP_COUNTS = ('lockstep_matched', 'lockstep_fallbacks', 'stale_commands', 'acks',
                    'stale_acks', 'interrupt_steps', 'foreign', 'intent_acks')
 POLL_S = 0.02            # [s] main-loop spin timeout
+#: The FlightMetrics figures the result carries (per vehicle too, for a fleet).
+RESULT_FLIGHT_FIGURES = ('cross_track_rms_m', 'cross_track_max_m', 'max_command_step',
+                         'flown_length_m', 'nominal_length_m', 'overhead')
 
 
 def stamp_ns(stamp):
@@ -55,7 +61,7 @@ class Watcher:
 
     """
 
-    def __init__(self, goal, detection, avoider_config, namespaces=('',)):
+    def __init__(self, goal, namespaces=('',)):
         from diagnostic_msgs.msg import DiagnosticArray
         from nav_msgs.msg import Odometry
         from nav_msgs.msg import Path as PathMsg
@@ -76,7 +82,6 @@ class Watcher:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.goal = goal
-        self.detection_range, self.avoider_config = detection, avoider_config
         # Deep queues: the orchestrator is not in the lockstep handshake and must lose nothing.
         deep = profile(topics.STATE, 100000)
         self.odom_wall = []
@@ -87,12 +92,12 @@ class Watcher:
         self.ignored_paths = 0    # planned_path messages refused (convert_ros.refusal)
         self.ignored_odometry = 0  # odometry messages refused (no or another frame)
         self.planner_status = []
+        self.nominal_length = {}  # vehicle namespace -> length of its first plan [m]
         self.avoider_status = []
         self.avoider_last = {}    # vehicle namespace -> its avoider's latest status values
         self.status = None        # latest mission status values
         self.closest = math.inf   # current centre distance to the closest obstacle
         self.min_center_own = math.inf
-        self.paper = None
         self.first_wall = None
         # a fleet: each vehicle's topics under its namespace; the first one is the main vehicle
         self.namespaces = tuple(namespaces)
@@ -112,7 +117,7 @@ class Watcher:
                                   lambda m, ns=ns: self._on_odom(m, ns), deep)
             n.create_subscription(Float64MultiArray, mine(ns, topics.TRACKING_ERROR),
                                   lambda m, ns=ns: self._on_error(m, ns),
-                                  profile(topics.STATUS, 100000))
+                                  profile(topics.RECORD, 100000))
             n.create_subscription(PathMsg, mine(ns, topics.INTERRUPT_POINT),
                                   lambda m, ns=ns: self._on_interrupt(m, ns),
                                   profile(topics.LATCHED, 100))
@@ -120,7 +125,7 @@ class Watcher:
                                   lambda m, ns=ns: self._on_path(m, ns),
                                   profile(topics.LATCHED, 100))
             n.create_subscription(DiagnosticArray, mine(ns, topics.PLANNER_STATUS),
-                                  lambda m: self.planner_status.append(self._values(m)),
+                                  lambda m, ns=ns: self._on_planner_status(m, ns),
                                   profile(topics.LATCHED, 100))
             n.create_subscription(DiagnosticArray, mine(ns, topics.AVOIDER_STATUS),
                                   lambda m, ns=ns: self._on_avoider_status(m, ns),
@@ -252,36 +257,18 @@ class Watcher:
         d = [math.hypot(float(o['x']) - odom[1], float(o['y']) - odom[2]) for o in obs]
         self.closest = min(d)
         self.min_center_own = min(self.min_center_own, self.closest)
-        if self.avoider_config is not None and self.closest <= self.detection_range and (
-                self.paper is None or not self.paper.get('needed', True)):
-            # the first detection: the first step with an obstacle in range on a collision
-            # course (the avoider's definition, vo_avoider.threats.first_detection)
-            first_in_range = (self.paper or {}).get('first_in_range_time_s', odom[0])
-            self.paper = self._paper_method(odom, obs, d)
-            self.paper['first_in_range_time_s'] = first_in_range
-
-    def _paper_method(self, odom, obs, dist):
-        """Return what the printed method of section 2.3 decides at the first detection."""
-        import numpy as np
-        try:
-            from vo_avoider.report import printed_decision
-        except ImportError as err:
-            return {'error': f'vo_avoider not importable: {err}'}
-        cfg = self.avoider_config
-        inr = [i for i, d in enumerate(dist) if d <= self.detection_range]
-        pos = np.array([[float(obs[i]['x']), float(obs[i]['y'])] for i in inr])
-        vel = np.array([[float(obs[i]['vx']), float(obs[i]['vy'])] for i in inr])
-        rad = np.array([float(obs[i]['radius']) + cfg.safety_radius for i in inr])
-        t, x, y, yaw, speed, yaw_rate = odom
-        speed = speed if speed >= cfg.min_speed else cfg.speed
-        out = {'detection_time_s': t, 'detection_point': [x, y],
-               'paper_interrupt_point': list(PAPER_Q), 'paper_turn_angle_deg': PAPER_ALPHA_DEG}
-        out.update(printed_decision((x, y, yaw), speed, pos, vel, rad, cfg, goal=self.goal,
-                                    kappa_start=yaw_rate / speed, t=t))
-        return out
 
     def _on_status(self, msg):
         self.status = self._values(msg)
+
+    def _on_planner_status(self, msg, ns):
+        values = self._values(msg)
+        self.planner_status.append(values)
+        if ns not in self.nominal_length and 'length' in values:
+            try:                       # the first plan: the path the overhead is measured on
+                self.nominal_length[ns] = float(values['length'])
+            except ValueError:
+                pass
 
     def _on_avoider_status(self, msg, ns):
         values = self._values(msg)
@@ -292,7 +279,8 @@ class Watcher:
         from uav_common.convert_ros import msg_to_record
         try:
             rec = msg_to_record(msg)
-            row = (float(rec['t']), float(rec['y_e']), float(rec.get('omega', math.nan)))
+            row = (float(rec['t']), float(rec['y_e']), float(rec.get('omega', math.nan)),
+                   float(rec.get('goal_reached', 0.0)) != 0.0)
         except (KeyError, ValueError, IndexError):
             return
         self.fleet[ns]['errors'].append(row)
@@ -356,7 +344,9 @@ class Watcher:
         for stamp, _x, _y, _yaw, wall, ns in self.interrupts:
             seen = [p[1] for p in self.paths if p[0] == stamp and p[5] == ns]
             latencies.append((seen[0] - wall) * 1e3 if seen else None)
-        ye = [e[1] for ns in self.namespaces for e in self.fleet[ns]['errors']]
+        flight = self.flight_figures(self.namespaces[0], s.get('goal_distance'),
+                                     s.get('outcome') == 'goal_reached',
+                                     ended(s.get('outcome'), num('event_time')))
         kappa_flown = [abs(r[5] / r[4]) for ns in self.namespaces
                        for r in self.fleet[ns]['odom'] if r[4] > 1e-6]
         planned = [float(v['max_curvature']) for v in self.planner_status
@@ -366,15 +356,13 @@ class Watcher:
             'outcome': s.get('outcome', 'running'),
             'interrupt_points': [[i[1], i[2]] for i in self.interrupts],
             'turn_angles_deg': turn,
-            'paper_method': self.paper,
+            'paper_method': self.paper_method(),
             'min_center_distance_m': num('min_center_distance'),
             'min_clearance_m': num('min_clearance'),
             'min_center_distance_seen_m': (self.min_center_own
                                            if math.isfinite(self.min_center_own) else None),
-            'cross_track_rms_m': (math.sqrt(sum(v * v for v in ye) / len(ye)) if ye else None),
-            'cross_track_max_m': max((abs(v) for v in ye), default=None),
+            **{k: flight[k] for k in RESULT_FLIGHT_FIGURES},
             'max_curvature_planned': max(planned, default=None),
-            'max_command_step': max_step([e[2] for e in sorted(self.errors)]),
             'max_start_curvature_jump': max(
                 (abs(float(v['start_curvature_jump'])) for v in self.planner_status
                  if 'start_curvature_jump' in v), default=None),
@@ -406,6 +394,33 @@ class Watcher:
             **self._fleet_result(num),
         }
 
+    def flight_figures(self, ns, goal_distance, reached, end_time=None):
+        """
+        Return a vehicle's :class:`uav_common.flight_metrics.FlightMetrics` figures.
+
+        Fed as the evaluation feeds it: every tracker command (time order) and every odometry
+        position; ``goal_distance`` is the mission status' text (None when absent),
+        ``end_time`` its event time [s] (None while running).
+        """
+        metrics = FlightMetrics(end_time)
+        for t, y_e, omega, at_goal in sorted(self.fleet[ns]['errors']):
+            metrics.command(t, y_e, omega, at_goal)
+        for row in sorted(self.fleet[ns]['odom']):
+            metrics.position(row[1], row[2])
+        try:
+            left = float(goal_distance)
+        except (TypeError, ValueError):
+            left = None
+        return metrics.figures(self.nominal_length.get(ns), left, reached)
+
+    def paper_method(self):
+        """Return the main vehicle's avoider's printed decision report (None without one)."""
+        out = from_status_values(self.avoider_last.get(self.namespaces[0], {}))
+        if out is not None:
+            out.update({'paper_interrupt_point': list(PAPER_Q),
+                        'paper_turn_angle_deg': PAPER_ALPHA_DEG})
+        return out
+
     def _fleet_result(self, num):
         """Return the fleet's figures (none for one vehicle): per vehicle, the closest pair."""
         if self.namespaces == ('',):
@@ -414,15 +429,16 @@ class Watcher:
         out = {}
         for ns in self.namespaces:
             name, data = ns.strip('/'), self.fleet[ns]
-            ye = [e[1] for e in data['errors']]
+            flight = self.flight_figures(ns, s.get(f'{name}.goal_distance'),
+                                         s.get(f'{name}.outcome') == 'goal_reached',
+                                         ended(s.get(f'{name}.outcome'),
+                                               num(f'{name}.event_time')))
             out[name] = {
                 'outcome': s.get(f'{name}.outcome', 'running'),
                 'event_time_s': num(f'{name}.event_time'),
                 'min_clearance_m': num(f'{name}.min_clearance'),
                 'goal_distance_m': num(f'{name}.goal_distance'),
-                'cross_track_rms_m': (math.sqrt(sum(v * v for v in ye) / len(ye))
-                                      if ye else None),
-                'max_command_step': max_step([e[2] for e in sorted(data['errors'])]),
+                **{k: flight[k] for k in RESULT_FLIGHT_FIGURES},
                 'steps': len(data['odom']),
                 'trajectory': [[r[0], r[1], r[2], r[3]] for r in data['odom']],
             }
@@ -434,6 +450,11 @@ class Watcher:
                 if s.get('collision_pair') else None}
 
 
+def ended(outcome, event_time):
+    """Return the event time [s] of a flight that has ended (None while it runs)."""
+    return event_time if outcome not in (None, 'running') else None
+
+
 def count_value(text):
     """Return a DiagnosticStatus count value as an int (the text when it is not one)."""
     try:
@@ -442,7 +463,3 @@ def count_value(text):
         return text
 
 
-def max_step(values):
-    """Largest |change| between consecutive finite values (None for fewer than two)."""
-    v = [x for x in values if math.isfinite(x)]
-    return max((abs(b - a) for a, b in zip(v, v[1:], strict=False)), default=None)

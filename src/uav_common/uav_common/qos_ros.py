@@ -28,6 +28,7 @@ INTENT_ACK_QOS = profile(topics.INTENT_ACK)
 STATE_PUB_QOS = profile(topics.STATE, topics.WRITER_DEPTH)
 COMMAND_PUB_QOS = profile(topics.COMMAND, topics.WRITER_DEPTH)
 SENSOR_PUB_QOS = profile(topics.SENSOR, topics.WRITER_DEPTH)
+RECORD_PUB_QOS = profile(topics.RECORD, topics.WRITER_DEPTH)
 #: The readers of the latched streams: deeper than the writers (topics.LATCHED_READER_DEPTH).
 #: A reader that joins late gets every writer's last sample at once: with depth 1 one of them
 #: can replace another before it is taken (a stranger's latched planned_path took the place of

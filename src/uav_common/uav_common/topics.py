@@ -42,6 +42,12 @@ STATE = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 COMMAND = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 STATUS = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 SENSOR = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
+#: The tracker's errors (the cross-track figures of results and bags): transient local, so a
+#: recorder whose reader matched the writer late (discovery is per endpoint pair: the graph
+#: can show the recorder's reader before the tracker's writer has matched it) still gets the
+#: steps before, from the writer's history (WRITER_DEPTH). A fleet bag whose recorder was
+#: stopped for 1.5 s at the start missed 575 of 616 error records of one vehicle when volatile.
+RECORD = {'reliability': 'reliable', 'durability': 'transient_local', 'depth': 10}
 #: The avoider's acknowledgements of other vehicles' paths (fleet intent): kept for a late
 #: reader, as the tracker's path acks (the first ones come before the simulator starts).
 INTENT_ACK = {'reliability': 'reliable', 'durability': 'transient_local', 'depth': 10}

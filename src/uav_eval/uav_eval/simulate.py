@@ -45,6 +45,7 @@ from backstep_tracker.laws import Tracker, VehicleState
 from backstep_tracker.paths import ExactPath
 from ph_planner.path import G2_TOL
 from ph_planner.replan import Planner, PlanningConfig
+from uav_common.flight_metrics import FlightMetrics
 from uav_eval.encounters import gust_rng
 from uav_sim.dynamics import VehicleModel
 from uav_sim.fleet import World
@@ -198,7 +199,10 @@ def avoider_config(encounter, mode='bands', stress=NO_STRESS):
                          bound_segment_rates=planning.bound_segment_rates,
                          safety_radius=encounter.safety_radius, kappa_max=encounter.kappa_max,
                          yaw_rate_limit=encounter.yaw_rate_limit, speed=encounter.speed,
-                         verify=(mode != 'printed'))
+                         verify=(mode != 'printed'),
+                         # the records do not carry the printed report: no work for it (the
+                         # decisions are the same either way; the replayed node reports it)
+                         report_printed=False)
 
 
 def planning_config(encounter, stress=NO_STRESS):
@@ -311,10 +315,6 @@ class _Recorder:
     """Per-run accumulators."""
 
     def __init__(self):
-        self.ye2_sum = 0.0
-        self.ye_n = 0
-        self.ye_max = 0.0
-        self.flown = 0.0
         self.max_kappa_ratio = 0.0
         self.refused_kappa_ratio = 0.0
         self.plans = 0
@@ -332,7 +332,6 @@ class _Recorder:
         self.g1_replans = 0
         self.g1_beyond = 0
         self.max_join_jump = 0.0
-        self.max_cmd_step = 0.0
         self.max_rate = 0.0
         self.interrupt_points = []
         self.decisions = []
@@ -461,6 +460,8 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
     min_clear = float(np.min(np.hypot(truth['x'] - xy0[0], truth['y'] - xy0[1])
                              - radii_all)) if len(tracks) else math.inf
     detection2 = enc.detection_range ** 2
+    metrics = FlightMetrics()
+    metrics.position(float(xy0[0]), float(xy0[1]))
     while not flight.status.finished:
         odom = vehicle.odometry()
         t = odom.t
@@ -468,10 +469,6 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         vstate = VehicleState(odom.x, odom.y, course, ground_speed, 0.0)
         cmd = tracker.step(vstate, t)
         omega_cmd = cmd.omega
-        if not cmd.goal_reached:
-            rec.ye2_sum += cmd.y_e * cmd.y_e
-            rec.ye_n += 1
-            rec.ye_max = max(rec.ye_max, abs(cmd.y_e))
         feed = truth if f_rng is None else measure(truth, f_rng, stress.position_std,
                                                    stress.velocity_std, stress.dropout)
         near = bool(len(tracks)) and bool(np.any(
@@ -530,12 +527,11 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
             rec.decision_times.append(elapsed)
         if record_trajectory:
             rec.trajectory.append([t, odom.x, odom.y])
-        if vehicle.k:
-            rec.max_cmd_step = max(rec.max_cmd_step, abs(omega_cmd - vehicle.omega_cmd))
+        metrics.command(t, cmd.y_e, omega_cmd, cmd.goal_reached)
         vehicle.hold(omega_cmd)
         world.advance()
         new = vehicle.odometry()
-        rec.flown += math.hypot(new.x - odom.x, new.y - odom.y)
+        metrics.position(new.x, new.y)
         truth = world.truth
         if len(tracks):
             min_clear = min(min_clear, float(np.min(
@@ -545,8 +541,9 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
     min_clear = min(min_clear, float(st.min_clearance))
     if record_trajectory:
         rec.trajectory.append([end.t, float(vehicle.state[0]), float(vehicle.state[1])])
-    rms = math.sqrt(rec.ye2_sum / rec.ye_n) if rec.ye_n else 0.0
     reached = end.outcome == GOAL_REACHED
+    flight_figures = metrics.figures(first.path.length, end.goal_distance, reached)
+    cmd_step = flight_figures['max_command_step'] or 0.0
 
     def ms(values, fn):
         return 1e3 * float(fn(values)) if values else 0.0
@@ -557,17 +554,18 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         'collision_time_s': float(st.collision_t),
         'goal_reached': reached, 'timeout': end.outcome == TIMEOUT,
         'min_clearance_m': min_clear if math.isfinite(min_clear) else NO_OBSTACLE_CLEARANCE,
-        'flown_length_m': rec.flown, 'nominal_length_m': enc.nominal_length,
-        'overhead': (rec.flown + end.goal_distance) / enc.nominal_length - 1.0 if reached
-        else None,
+        'flown_length_m': flight_figures['flown_length_m'],
+        'nominal_length_m': flight_figures['nominal_length_m'],
+        'overhead': flight_figures['overhead'],
         'max_curvature_ratio': rec.max_kappa_ratio, 'plans': rec.plans,
         'refused_plans': rec.refused, 'refused_curvature_ratio': rec.refused_kappa_ratio,
         'interrupts': rec.interrupts, 'unverified_interrupts': rec.unverified,
         'interrupt_points': rec.interrupt_points,
         'recoveries': rec.recoveries, 'resumes': rec.resumes,
         'vo_active_steps': rec.vo_active_steps, 'vo_blocked_steps': rec.vo_blocked_steps,
-        'cross_track_rms_m': rms, 'cross_track_max_m': rec.ye_max,
-        'cross_track_sum_sq': rec.ye2_sum, 'cross_track_steps': rec.ye_n,
+        'cross_track_rms_m': flight_figures['cross_track_rms_m'] or 0.0,
+        'cross_track_max_m': flight_figures['cross_track_max_m'] or 0.0,
+        'cross_track_sum_sq': metrics.ye_sum_sq, 'cross_track_steps': metrics.ye_steps,
         'decision_time_ms': ms(rec.decision_times, np.mean),
         'decision_time_max_ms': ms(rec.decision_times, np.max),
         'step_decision_time_ms': ms(rec.step_times, np.mean),
@@ -577,8 +575,8 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
         'g1_replans': rec.g1_replans,
         'g1_replans_beyond_kappa_max': rec.g1_beyond,
         'max_join_curvature_jump': rec.max_join_jump,
-        'max_command_step': rec.max_cmd_step,
-        'max_yaw_accel_commanded': rec.max_cmd_step / dt,
+        'max_command_step': cmd_step,
+        'max_yaw_accel_commanded': cmd_step / dt,
         'max_curvature_rate': rec.max_rate,
         'sim_time_s': float(end.t), 'steps': vehicle.k,
         'run_time_s': time.process_time() - started,

@@ -51,6 +51,7 @@ from ph_planner.safety import paths_clearance, swept_clearance
 from uav_common.angles import wrap_angle
 from uav_common.obstacles import TRAFFIC_ID_BASE
 from vo_avoider.bands import SENSES, heading_bands, lookahead_for
+from vo_avoider.report import FirstDetection
 from vo_avoider.screening import refine, screen
 from vo_avoider.threats import ThreatTracker
 
@@ -388,6 +389,8 @@ class Avoider:
         self._intent_hints = {}        # traffic id -> (its path, arc length, time) last step
         self._intent_cache = {}        # traffic id -> the last paths_clearance and its state
         self.intent_along = 0          # traffic predicted along its path by the last re-check
+        self.first_detection = FirstDetection()   # the printed decision, for reports
+        self.report_changed = False    # the last step took a new printed decision
 
     def configure(self, config, planning=None):
         """Apply new parameters (the history is kept)."""
@@ -428,6 +431,13 @@ class Avoider:
         tracked = self.feed.update(state.t, obstacles)
         near = in_range(state.position, tracked, cfg.detection_range, cfg.max_obstacles)
         path = self._current(state.t, path, path_fresh)
+        self.report_changed = False
+        if cfg.report_printed and len(near):
+            self.report_changed = self.first_detection.update(
+                state.t, state.pose, speed, near.positions, near.velocities,
+                near.radii + cfg.safety_radius, cfg,
+                goal=path.end_pose() if path is not None else None,
+                kappa_start=state.curvature)
         if cfg.decision == 'paper':
             return self._paper(state, speed, near, path)
         if not len(near):

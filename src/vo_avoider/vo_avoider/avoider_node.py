@@ -34,6 +34,7 @@ from std_msgs.msg import Float64MultiArray, Header
 
 from ph_planner.path import PHPath
 from uav_common import topics
+from uav_common.avoider_status import format_free_bands, status_values
 from uav_common.convert_ros import (
     interrupt_message,
     msg_to_segments,
@@ -58,7 +59,6 @@ from vo_avoider.avoider import Avoider, ObstacleSet, Status, UavState
 from vo_avoider.cones import ConeStatus
 from vo_avoider.config import AvoiderConfig
 from vo_avoider.intent import TrafficPaths
-from vo_avoider.report import format_free_bands
 
 _SIDE_NAME = {1: 'anticlockwise', -1: 'clockwise', 0: 'none'}
 #: [s] of wall time an odometry message waits for the planner's first path.
@@ -297,7 +297,8 @@ class AvoiderNode(ManagedNode):
                 f'interrupt ({out.kind.value}) Q ({q[0]:.1f}, {q[1]:.1f}) heading '
                 f'{math.degrees(out.q_heading):.1f} deg, {_SIDE_NAME[int(out.sense)]}, '
                 f'{step.message}')
-        if out is not None or t - self._last_status >= cfg.status_period:
+        if out is not None or self._avoider.report_changed or \
+                t - self._last_status >= cfg.status_period:
             self._last_status = t
             self._status_pub.publish(self._status(msg, step))
         return out is not None
@@ -348,6 +349,9 @@ class AvoiderNode(ManagedNode):
                 values += [_kv('verified', paper.active.cleared),
                            _kv('verified_clearance', paper.active.clearance),
                            _kv('active_side', _SIDE_NAME[paper.active.side])]
+        report = self._avoider.first_detection.report
+        if report is not None:
+            values += [_kv(k, v) for k, v in status_values(report).items()]
         if self._traffic is not None:
             values += [_kv('intent_vehicles', len(self._traffic.intent_at(
                             _ns(msg.header.stamp)))),

@@ -134,6 +134,12 @@ class AvoiderConfig:
     maneuver_distance: float = number(10.0, 0.0, 1.0e5,
                                       'paper hysteresis: drift from predicted position that '
                                       'reissues [m]')
+    report_printed: bool = flag(
+        True, "take the paper's printed decision (section 2.3) at the first detection, "
+        'whatever the decision rule, for reports: the status gives it as the paper_* values '
+        "and uav-mission's result as paper_method (vo_avoider.report.FirstDetection); a "
+        'decision per step with an obstacle in range until one is needed, then one '
+        'verification')
     status_period: float = number(0.5, 0.0, 60.0,
                                   'minimum period of the status message [s] (0: every odom)')
     warn_period: float = number(2.0, 0.0, 60.0, 'throttle of bad-detection warnings [s]')

@@ -4,7 +4,9 @@ The paper's printed decision of section 2.3 at one instant, as plain values (for
 What ``uav-mission`` writes under ``paper_method`` in its result: the printed decision
 (:func:`vo_avoider.interrupt.decide`) and the predicted clearance of its path
 (:func:`vo_avoider.verify.verify_decision`) at the first detection, whatever decision rule the
-avoider actually flies. Plain floats, lists and strings only.
+avoider actually flies. The avoider keeps it (:class:`FirstDetection`) and publishes it in its
+status (``paper_*`` values, :mod:`uav_common.avoider_status`). Plain floats, lists and
+strings only.
 """
 
 import math
@@ -69,31 +71,48 @@ def printed_decision(pose, speed, positions, velocities, radii, config, goal=Non
     return out
 
 
-def format_free_bands(intervals):
+class FirstDetection:
     """
-    Text of the free heading bands for the avoider's status (``free_bands`` value).
+    The printed decision at the first detection, for reports (one per avoider, kept).
 
-    ``intervals`` is :meth:`vo_avoider.bands.Bands.conflict_intervals`: (sense, delta_lo,
-    delta_hi) with sense +1 anticlockwise (L) or -1 clockwise (R) and the course changes [rad].
-    Written as ``L+0..+120;R-5..-90`` (degrees); :func:`parse_free_bands` reads it back.
+    The first detection is the first step with an obstacle in range whose printed decision
+    says an avoidance is needed (a collision course, section 2.3); until then the decision is
+    taken again at every step with an obstacle in range (``needed`` false), and
+    ``first_in_range_time_s`` is the first of those steps. Whatever decision rule the avoider
+    flies, this is what the paper's method would have decided there (``uav-mission``'s
+    result ``paper_method``, read from the avoider's status).
+
+    Attributes
+    ----------
+    report : dict or None
+        :func:`printed_decision`'s values plus ``detection_time_s``, ``detection_point`` [x, y]
+        [m] and ``first_in_range_time_s``; None before any obstacle was in range.
 
     """
-    return ';'.join(f'{"L" if s > 0 else "R"}{math.degrees(a):+.0f}..{math.degrees(b):+.0f}'
-                    for s, a, b in intervals)
 
+    def __init__(self):
+        self.report = None
 
-def parse_free_bands(text):
-    """Inverse of :func:`format_free_bands`: list of (sense, delta_lo, delta_hi) [rad]."""
-    out = []
-    for item in (text or '').split(';'):
-        item = item.strip()
-        if len(item) < 2 or item[0] not in 'LR' or '..' not in item:
-            continue
-        lo, _, hi = item[1:].partition('..')
-        try:
-            a, b = math.radians(float(lo)), math.radians(float(hi))
-        except ValueError:
-            continue
-        if math.isfinite(a) and math.isfinite(b):
-            out.append((1 if item[0] == 'L' else -1, a, b))
-    return out
+    def update(self, t, pose, speed, positions, velocities, radii, config, goal=None,
+               kappa_start=0.0):
+        """
+        Take one step with obstacles in range (arguments of :func:`printed_decision`).
+
+        Returns
+        -------
+        bool
+            True for the first report and for the one that says an avoidance is needed (the
+            moments a reader must hear of; the steps between only move the detection on).
+
+        """
+        if self.report is not None and self.report.get('needed', True):
+            return False
+        new = self.report is None
+        first = t if new else self.report['first_in_range_time_s']
+        out = {'detection_time_s': float(t), 'detection_point': [float(pose[0]),
+                                                                 float(pose[1])]}
+        out.update(printed_decision(pose, speed, positions, velocities, radii, config,
+                                    goal=goal, kappa_start=kappa_start, t=t))
+        out['first_in_range_time_s'] = float(first)
+        self.report = out
+        return new or bool(out.get('needed', True))

@@ -71,6 +71,9 @@ def main():
     ap.add_argument('--straight', action='store_true',
                     help='with --capped: the UAV flies straight ahead whatever path it was given '
                          '(the earlier form of this benchmark) instead of along it')
+    ap.add_argument('--no-report', action='store_true',
+                    help="with --capped: report_printed false (no printed decision for the "
+                         "result's paper_method; the node's default is true)")
     args = ap.parse_args()
     if args.capped:
         return _capped(args)
@@ -146,7 +149,7 @@ def _capped(args):
     whatever the path (the first form of this benchmark: its offset from a new path grows,
     and it re-decides more often than a vehicle that follows the path).
     """
-    cfg = AvoiderConfig(detection_range=400.0)
+    cfg = AvoiderConfig(detection_range=400.0, report_printed=not args.no_report)
     nominal = plan_path([(0.0, 0.0, math.pi / 2), GOAL], cfg.kappa_max).path
     rng = np.random.default_rng(args.seed)
     n = args.capped

@@ -7,7 +7,6 @@ from nav_msgs.msg import Odometry, Path
 import numpy as np
 import pytest
 from sensor_msgs.msg import PointCloud2
-from std_msgs.msg import Float64MultiArray
 
 from ph_planner.path import plan_path
 from ph_planner.replan import PlanningConfig, replan
@@ -55,7 +54,7 @@ def _fly(probe, cloud_pub, odom_pub, obstacles, t0, steps, dt):
 def test_one_verified_interrupt_per_threat_and_bad_rows_dropped(start_node, probe):
     node = probe.node
     got, status = [], []
-    ph_pub = node.create_publisher(Float64MultiArray, topics.PLANNED_PATH_PH, LATCHED_QOS)
+    ph_pub = node.create_publisher(Path, topics.PLANNED_PATH_PH, LATCHED_QOS)
     planning = PlanningConfig()       # the avoider's defaults: kappa_max 0.01, R_s 5 m, ...
     goal = (1500.0, 0.0, 0.0)
 
@@ -114,7 +113,7 @@ def test_one_verified_interrupt_per_threat_and_bad_rows_dropped(start_node, prob
 def test_no_free_heading_publishes_a_flyable_recovery_and_says_so(start_node, probe):
     node = probe.node
     got, status = [], []
-    ph_pub = node.create_publisher(Float64MultiArray, topics.PLANNED_PATH_PH, LATCHED_QOS)
+    ph_pub = node.create_publisher(Path, topics.PLANNED_PATH_PH, LATCHED_QOS)
     node.create_subscription(Path, topics.INTERRUPT_POINT, got.append, LATCHED_QOS)
     node.create_subscription(DiagnosticArray, topics.AVOIDER_STATUS, status.append, STATUS_QOS)
     odom_pub = node.create_publisher(Odometry, topics.ODOM, STATE_QOS)

@@ -3,8 +3,8 @@ Property-based fuzzing of every subscribed topic over real DDS (issue 14).
 
 The tracker, the avoider and the planner run as their own processes; hypothesis builds hostile
 messages (non-finite and huge numbers, empty and oversized arrays, wrong frames, stamps far in
-the past or future, malformed multi-array layouts and point clouds) and a probe publishes them
-on each topic the nodes subscribe. Properties: every node stays alive, never publishes a
+the past or future, control polygons of the wrong size and malformed point clouds) and a probe
+publishes them on each topic the nodes subscribe. Properties: every node stays alive, never publishes a
 non-finite number on any of its outputs, and afterwards still answers a valid input (the
 tracker a finite command, the planner a new path to a valid goal).
 """
@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 from nav_msgs.msg import Odometry, Path
 import pytest
 from sensor_msgs.msg import PointCloud2, PointField
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64MultiArray
 
 from tests.ros.conftest import Probe
 from uav_common import topics
@@ -68,7 +68,7 @@ def paths(draw):
     msg = Path()
     frame = draw(FRAMES)
     _stamp(msg, frame, draw(STAMPS))
-    n = draw(st.sampled_from([0, 1, 2, 7, 2000]))
+    n = draw(st.sampled_from([0, 1, 2, 6, 7, 12, 2000]))   # 6 k: a PH control polygon
     x, y = draw(NUMBERS), draw(NUMBERS)
     poses = []
     for i in range(n):
@@ -79,20 +79,8 @@ def paths(draw):
         ps.pose.orientation.w = draw(NUMBERS) if i == 0 else 1.0
         poses.append(ps)
     msg.poses = poses
-    return draw(st.sampled_from([topics.PLANNED_PATH, topics.INTERRUPT_POINT])), msg
-
-
-@st.composite
-def multiarrays(draw):
-    msg = Float64MultiArray()
-    n = draw(st.sampled_from([0, 1, 11, 12, 13, 24, 5000]))
-    msg.data = [draw(NUMBERS) for _ in range(min(n, 30))] + [1.0] * max(0, n - 30)
-    dims = draw(st.lists(st.tuples(st.sampled_from(['segment', 'point', 'xy', 'x', '']),
-                                   st.integers(0, 2**32 - 1), st.integers(0, 2**32 - 1)),
-                         max_size=4))
-    msg.layout.dim = [MultiArrayDimension(label=a, size=b, stride=c) for a, b, c in dims]
-    msg.layout.data_offset = draw(st.sampled_from([0, 1, 2**32 - 1]))
-    return topics.PLANNED_PATH_PH, msg
+    return draw(st.sampled_from([topics.PLANNED_PATH, topics.INTERRUPT_POINT,
+                                 topics.PLANNED_PATH_PH])), msg
 
 
 @st.composite
@@ -122,12 +110,12 @@ def goals(draw):
     return topics.GOAL_POSE, msg
 
 
-MESSAGES = st.one_of(odometries(), paths(), multiarrays(), clouds(), goals())
+MESSAGES = st.one_of(odometries(), paths(), clouds(), goals())
 QOS = {topics.ODOM: STATE_QOS, topics.PLANNED_PATH: LATCHED_QOS,
        topics.INTERRUPT_POINT: LATCHED_QOS, topics.PLANNED_PATH_PH: LATCHED_QOS,
        topics.OBSTACLES: SENSOR_QOS, topics.GOAL_POSE: COMMAND_QOS}
 TYPES = {topics.ODOM: Odometry, topics.PLANNED_PATH: Path, topics.INTERRUPT_POINT: Path,
-         topics.PLANNED_PATH_PH: Float64MultiArray, topics.OBSTACLES: PointCloud2,
+         topics.PLANNED_PATH_PH: Path, topics.OBSTACLES: PointCloud2,
          topics.GOAL_POSE: PoseStamped}
 
 
@@ -161,8 +149,7 @@ class World:
                                  (topics.TRACKING_ERROR, Float64MultiArray, COMMAND_QOS),
                                  (OUT + topics.INTERRUPT_POINT, Path, LATCHED_QOS),
                                  (OUT + topics.PLANNED_PATH, Path, LATCHED_QOS),
-                                 (OUT + topics.PLANNED_PATH_PH, Float64MultiArray,
-                                  LATCHED_QOS)):
+                                 (OUT + topics.PLANNED_PATH_PH, Path, LATCHED_QOS)):
             n.create_subscription(kind, topic,
                                   lambda m, topic=topic: self.outputs.append((topic, m)), qos)
 

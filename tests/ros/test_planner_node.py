@@ -8,7 +8,6 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 import pytest
-from std_msgs.msg import Float64MultiArray
 
 from ph_planner.path import PHPath
 from uav_common import convert_ros, topics
@@ -28,8 +27,7 @@ class Listener:
         self.paths, self.segments, self.status = [], [], []
         n = probe.node
         n.create_subscription(Path, topics.PLANNED_PATH, self.paths.append, LATCHED_QOS)
-        n.create_subscription(Float64MultiArray, topics.PLANNED_PATH_PH, self.segments.append,
-                              LATCHED_QOS)
+        n.create_subscription(Path, topics.PLANNED_PATH_PH, self.segments.append, LATCHED_QOS)
         n.create_subscription(DiagnosticArray, topics.PLANNER_STATUS, self.status.append,
                               LATCHED_QOS)
 
@@ -74,6 +72,8 @@ def test_latched_path_reaches_a_subscriber_and_a_late_one(planner, probe):
     assert np.max(np.abs(np.angle(np.exp(1j * (chord - mid))))) < 2e-3
     exact = PHPath.from_control_points(convert_ros.msg_to_segments(first.segments[0]))
     assert exact.max_abs_curvature() <= KAPPA_MAX
+    # the exact segments carry their plan's header: the sampled path's stamp and frame
+    assert first.segments[0].header == path.header
     level, _, values = first.last_status()
     assert level == 0 and float(values['length']) == pytest.approx(exact.length, rel=1e-9)
     # a subscriber that joins later still gets the same path
@@ -96,6 +96,9 @@ def test_interrupt_replans_from_its_detection_pose_through_q_g2(planner, probe):
     assert probe.spin_until(lambda: len(seen.segments) >= 2, 30.0), planner.output()
     cp = convert_ros.msg_to_segments(seen.segments[-1])
     assert cp.shape[0] in (2, 3, 4) and cp.shape[1:] == (6, 2)   # + curvature transitions
+    # stamped as the interrupt it answers, like the sampled path of the same plan
+    assert seen.segments[-1].header.stamp == convert_ros.seconds_to_stamp(3.0)
+    assert seen.segments[-1].header == seen.paths[-1].header
     # an independent evaluation of the published control points: Bezier derivatives at t = 0
     p0, p1, p2 = (complex(*c) for c in cp[0, :3])
     d1, d2 = 5.0 * (p1 - p0), 20.0 * (p2 - 2.0 * p1 + p0)

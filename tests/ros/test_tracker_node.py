@@ -5,7 +5,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 import numpy as np
 import pytest
 from std_msgs.msg import Float64MultiArray
@@ -115,7 +115,7 @@ def test_path_source_ph_flies_only_the_exact_segments(start_node, probe):
 
     With 'auto' the tracker follows the circle polyline as soon as it arrives (the tests above);
     here it gives the safe command (zero yaw rate) until the segments come, then follows them
-    and acknowledges the path with the planned_path's stamp.
+    and acknowledges the path with the segments' own stamp (they carry their plan's header).
     """
     from std_msgs.msg import Header
 
@@ -137,10 +137,12 @@ def test_path_source_ph_flies_only_the_exact_segments(start_node, probe):
     assert not [a for a in acks if a.frame_id == 'path']
     # a left turn of 300 m radius from the odometry pose: the exact path is flown once it comes
     plan = plan_path([(RADIUS, 0.0, 0.5 * math.pi), (0.0, RADIUS, math.pi)], 1.0 / 250.0)
-    ph_pub = node.create_publisher(Float64MultiArray, topics.PLANNED_PATH_PH, LATCHED_QOS)
-    ph_pub.publish(segments_to_msg(plan.path.control_points))
+    ph_pub = node.create_publisher(Path, topics.PLANNED_PATH_PH, LATCHED_QOS)
+    stamp = node.get_clock().now().to_msg()
+    ph_pub.publish(segments_to_msg(plan.path.control_points, stamp, 'map'))
     assert probe.spin_until(lambda: kind() == 'exact', 10.0)
     assert probe.spin_until(lambda: any(a.frame_id == 'path' for a in acks), 10.0)
+    assert [a.stamp for a in acks if a.frame_id == 'path'] == [stamp]
     cmds.clear()
     odom_pub.publish(_odom(RADIUS, 0.0, 0.5 * math.pi, 50.0, node.get_clock().now().to_msg()))
     assert probe.spin_until(lambda: bool(cmds), 10.0)

@@ -16,7 +16,7 @@ DT = 0.02
 
 
 def _fly_nominal(sc, steps):
-    """The nominal path flown exactly (no avoidance) and the obstacle at each step."""
+    """Yield the nominal path flown exactly (no avoidance) and the obstacle, step by step."""
     path = plan_path([sc.start, sc.goal], sc.config.kappa_max).path
     for k in range(steps):
         t = k * DT

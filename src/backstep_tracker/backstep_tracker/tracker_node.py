@@ -4,11 +4,13 @@ ROS 2 node ``backstep_tracker``: path in, odometry in, yaw-rate commands out.
 Topics (names from :mod:`uav_common.topics`):
 
 - subscribes ``planned_path`` (nav_msgs/Path, latched), ``planned_path/ph``
-  (std_msgs/Float64MultiArray of PH control points, latched; preferred when present) and
+  (nav_msgs/Path of PH control points, stamped as its planned_path, latched; preferred when
+  present) and
   ``uav/odom`` (nav_msgs/Odometry);
 - publishes ``uav/cmd`` (geometry_msgs/TwistStamped, or Twist with ``plain_twist``: linear.x
   the speed, angular.z the yaw rate), ``tracker/errors`` (Float64MultiArray record
-  t, x_e, y_e, psi_e, s, omega) and ``tracker/status`` (diagnostic_msgs/DiagnosticArray).
+  t, x_e, y_e, psi_e, s, omega, goal_reached) and ``tracker/status``
+  (diagnostic_msgs/DiagnosticArray).
 
 Lockstep acknowledgement (``step_topic``, default ``tracker/step``; '' turns it off): a
 std_msgs/Header, reliable and transient-local (depth 10). After each command answering an
@@ -18,8 +20,8 @@ replan answers an interrupt detected at S) is applied only once the odometry sta
 been answered, so the command of step S is computed with the old path and every later one with
 the new path whatever the arrival order (lockstep determinism, docs/uav_bringup.md).
 The exact
-segments (``planned_path/ph``) carry no stamp: the n-th of them is paired with the n-th
-``planned_path``, which the planner publishes first. ``path_source`` 'auto' follows the
+segments (``planned_path/ph``) carry the stamp of their plan, as its ``planned_path`` does, so
+each is applied and acknowledged by its own stamp. ``path_source`` 'auto' follows the
 segments once their publisher is seen; a mission sets 'ph', because at start-up the latched
 planned_path can arrive before the graph shows the segments' publisher, and the first steps
 would then be flown on the polyline in one run and on the exact path in the next.
@@ -65,8 +67,6 @@ STEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 PATH_FRAME = topics.PATH_FRAME
-#: planned_path stamps kept for the pairing with planned_path/ph (which lags a few at most).
-KEEP_STAMPS = 16
 
 try:  # the exact PH path of the planner, when that package provides it
     from ph_planner.path import PHPath
@@ -115,14 +115,10 @@ class TrackerNode(ManagedNode):
         self._last = None           # last TrackerCommand
         self._warning = ''
         self._ticks = 0
-        self._path_stamps = {}      # index -> header stamp of the recent planned_path
-        self._n_path = 0            # planned_path messages taken
         self._ignored = {}          # topic -> messages refused (convert_ros.refusal)
         self._refusal_said = {}     # topic -> monotonic time of its last refusal warning
-        self._n_ph = 0              # planned_path/ph messages received
         self._pending = None        # (path, kind, stamp) waiting for the odometry stamped so
         self._odom_ns = None        # stamp of the last odometry answered [ns]
-        self._unacked = False       # a path was taken before its stamp was known
         cmd_type = Twist if self._config.plain_twist else TwistStamped
         self._cmd_pub = self.create_lifecycle_publisher(cmd_type, topics.CMD, COMMAND_PUB_QOS)
         self._err_pub = self.create_lifecycle_publisher(Float64MultiArray,
@@ -135,8 +131,7 @@ class TrackerNode(ManagedNode):
 
     def _activate(self):
         self.create_subscription(Path, topics.PLANNED_PATH, self._on_path, LATCHED_SUB_QOS)
-        self.create_subscription(Float64MultiArray, topics.PLANNED_PATH_PH, self._on_ph,
-                                 LATCHED_SUB_QOS)
+        self.create_subscription(Path, topics.PLANNED_PATH_PH, self._on_ph, LATCHED_SUB_QOS)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, STATE_QOS)
         self.create_timer(1.0 / self._config.rate, self._on_timer)
 
@@ -166,38 +161,18 @@ class TrackerNode(ManagedNode):
         self._pending = None
         self._tracker.set_path(path, self._state)
         self.get_logger().info(f'new {kind} path, {path.length:.1f} m')
-        self._unacked = stamp is None
         if stamp is not None:
             self._ack_path(stamp)
 
-    def _ph_stamp(self):
-        """Stamp of the planned_path paired with the latest planned_path/ph, or None."""
-        n = self._n_ph
-        return self._path_stamps.get(n - 1) if 0 < n <= self._n_path else None
-
     def _on_path(self, msg):
-        # a stranger's message (no poses, another frame) must not shift the pairing with the
-        # exact segments below; the stamp is not checked (a new mission starts its clock at 0)
+        # a stranger's message (no poses, another frame) is refused and counted; the stamp is
+        # not checked (a new mission starts its clock at 0)
         why = convert_ros.refusal(msg, min_poses=2, frame=self._config.frame_id)
         if why:
             self._refuse('planned_path', why)
             return
-        self._path_stamps[self._n_path] = msg.header.stamp
-        self._n_path += 1
-        # keep the stamps the pairing can still ask for (the segments lag by a few at most)
-        oldest = min(self._n_path, self._n_ph) - KEEP_STAMPS
-        for old in [i for i in self._path_stamps if i < oldest]:
-            del self._path_stamps[old]
         if self._follows_ph():
-            # The exact segments of the same plan win; give them their stamp if they came first.
-            if self._n_ph == self._n_path:
-                if self._pending is not None and self._pending[2] is None:
-                    self._pending = (*self._pending[:2], msg.header.stamp)
-                    self._apply_pending()
-                elif self._unacked:
-                    self._unacked = False
-                    self._ack_path(msg.header.stamp)
-            return
+            return          # the exact segments of the same plan are followed, stamped alike
         try:
             samples = convert_ros.path_to_array(msg)
             self._take_path(PolylinePath(samples, chord=self._config.polyline_chord),
@@ -224,16 +199,19 @@ class TrackerNode(ManagedNode):
     def _on_ph(self, msg):
         if self._config.path_source == 'polyline':
             return
+        why = convert_ros.refusal(msg, min_poses=6, frame=self._config.frame_id)
+        if why:
+            self._refuse('planned_path/ph', why)
+            return
         try:
             cp = convert_ros.msg_to_segments(msg)
             if PHPath is None:
                 pts = cp.reshape(-1, 2)
                 self._take_path(PolylinePath(pts, chord=self._config.polyline_chord),
-                                'PH control-polygon (no ph_planner.path)')
+                                'PH control-polygon (no ph_planner.path)', msg.header.stamp)
                 return
             path = ExactPath(PHPath.from_control_points(cp))
-            self._n_ph += 1             # counted once valid: a refused one pairs with nothing
-            self._take_path(path, 'exact PH', self._ph_stamp())
+            self._take_path(path, 'exact PH', msg.header.stamp)
             self._have_ph = True
         except Exception as err:  # noqa: BLE001 - a callback must never end the spin
             self.get_logger().error(f'planned_path/ph ignored: {err}', throttle_duration_sec=2.0)

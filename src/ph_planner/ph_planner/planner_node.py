@@ -4,10 +4,10 @@ ROS 2 node ``ph_planner``: curvature-bounded PH paths on ``planned_path`` and ``
 Subscribes ``goal_pose`` (plan from the current pose to a new goal), ``interrupt_point``
 (nav_msgs/Path: replan detection pose -> via poses -> goal, layout in
 :mod:`uav_common.convert_ros`) and ``uav/odom`` (the current pose, for a new goal). Publishes,
-latched: the sampled path (nav_msgs/Path), the exact segments (Float64MultiArray of control
-points) and a DiagnosticArray status. Every decision is :class:`ph_planner.replan.Planner`'s;
-this file converts messages. A request that cannot be planned keeps the last good path and
-says why on the status.
+latched: the sampled path (nav_msgs/Path), the exact segments (nav_msgs/Path of the control
+points, stamped as the sampled path) and a DiagnosticArray status. Every decision is
+:class:`ph_planner.replan.Planner`'s; this file converts messages. A request that cannot be
+planned keeps the last good path and says why on the status.
 """
 
 
@@ -15,7 +15,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
-from std_msgs.msg import Float64MultiArray
 
 from ph_planner.config import PlannerConfig
 from ph_planner.replan import Planner
@@ -57,8 +56,7 @@ class PlannerNode(ManagedNode):
         self._pose = None             # latest odometry pose (x, y, course)
         self._last_error = ''
         self._path_pub = self.create_lifecycle_publisher(Path, topics.PLANNED_PATH, LATCHED_QOS)
-        self._ph_pub = self.create_lifecycle_publisher(Float64MultiArray, topics.PLANNED_PATH_PH,
-                                                       LATCHED_QOS)
+        self._ph_pub = self.create_lifecycle_publisher(Path, topics.PLANNED_PATH_PH, LATCHED_QOS)
         self._status_pub = self.create_lifecycle_publisher(DiagnosticArray,
                                                            topics.PLANNER_STATUS, LATCHED_QOS)
 
@@ -170,7 +168,7 @@ class PlannerNode(ManagedNode):
         samples = path.samples(max(cfg.sample_spacing, path.length / cfg.max_path_poses))
         stamp = stamp if stamp is not None else self.get_clock().now().to_msg()
         self._path_pub.publish(path_message(samples[:, 1:4], stamp, cfg.frame_id))
-        self._ph_pub.publish(segments_to_msg(path.control_points))
+        self._ph_pub.publish(segments_to_msg(path.control_points, stamp, cfg.frame_id))
         self._last_error = ''
         self.get_logger().info(
             f'{why}: {len(path.segments)} segment(s), length {path.length:.2f} m, '

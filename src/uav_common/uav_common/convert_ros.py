@@ -237,19 +237,58 @@ def multiarray_to_array(msg, labels=None):
 PH_SEGMENT_LABELS = ('segments', 'control_points', 'xy')
 
 
-def segments_to_msg(control_points):
-    """Pack PH control points, shape (n, 6, 2), for ``planned_path/ph``."""
+def segments_to_msg(control_points, stamp=None, frame_id='map'):
+    """
+    Pack PH control points, shape (n, 6, 2), as ``planned_path/ph``: a stamped nav_msgs/Path.
+
+    Pose 6 k + j is the control point P_j of segment k (position x, y; z 0, identity
+    orientation); the header is the plan's (the stamp and frame of its ``planned_path``), so a
+    reader pairs nothing by counting.
+    """
     cp = np.asarray(control_points, dtype=float)
     if cp.ndim != 3 or cp.shape[1:] != (6, 2):
         raise ValueError(f'control_points must have shape (n, 6, 2), got {cp.shape}')
-    return array_to_multiarray(cp, PH_SEGMENT_LABELS)
+    msg = Path()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    poses = []
+    for x, y in cp.reshape(-1, 2):
+        ps = PoseStamped()
+        ps.header = msg.header
+        ps.pose.position.x, ps.pose.position.y = float(x), float(y)
+        ps.pose.orientation.w = 1.0
+        poses.append(ps)
+    msg.poses = poses
+    return msg
 
 
 def msg_to_segments(msg):
-    """Unpack ``planned_path/ph`` into control points, shape (n, 6, 2)."""
-    cp = multiarray_to_array(msg, PH_SEGMENT_LABELS)
-    if cp.shape[1:] != (6, 2):
-        raise ValueError(f'PH segments must have shape (n, 6, 2), got {cp.shape}')
+    """
+    Unpack ``planned_path/ph`` into control points, shape (n, 6, 2).
+
+    Takes the stamped nav_msgs/Path of :func:`segments_to_msg`, and the Float64MultiArray
+    (labels ``segments, control_points, xy``) of bags written before the segments had a
+    header.
+
+    Raises
+    ------
+    ValueError
+        Not 6 n poses (n >= 1), or non-finite coordinates.
+
+    """
+    if not hasattr(msg, 'poses'):
+        cp = multiarray_to_array(msg, PH_SEGMENT_LABELS)
+        if cp.shape[1:] != (6, 2):
+            raise ValueError(f'PH segments must have shape (n, 6, 2), got {cp.shape}')
+        return cp
+    n = len(msg.poses)
+    if n == 0 or n % 6:
+        raise ValueError(f'PH segments need 6 control points each: {n} poses')
+    cp = np.array([(p.pose.position.x, p.pose.position.y) for p in msg.poses],
+                  dtype=float).reshape(-1, 6, 2)
+    if not np.all(np.isfinite(cp)):
+        raise ValueError('PH control points must be finite')
     return cp
 
 

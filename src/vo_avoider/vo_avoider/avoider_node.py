@@ -12,7 +12,7 @@ the same stamp (or, if they do not come within ``pair_wait`` wall seconds, the l
 propagated to its stamp at their constant velocities; counted as ``unpaired``).
 
 Fleet intent (``traffic_vehicles``, with ``traffic_intent``): subscribes every other vehicle's
-``/<name>/planned_path`` and ``/<name>/planned_path/ph``, pairs the two halves of each plan
+``/<name>/planned_path/ph`` (the exact segments, stamped as the plan), keeps its recent plans
 (:class:`vo_avoider.intent.TrafficPaths`), acknowledges each path held on
 ``vo_avoider/intent`` (std_msgs/Header, frame_id the vehicle's name, stamped as the path;
 reliable, transient local) and predicts that vehicle along the path whose stamp is the latest
@@ -30,7 +30,7 @@ from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import PointCloud2
-from std_msgs.msg import Float64MultiArray, Header
+from std_msgs.msg import Header
 
 from ph_planner.path import PHPath
 from uav_common import topics
@@ -94,7 +94,7 @@ class AvoiderNode(ManagedNode):
         self._path = None
         self._path_fresh = True      # False from an interrupt until its path arrives
         self._dropped = {'non_finite': 0, 'bad_radius': 0, 'unknown_frame': 0,
-                         'malformed': 0, 'odometry': 0, 'traffic_paths': 0}
+                         'malformed': 0, 'odometry': 0, 'paths': 0, 'traffic_paths': 0}
         self._last_status = -math.inf
         self._issued = 0
         self._last_step = None
@@ -118,14 +118,10 @@ class AvoiderNode(ManagedNode):
         self.create_timer(0.01, self._on_pair_timeout, clock=self._wall)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, STATE_QOS)
         self.create_subscription(PointCloud2, topics.OBSTACLES, self._on_obstacles, SENSOR_QOS)
-        self.create_subscription(Float64MultiArray, topics.PLANNED_PATH_PH, self._on_ph,
-                                 LATCHED_SUB_QOS)
+        self.create_subscription(Path, topics.PLANNED_PATH_PH, self._on_ph, LATCHED_SUB_QOS)
         for oid, name in self._traffic_names.items():
             self.create_subscription(
-                Path, f'/{name}/{topics.PLANNED_PATH}',
-                lambda msg, oid=oid: self._on_traffic_path(oid, msg), LATCHED_SUB_QOS)
-            self.create_subscription(
-                Float64MultiArray, f'/{name}/{topics.PLANNED_PATH_PH}',
+                Path, f'/{name}/{topics.PLANNED_PATH_PH}',
                 lambda msg, oid=oid: self._on_traffic_ph(oid, msg), LATCHED_SUB_QOS)
 
     # -- parameters ---------------------------------------------------------------------
@@ -167,36 +163,28 @@ class AvoiderNode(ManagedNode):
         self._run_pending(timeout=False)
 
     def _on_ph(self, msg):
+        why = refusal(msg, min_poses=6, frame=self._config.frame_id)
+        if why:
+            self._dropped['paths'] += 1
+            self.get_logger().warn(f'planned_path/ph ignored: {why}',
+                                   throttle_duration_sec=self._config.warn_period)
+            return
         try:
             path = PHPath.from_control_points(msg_to_segments(msg))
         except ValueError as err:
+            self._dropped['paths'] += 1
             self.get_logger().warn(f'planned_path/ph ignored: {err}',
                                    throttle_duration_sec=self._config.warn_period)
             return
         self._path = path
         self._path_fresh = True
 
-    def _on_traffic_path(self, oid, msg):
-        why = refusal(msg, min_poses=2)
-        if why:
-            self._dropped['traffic_paths'] += 1
-            self.get_logger().warn(f'{self._traffic_names[oid]} planned_path ignored: {why}',
-                                   throttle_duration_sec=self._config.warn_period)
-            return
-        first, last = msg.poses[0].pose.position, msg.poses[-1].pose.position
-        try:
-            pair = self._traffic.add_stamp(oid, _ns(msg.header.stamp), (first.x, first.y),
-                                           (last.x, last.y))
-        except Exception as err:  # noqa: BLE001 - e.g. its exact half is not a PH path
-            self._dropped['traffic_paths'] += 1
-            self.get_logger().warn(f'{self._traffic_names[oid]} path ignored: {err}',
-                                   throttle_duration_sec=self._config.warn_period)
-            return
-        self._held_intent(oid, pair)
-
     def _on_traffic_ph(self, oid, msg):
+        why = refusal(msg, min_poses=6, frame=self._config.frame_id)
         try:
-            pair = self._traffic.add_segments(oid, msg_to_segments(msg))
+            if why:
+                raise ValueError(why)
+            pair = self._traffic.add(oid, _ns(msg.header.stamp), msg_to_segments(msg))
         except Exception as err:  # noqa: BLE001 - a callback must never end the spin
             self._dropped['traffic_paths'] += 1
             self.get_logger().warn(f'{self._traffic_names[oid]} planned_path/ph ignored: '
@@ -205,9 +193,7 @@ class AvoiderNode(ManagedNode):
         self._held_intent(oid, pair)
 
     def _held_intent(self, oid, pair):
-        """Acknowledge another vehicle's path once both halves are here (lockstep)."""
-        if pair is None:
-            return
+        """Acknowledge another vehicle's path as held (lockstep)."""
         stamp_ns, _path = pair
         stamp = Header().stamp
         stamp.sec, stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)

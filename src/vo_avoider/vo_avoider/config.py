@@ -104,8 +104,9 @@ class AvoiderConfig:
         'line; the decision itself keeps the straight line (conservative). The evaluation '
         'passes the paths; the node subscribes to those of traffic_vehicles')
     traffic_vehicles: tuple = strings(
-        (), "node: the fleet's vehicles (namespaces) in fleet order: entry i's planned_path and "
-        'planned_path/ph are the intent of traffic id 1000000 + i; the own entry is empty. '
+        (), "node: the fleet's vehicles (namespaces) in fleet order: entry i's planned_path/ph "
+        '(stamped exact segments) is the intent of traffic id 1000000 + i; the own entry is '
+        'empty. '
         'Each path held is acknowledged on vo_avoider/intent (frame_id the vehicle, stamped '
         "as the path) for the simulator's lockstep; a path stamped S is used from the "
         "odometry after S on (vo_avoider.intent). uav-mission sets it when the scenario has "

@@ -147,6 +147,31 @@ scenario:""")
     assert 'safety_radius' in msg and '7.0' in msg
 
 
+def test_a_planner_turning_faster_than_the_vehicle_can_is_refused(tmp_path):
+    # kappa_max v <= omega_max, checked where R_s is: 0.012 1/m at 50 m/s is 0.6 rad/s
+    text = GOOD.replace('scenario:', """  ph_planner:
+    package: ph_planner
+    executable: ph_planner_node
+    params: [planner.yaml]
+scenario:""")
+    known = {**KNOWN, 'ph_planner': {'ph_planner_node'}}
+
+    def load(kappa, limit):
+        path = _mission(tmp_path, text, {
+            'sim.yaml': f'/**:\n  ros__parameters:\n    yaw_rate_limit: {limit}\n',
+            'planner.yaml': f'/**:\n  ros__parameters:\n    kappa_max: {kappa}\n'
+                            '    cruise_speed: 50.0\n'})
+        return load_mission(path, known=known)
+
+    load(0.012, 0.6)                      # at the limit: taken
+    with pytest.raises(MissionError) as info:
+        load(0.0121, 0.6)
+    msg = str(info.value)
+    for word in ('kappa_max 0.0121', 'cruise_speed 50', '0.605 rad/s', 'yaw_rate_limit 0.6',
+                 '<= 0.012'):
+        assert word in msg, (word, msg)
+
+
 def test_uav_mission_refuses_a_bad_file_before_starting_anything(tmp_path, capsys):
     path = _mission(tmp_path, GOOD.replace('mode: lockstep', 'mode: fast'),
                     {'sim.yaml': SIM_PARAMS})

@@ -874,7 +874,39 @@ def check_mission_parameters(mission, mode=None):
             raise MissionError(f'{mission.path}: {name} differs between the planner and the '
                                f"avoider: {values}; the avoider verifies the planner's path, "
                                'so they must share it (put it in a /** section)')
+    _check_turn_rate(mission, mode)
     _check_roll_in(mission, mode)
+
+
+def _check_turn_rate(mission, mode):
+    """
+    Check that each vehicle can fly the tightest turn its planner plans: kappa_max v <= omega_max.
+
+    A path of curvature kappa_max flown at the cruise speed v asks for a yaw rate kappa_max v;
+    the simulator's ``yaw_rate_limit`` and the vehicle's tracker's ``omega_max`` must allow it
+    (the paper mission: 0.01 1/m x 50 m/s = 0.5 rad/s within 0.6). Checked where R_s is.
+    """
+    def value(spec, name):
+        return float(node_parameters(mission, spec, mode).get(
+            name, _schema_default(spec.package, name)))
+
+    limits = [(f'simulator {s.label} yaw_rate_limit', value(s, 'yaw_rate_limit'), None)
+              for s in mission.nodes if s.package == 'uav_sim']
+    limits += [(f'tracker {s.label} omega_max', value(s, 'omega_max'), s.vehicle)
+               for s in mission.nodes if s.package == 'backstep_tracker']
+    for spec in mission.nodes:
+        if spec.package != 'ph_planner':
+            continue
+        kappa, v = value(spec, 'kappa_max'), value(spec, 'cruise_speed')
+        for what, limit, vehicle in limits:
+            if vehicle not in (None, spec.vehicle):
+                continue                 # another vehicle's tracker
+            if kappa * v > limit * (1 + 1e-9):
+                raise MissionError(
+                    f'{mission.path}: node {spec.label}: kappa_max {kappa:g} 1/m at '
+                    f'cruise_speed {v:g} m/s plans turns of {kappa * v:g} rad/s, more than '
+                    f'the {what} {limit:g} rad/s; lower kappa_max to <= {limit / v:.6g} or '
+                    'raise the limit')
 
 
 def _check_roll_in(mission, mode):

@@ -41,6 +41,7 @@ the best few, then a Nelder-Mead polish of the best. One process, no multiproces
 import argparse
 import dataclasses
 import math
+from pathlib import Path
 import sys
 import time
 
@@ -50,9 +51,16 @@ from scipy.optimize import least_squares, minimize
 from ph_planner.path import PHPath, plan_path
 from ph_planner.quintic import ph_hermite
 from vo_avoider.cones import ConeStatus
-from vo_avoider.config import paper_scenario
 from vo_avoider.interrupt import decide, interrupt_point
 from vo_avoider.threats import first_detection
+
+
+def paper_scenario(*args, **kwargs):
+    """Return tests/paper_scenario.py's scenario (config/mission_paper.yaml's numbers)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # the repository root
+    from tests.paper_scenario import paper_scenario as read
+    return read(*args, **kwargs)
+
 
 SC = paper_scenario()
 PAPER_Q = np.array(SC.paper_q, dtype=float)

@@ -32,9 +32,7 @@ scenario:
   startup_timeout: 60.0
   seed: 0
   sim_node: uav_sim
-  # Obstacle start/velocity/radius, R_s, kappa_max, detection range from
-  # vo_avoider.config.paper_scenario() (the completed section 5, README.md (vo_avoider)).
-  paper_scenario: true
+  # The exact fit's obstacle (above); R_s, kappa_max and the detection range: paper/*.yaml.
   obstacles: {x: [-30.59399793], y: [171.58380494], vx: [39.73491062], vy: [4.59748602], radius: [20.0]}
 recording:
   enabled: true

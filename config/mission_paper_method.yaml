@@ -29,10 +29,11 @@ scenario:
   startup_timeout: 60.0
   seed: 0
   sim_node: uav_sim
-  # Obstacle start/velocity/radius, R_s, kappa_max, detection range from
-  # vo_avoider.config.paper_scenario() (the completed section 5, README.md (vo_avoider)).
-  paper_scenario: true
-  # obstacles: {x: [...], y: [...], vx: [...], vy: [...], radius: [...]}  (overrides the sim's)
+  # The paper's obstacle: radius 20 m, 40 m/s at 6.6 deg. Its start is not in the paper
+  # (ERRATA 2.3): fitted by tests/vo_avoider/paper_fit.py so that the printed method comes as
+  # close as it can to Q = (215, 200), alpha = 76.4 deg with R_s = 5 m (docs/vo_avoider.md).
+  # These are the completed section 5's numbers, here and in paper/*.yaml only.
+  obstacles: {x: [-38.94212506], y: [179.20346632], vx: [39.73491062401586], vy: [4.597486019714664], radius: [20.0]}
 recording:
   enabled: true
   dir: null              # null: <run folder>/bag

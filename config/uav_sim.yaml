@@ -30,7 +30,7 @@ uav_sim:
     timeout: 60.0
     # The paper's obstacle: radius 20, speed 40 at 6.6 deg from the x axis.
     # The start is not in the paper (ERRATA 2.3): this is the fitted one of
-    # vo_avoider.config.PAPER_OBSTACLE_START (README, vo_avoider, section 5), with which the
+    # config/mission_paper.yaml (README, vo_avoider, section 5), with which the
     # printed method gives Q = (203.4, 207.2), alpha = 74.5 deg (paper: (215, 200), 76.4 deg).
     obstacles:
       x: [-38.94212506]

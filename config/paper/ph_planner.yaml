@@ -1,6 +1,5 @@
 # ph_planner in the paper's section 5 mission; defaults in src/ph_planner/ph_planner/config.py.
-# R_s, kappa_max (and for the avoider q_margin, detection range) come from
-# vo_avoider.config.paper_scenario() through scenario.paper_scenario in mission_paper.yaml.
+# R_s and kappa_max are our completion of section 5 (ERRATA 2.3), the same in every node.
 /**:
   ros__parameters:
     use_sim_time: true
@@ -13,4 +12,6 @@
     goal_yaw: 2.9670597283903604   # 17 pi/18
     plan_on_start: true
     cruise_speed: 50.0
+    kappa_max: 0.01               # our choice (the paper gives none): 0.5 rad/s at 50 m/s
+    safety_radius: 5.0            # R_s, the paper gives none; one for the whole stack
     g2_replan: true

@@ -1,10 +1,13 @@
-# vo_avoider in the paper's section 5 mission: vo_avoider.config.paper_scenario().config.
-# R_s, kappa_max (and for the avoider q_margin, detection range) come from
-# vo_avoider.config.paper_scenario() through scenario.paper_scenario in mission_paper.yaml.
+# vo_avoider in the paper's section 5 mission. Detection range 100 m and the speed are the
+# paper's; R_s, kappa_max and q_margin our completion (ERRATA 2.3), as in the other nodes.
 /**:
   ros__parameters:
     use_sim_time: true
     speed: 50.0
+    detection_range: 100.0
+    kappa_max: 0.01
+    safety_radius: 5.0
+    q_margin: 0.0                 # R of Q = R_i (docs/vo_avoider.md, section 5)
     turn_side_rule: 'opposite_obstacle_velocity'
     # lockstep (uav_sim lockstep_timeout 10 s): a late obstacle cloud is waited for, so that a
     # loaded machine cannot change the decision (docs/vo_avoider.md, pair_wait)

@@ -53,7 +53,6 @@ def test_paper_mission_loads_with_the_installed_executables():
     assert {n.name for n in m.nodes} == {'uav_sim', 'ph_planner', 'vo_avoider',
                                          'backstep_tracker'}
     assert m.scenario.mode == 'lockstep'
-    assert m.scenario.paper_scenario
     sim = m.node('uav_sim')
     args = sim.ros_arguments()
     assert args[:3] == ['--ros-args', '-r', '__node:=uav_sim']
@@ -62,11 +61,26 @@ def test_paper_mission_loads_with_the_installed_executables():
     radii = {node_parameters(m, n).get('safety_radius') for n in m.nodes
              if n.package in ('uav_sim', 'ph_planner', 'vo_avoider')}
     assert len(radii) == 1
-    from vo_avoider.config import paper_scenario
-    sc = paper_scenario()
+    # the paper's printed numbers, as the mission file writes them: an obstacle of 20 m at
+    # 40 m/s and 6.6 deg, a detection range of 100 m; R_s = 5 m and kappa_max 0.01 1/m are
+    # our completion (ERRATA 2.3), one value in every node that has them
     sim_values = node_parameters(m, sim)
-    assert sim_values['obstacles.x'] == [sc.obstacle_start[0]]
-    assert sim_values['obstacles.vy'] == [sc.obstacle_velocity[1]]
+    vx, vy = sim_values['obstacles.vx'][0], sim_values['obstacles.vy'][0]
+    assert math.hypot(vx, vy) == pytest.approx(40.0, rel=1e-15)
+    assert math.degrees(math.atan2(vy, vx)) == pytest.approx(6.6, rel=1e-14)
+    assert sim_values['obstacles.radius'] == [20.0]
+    assert radii == {5.0}
+    avoider = node_parameters(m, m.node('vo_avoider'))
+    assert avoider['detection_range'] == 100.0
+    assert {node_parameters(m, m.node(n))['kappa_max'] for n in ('ph_planner', 'vo_avoider')} \
+        == {0.01}
+
+
+def test_the_removed_paper_scenario_key_says_where_its_numbers_went(tmp_path):
+    msg, path = _error(tmp_path, GOOD.replace('seed: 4,', 'seed: 4, paper_scenario: true,'))
+    for word in ('scenario.paper_scenario', 'was removed', 'config/mission_paper.yaml',
+                 str(path)):
+        assert word in msg, (word, msg)
 
 
 def test_good_mission_builds_ros_arguments_and_overrides(tmp_path):

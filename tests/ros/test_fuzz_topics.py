@@ -4,9 +4,9 @@ Property-based fuzzing of every subscribed topic over real DDS (issue 14).
 The tracker, the avoider and the planner run as their own processes; hypothesis builds hostile
 messages (non-finite and huge numbers, empty and oversized arrays, wrong frames, stamps far in
 the past or future, control polygons of the wrong size and malformed point clouds) and a probe
-publishes them on each topic the nodes subscribe. Properties: every node stays alive, never publishes a
-non-finite number on any of its outputs, and afterwards still answers a valid input (the
-tracker a finite command, the planner a new path to a valid goal).
+publishes them on each topic the nodes subscribe. Properties: every node stays alive, never
+publishes a non-finite number on any of its outputs, and afterwards still answers a valid
+input (the tracker a finite command, the planner a new path to a valid goal).
 """
 
 import math

@@ -5,20 +5,28 @@ Not a test. The paper does not give the obstacle's start (ERRATA "Section 2.3");
 chooses the start O_0 (and reports the residuals) so that the printed method, applied at the
 detection point on the nominal PH path (plan_path, kappa_max of the scenario), gives Q and
 alpha closest to the paper's (215, 200) and 76.4 deg anticlockwise. Residuals are weighted
-1 m ~ 1 deg. R_s and q_margin stay as paper_scenario() sets them (R = R_i = 20 m). Paste the
-printed start into vo_avoider.config.PAPER_OBSTACLE_START.
+1 m ~ 1 deg. R_s and q_margin stay as the mission sets them (R = R_i = 20 m). Paste the
+printed start into the scenario.obstacles of config/mission_paper.yaml (and of
+mission_paper_method.yaml and mission_paper_roll.yaml).
 """
 
 import math
+from pathlib import Path
 import sys
 
 import numpy as np
 from scipy.optimize import minimize
 
 from ph_planner.path import plan_path
-from vo_avoider.config import paper_scenario
 from vo_avoider.interrupt import decide
 from vo_avoider.threats import first_detection
+
+
+def paper_scenario(*args, **kwargs):
+    """Return tests/paper_scenario.py's scenario (config/mission_paper.yaml's numbers)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))   # the repository root
+    from tests.paper_scenario import paper_scenario as read
+    return read(*args, **kwargs)
 
 
 def printed_decision(sc, obstacle_start, path=None):

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from ph_planner.path import plan_path
+from tests.paper_scenario import paper_scenario
 from uav_common.avoider_status import from_status_values, status_values
 from vo_avoider.avoider import Avoider, ObstacleSet, UavState
-from vo_avoider.config import paper_scenario
 from vo_avoider.interrupt import decide
 from vo_avoider.report import FirstDetection
 

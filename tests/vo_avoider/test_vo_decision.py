@@ -7,7 +7,8 @@ import pytest
 from vo_tolerances import ATOL_ANGLE, ATOL_POINT
 
 from ph_planner.path import plan_path
-from vo_avoider.config import AvoiderConfig, paper_scenario
+from tests.paper_scenario import paper_scenario
+from vo_avoider.config import AvoiderConfig
 from vo_avoider.interrupt import ANTICLOCKWISE, CLOCKWISE, decide, velocity_side
 from vo_avoider.threats import Reason, ThreatTracker, first_detection
 from vo_avoider.verify import path_clearance, verify_decision

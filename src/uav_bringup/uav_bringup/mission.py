@@ -171,10 +171,6 @@ class Scenario:
         Name of the simulator node in ``nodes``.
     lockstep_timeout : float or None
         Override of the simulator's lockstep_timeout [s].
-    paper_scenario : bool
-        Take the obstacle, R_s and the detection range from
-        ``vo_avoider.config.paper_scenario()`` (the one place the completed section 5 numbers
-        live), applied before ``obstacles``.
 
     """
 
@@ -187,7 +183,6 @@ class Scenario:
     obstacles: dict = field(default_factory=dict)
     sim_node: str = 'uav_sim'
     lockstep_timeout: float = None
-    paper_scenario: bool = False
     fleet_plan: bool = True
     traffic: bool = False
 
@@ -203,41 +198,6 @@ class Scenario:
         for key, values in self.obstacles.items():
             out[f'obstacles.{key}'] = list(values)
         return out
-
-
-def paper_overrides(package):
-    """
-    Return the parameters ``vo_avoider.config.paper_scenario()`` fixes for a package's node.
-
-    The simulator gets the obstacle (start, velocity, radius) and R_s; the planner R_s and
-    kappa_max; the avoider R_s, q_margin, kappa_max and the detection range.
-
-    Raises
-    ------
-    MissionError
-        vo_avoider is not importable.
-
-    """
-    try:
-        from vo_avoider.config import paper_scenario
-    except ImportError as err:
-        raise MissionError(f'scenario.paper_scenario = true needs vo_avoider: {err}') from None
-    sc = paper_scenario()
-    cfg = sc.config
-    if package == 'uav_sim':
-        return {'obstacles.x': [float(sc.obstacle_start[0])],
-                'obstacles.y': [float(sc.obstacle_start[1])],
-                'obstacles.vx': [float(sc.obstacle_velocity[0])],
-                'obstacles.vy': [float(sc.obstacle_velocity[1])],
-                'obstacles.radius': [float(sc.obstacle_radius)],
-                'safety_radius': float(cfg.safety_radius)}
-    if package == 'ph_planner':
-        return {'safety_radius': float(cfg.safety_radius), 'kappa_max': float(cfg.kappa_max)}
-    if package == 'vo_avoider':
-        return {'safety_radius': float(cfg.safety_radius), 'q_margin': float(cfg.q_margin),
-                'kappa_max': float(cfg.kappa_max),
-                'detection_range': float(cfg.detection_range)}
-    return {}
 
 
 @dataclass(frozen=True)
@@ -529,7 +489,11 @@ def _scenario(data, path, nodes):
             for v in values), path, f'scenario.obstacles.{key}', values,
             'must be a list of finite numbers')
         out_obst[key] = tuple(float(v) for v in values)
-    paper = _bool(data.get('paper_scenario', False), path, 'scenario.paper_scenario')
+    _expect('paper_scenario' not in data, path, 'scenario.paper_scenario',
+            data.get('paper_scenario'),
+            'was removed: the completed section 5 numbers are now written in the mission '
+            "files (config/mission_paper.yaml's scenario.obstacles and config/paper/*.yaml); "
+            'copy them from there')
     fleet_plan = _bool(data.get('fleet_plan', True), path, 'scenario.fleet_plan')
     traffic = _bool(data.get('traffic', False), path, 'scenario.traffic')
     sim_node = data.get('sim_node', 'uav_sim')
@@ -546,7 +510,7 @@ def _scenario(data, path, nodes):
         heartbeat_timeout=_number(data.get('heartbeat_timeout', 10.0), path,
                                   'scenario.heartbeat_timeout', 0.0, 3600.0),
         seed=seed, obstacles=out_obst, sim_node=sim_node, lockstep_timeout=lockstep_timeout,
-        paper_scenario=paper, fleet_plan=fleet_plan, traffic=traffic)
+        fleet_plan=fleet_plan, traffic=traffic)
 
 
 def _recording(data, path):
@@ -762,7 +726,7 @@ def _plan_fleet(specs, vehicles, path, traffic=False):
             values.update(read_params_file(p, avoiders[0].fqn))
         values.update(avoiders[0].parameters)
         margin += float(values.get('clearance_margin',
-                                   _schema_default('vo_avoider', 'clearance_margin') or 0.0))
+                                   schema_default('vo_avoider', 'clearance_margin') or 0.0))
     try:
         cfg = PlannerConfig().updated({k: v for k, v in merged.items()
                                        if k not in COMMON_PARAMETERS})
@@ -783,14 +747,11 @@ def node_overrides(mission, spec, mode=None):
     """
     Return what the mission sets on a node after its params files (ROS names).
 
-    In order: the paper scenario (if on), the inline ``parameters``, and for the simulator node
-    the scenario's mode, timeout, seed, lockstep_timeout and obstacles.
+    In order: the inline ``parameters``, and for the simulator node the scenario's mode,
+    timeout, seed, lockstep_timeout and obstacles.
 
     """
-    out = {}
-    if mission.scenario.paper_scenario:
-        out.update(paper_overrides(spec.package))
-    out.update(spec.parameters)
+    out = dict(spec.parameters)
     if spec.name == mission.scenario.sim_node and not spec.vehicle:
         if mission.vehicles:
             out.update(fleet_sim_parameters(mission.vehicles))
@@ -822,13 +783,13 @@ def _fleet_intent(mission):
     if not mission.scenario.traffic:
         return False
     avoiders = [s for s in mission.nodes if s.package == 'vo_avoider' and s.vehicle]
-    default = _schema_default('vo_avoider', 'traffic_intent')
+    default = schema_default('vo_avoider', 'traffic_intent')
     return bool(avoiders) and all(
         node_parameters(mission, s).get('traffic_intent', default) is True and
         node_parameters(mission, s).get('traffic_vehicles') for s in avoiders)
 
 
-def _schema_default(package, name):
+def schema_default(package, name):
     """Return the default of parameter ``name`` in a package's config schema, or None."""
     import dataclasses
     import importlib
@@ -857,7 +818,7 @@ def check_mission_parameters(mission, mode=None):
                          f'{mission.path}: node {spec.label} (params files '
                          f'{[str(p) for p in spec.params]} with the scenario)')
     radii = {spec.label: node_parameters(mission, spec, mode).get(
-        'safety_radius', _schema_default(spec.package, 'safety_radius'))
+        'safety_radius', schema_default(spec.package, 'safety_radius'))
         for spec in mission.nodes if spec.package in SAFETY_RADIUS_PACKAGES}
     given = {k: float(v) for k, v in radii.items() if v is not None}
     if len(set(given.values())) > 1:
@@ -867,7 +828,7 @@ def check_mission_parameters(mission, mode=None):
     shaping = [s for s in mission.nodes if s.package in ('ph_planner', 'vo_avoider')]
     for name in SHARED_PLANNING:
         values = {s.label: node_parameters(mission, s, mode).get(
-            name, _schema_default(s.package, name)) for s in shaping}
+            name, schema_default(s.package, name)) for s in shaping}
         same = {repr(float(v)) if isinstance(v, (int, float)) and not isinstance(v, bool)
                 else repr(v) for v in values.values()}
         if len(same) > 1:
@@ -888,7 +849,7 @@ def _check_turn_rate(mission, mode):
     """
     def value(spec, name):
         return float(node_parameters(mission, spec, mode).get(
-            name, _schema_default(spec.package, name)))
+            name, schema_default(spec.package, name)))
 
     limits = [(f'simulator {s.label} yaw_rate_limit', value(s, 'yaw_rate_limit'), None)
               for s in mission.nodes if s.package == 'uav_sim']
@@ -921,15 +882,15 @@ def _check_roll_in(mission, mode):
     if not sims:
         return
     accel = float(node_parameters(mission, sims[0], mode).get(
-        'yaw_accel_limit', _schema_default('uav_sim', 'yaw_accel_limit')) or 0.0)
+        'yaw_accel_limit', schema_default('uav_sim', 'yaw_accel_limit')) or 0.0)
     if accel <= 0.0:
         return
     for spec in mission.nodes:
         values = node_parameters(mission, spec, mode)
         if spec.package == 'ph_planner':
-            rate = float(values.get('kappa_rate_max', _schema_default(spec.package,
+            rate = float(values.get('kappa_rate_max', schema_default(spec.package,
                                                                       'kappa_rate_max')))
-            v = float(values.get('cruise_speed', _schema_default(spec.package, 'cruise_speed')))
+            v = float(values.get('cruise_speed', schema_default(spec.package, 'cruise_speed')))
             if rate * v * v > accel * (1 + 1e-9):
                 raise MissionError(
                     f'{mission.path}: node {spec.label}: kappa_rate_max {rate:g} 1/m^2 at '
@@ -937,7 +898,7 @@ def _check_roll_in(mission, mode):
                     f"rad/s^2, more than the simulator's yaw_accel_limit {accel:g}; set "
                     f'kappa_rate_max <= {accel / (v * v):.6g}')
         if spec.package == 'backstep_tracker':
-            slew = float(values.get('yaw_accel_limit', _schema_default(spec.package,
+            slew = float(values.get('yaw_accel_limit', schema_default(spec.package,
                                                                        'yaw_accel_limit')))
             if slew > accel * (1 + 1e-9):
                 raise MissionError(

@@ -504,14 +504,13 @@ class Orchestrator:
         m = self.mission
         sim = m.node(m.scenario.sim_node)
         sim_params = node_parameters(m, sim, self.mode)
-        goal = (float(sim_params.get('goal_x', 200.0)), float(sim_params.get('goal_y', 500.0)))
+        default = mission_mod.schema_default   # the nodes' own defaults, not numbers here
+        goal = (float(sim_params.get('goal_x', default('uav_sim', 'goal_x'))),
+                float(sim_params.get('goal_y', default('uav_sim', 'goal_y'))))
         planner = [n for n in m.nodes if n.package == 'ph_planner']
-        if planner:
-            pp = node_parameters(m, planner[0])
-            goal3 = (float(pp.get('goal_x', goal[0])), float(pp.get('goal_y', goal[1])),
-                     float(pp.get('goal_yaw', 17.0 * math.pi / 18.0)))
-        else:
-            goal3 = (*goal, 17.0 * math.pi / 18.0)
+        pp = node_parameters(m, planner[0]) if planner else {}
+        goal3 = (float(pp.get('goal_x', goal[0])), float(pp.get('goal_y', goal[1])),
+                 float(pp.get('goal_yaw', default('ph_planner', 'goal_yaw'))))
         for k, v in self.env.items():
             if k.startswith('ROS_') or k == 'PYTHONUNBUFFERED':
                 os.environ[k] = v

@@ -153,7 +153,7 @@ def _capped(args):
     nominal = plan_path([(0.0, 0.0, math.pi / 2), GOAL], cfg.kappa_max).path
     rng = np.random.default_rng(args.seed)
     n = args.capped
-    steps, decisions, per_scene = [], [], []
+    steps, decisions, per_scene, reports = [], [], [], []
     for k in range(args.repeat):
         print(f'\r{n} obstacles, cap {cfg.max_obstacles}: flight {k + 1}/{args.repeat}',
               end='', file=sys.stderr)
@@ -168,7 +168,10 @@ def _capped(args):
             t0 = time.perf_counter()
             step = av.step(state, obs.at(t), path, fresh)
             dt = time.perf_counter() - t0
-            total += dt
+            t1 = time.perf_counter()
+            av.take_report()          # the node's report, after the interrupt is out
+            reports.append(time.perf_counter() - t1)
+            total += dt + reports[-1]
             (decisions if step.interrupt is not None else steps).append(dt)
             if step.interrupt is not None:      # the planner's path (the verified one) next
                 path = step.interrupt.path
@@ -191,7 +194,9 @@ def _capped(args):
           + (f'{_ms(decisions)[0]:.1f} / {_ms(decisions)[1]:.1f} ms ({len(decisions)})'
              if decisions else '-')
           + f' | {_ms(per_scene)[0]:.2f} / {_ms(per_scene)[1]:.2f} ms |')
-    print('\nEach cell: median / max wall time (count of steps).')
+    print(f'\nEach cell: median / max wall time (count of steps), the decision alone (the '
+          f'interrupt is out then); the mean per step adds the printed report '
+          f'(report_printed), median / max {_ms(reports)[0]:.3f} / {_ms(reports)[1]:.1f} ms.')
 
 
 if __name__ == '__main__':

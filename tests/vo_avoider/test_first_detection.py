@@ -63,15 +63,22 @@ def test_the_report_is_the_printed_decision_at_the_first_step_that_needs_one():
 
 def test_the_avoider_keeps_the_report_in_every_decision_mode_unless_told_not_to():
     sc = paper_scenario()
+    runs = {}
     for decision, report in (('bands', True), ('paper', True), ('bands', False)):
         cfg = sc.config.updated({'decision': decision, 'report_printed': report})
         av = Avoider(cfg)
+        decisions = []
         for t, pose, kappa, o, path in _fly_nominal(sc, 300):
             obs = ObstacleSet.trusted(np.array([1]), o[None, :],
                                       np.array([sc.obstacle_velocity]),
                                       np.array([sc.obstacle_radius]))
-            av.step(UavState(t, pose[0], pose[1], pose[2], sc.speed, kappa), obs, path)
+            step = av.step(UavState(t, pose[0], pose[1], pose[2], sc.speed, kappa), obs, path)
+            av.take_report()
+            decisions.append(step.interrupt is not None)
         assert (av.first_detection.report is not None) == report, decision
+        runs.setdefault(decision, []).append(decisions)
+    # the report never changes a decision: the same interrupts with it and without it
+    assert runs['bands'][0] == runs['bands'][1]
 
 
 def test_status_text_round_trip_is_exact():

@@ -390,7 +390,7 @@ class Avoider:
         self._intent_cache = {}        # traffic id -> the last paths_clearance and its state
         self.intent_along = 0          # traffic predicted along its path by the last re-check
         self.first_detection = FirstDetection()   # the printed decision, for reports
-        self.report_changed = False    # the last step took a new printed decision
+        self._report_inputs = None     # the last step's, for take_report
 
     def configure(self, config, planning=None):
         """Apply new parameters (the history is kept)."""
@@ -431,13 +431,8 @@ class Avoider:
         tracked = self.feed.update(state.t, obstacles)
         near = in_range(state.position, tracked, cfg.detection_range, cfg.max_obstacles)
         path = self._current(state.t, path, path_fresh)
-        self.report_changed = False
-        if cfg.report_printed and len(near):
-            self.report_changed = self.first_detection.update(
-                state.t, state.pose, speed, near.positions, near.velocities,
-                near.radii + cfg.safety_radius, cfg,
-                goal=path.end_pose() if path is not None else None,
-                kappa_start=state.curvature)
+        self._report_inputs = (state, speed, near, path) \
+            if cfg.report_printed and len(near) else None
         if cfg.decision == 'paper':
             return self._paper(state, speed, near, path)
         if not len(near):
@@ -474,6 +469,30 @@ class Avoider:
         prefer = self._traffic_sense(near, per)
         return self._decide(state, speed, near, rad, goal, clearance, lookahead, alerts,
                             prefer)
+
+    def take_report(self):
+        """
+        Take the printed decision of the last step for reports (``report_printed``).
+
+        Kept apart from :meth:`step`, which it never changes: the node publishes the step's
+        interrupt first, so that the report's one verification (at the first detection; up
+        to 0.8 s among 20 obstacles) does not delay it.
+
+        Returns
+        -------
+        bool
+            True when ``first_detection.report`` changed in a way a reader must hear of
+            (:meth:`vo_avoider.report.FirstDetection.update`).
+
+        """
+        if self._report_inputs is None:
+            return False
+        state, speed, near, path = self._report_inputs
+        self._report_inputs = None
+        return self.first_detection.update(
+            state.t, state.pose, speed, near.positions, near.velocities,
+            near.radii + self.config.safety_radius, self.config,
+            goal=path.end_pose() if path is not None else None, kappa_start=state.curvature)
 
     def _recheck(self, state, speed, near, rad, path, s_now, offset, lookahead, intent):
         """

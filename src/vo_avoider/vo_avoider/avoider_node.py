@@ -283,8 +283,8 @@ class AvoiderNode(ManagedNode):
                 f'interrupt ({out.kind.value}) Q ({q[0]:.1f}, {q[1]:.1f}) heading '
                 f'{math.degrees(out.q_heading):.1f} deg, {_SIDE_NAME[int(out.sense)]}, '
                 f'{step.message}')
-        if out is not None or self._avoider.report_changed or \
-                t - self._last_status >= cfg.status_period:
+        reported = self._avoider.take_report()     # after the interrupt is out
+        if out is not None or reported or t - self._last_status >= cfg.status_period:
             self._last_status = t
             self._status_pub.publish(self._status(msg, step))
         return out is not None

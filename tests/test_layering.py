@@ -46,16 +46,24 @@ def test_pure_module_has_no_ros_import(path):
     assert _ros_imports(path) == []
 
 
-def test_checker_catches_a_ros_import(tmp_path):
-    bad = tmp_path / 'pkg' / 'pkg' / 'maths.py'
-    bad.parent.mkdir(parents=True)
-    bad.write_text('import numpy\nfrom nav_msgs.msg import Path\nimport rclpy.node\n')
+def _found_in(tmp_path, relative, text, checker):
+    """Return what ``checker`` finds in a file ``text`` at ``relative`` under a stand-in SRC."""
     global SRC
+    bad = tmp_path / relative
+    bad.parent.mkdir(parents=True)
+    bad.write_text(text)
     saved, SRC = SRC, tmp_path
     try:
-        assert len(_ros_imports(bad)) == 2
+        return checker(bad)
     finally:
         SRC = saved
+
+
+def test_checker_catches_a_ros_import(tmp_path):
+    found = _found_in(tmp_path, 'pkg/pkg/maths.py',
+                      'import numpy\nfrom nav_msgs.msg import Path\nimport rclpy.node\n',
+                      _ros_imports)
+    assert len(found) == 2
 
 
 def _package_modules():
@@ -114,14 +122,8 @@ def test_bringup_imports_no_packages_internals(path):
 
 
 def test_internals_checker_catches_one(tmp_path):
-    bad = tmp_path / 'uav_bringup' / 'uav_bringup' / 'w.py'
-    bad.parent.mkdir(parents=True)
-    bad.write_text('from vo_avoider.config import AvoiderConfig\n'
-                   'def f():\n    from vo_avoider.report import printed_decision\n'
-                   'import uav_eval.simulate\n')
-    global SRC
-    saved, SRC = SRC, tmp_path
-    try:
-        assert len(_internal_imports(bad)) == 2
-    finally:
-        SRC = saved
+    found = _found_in(tmp_path, 'uav_bringup/uav_bringup/w.py',
+                      'from vo_avoider.config import AvoiderConfig\n'
+                      'def f():\n    from vo_avoider.report import printed_decision\n'
+                      'import uav_eval.simulate\n', _internal_imports)
+    assert len(found) == 2

@@ -51,7 +51,6 @@ from uav_common.managed_ros import ManagedNode
 from uav_common.node_main_ros import run_node
 from uav_common.params_ros import check_parameters, declare_from_schema
 from uav_common.qos_ros import (
-    COMMAND_PUB_QOS,
     LATCHED_SUB_QOS,
     RECORD_PUB_QOS,
     STATE_QOS,
@@ -120,7 +119,9 @@ class TrackerNode(ManagedNode):
         self._pending = None        # (path, kind, stamp) waiting for the odometry stamped so
         self._odom_ns = None        # stamp of the last odometry answered [ns]
         cmd_type = Twist if self._config.plain_twist else TwistStamped
-        self._cmd_pub = self.create_lifecycle_publisher(cmd_type, topics.CMD, COMMAND_PUB_QOS)
+        # transient local (topics.RECORD): a recorder matched late still gets the first
+        # commands; the simulator's reader is volatile and takes only new ones
+        self._cmd_pub = self.create_lifecycle_publisher(cmd_type, topics.CMD, RECORD_PUB_QOS)
         self._err_pub = self.create_lifecycle_publisher(Float64MultiArray,
                                                         topics.TRACKING_ERROR, RECORD_PUB_QOS)
         self._status_pub = self.create_lifecycle_publisher(DiagnosticArray,

@@ -344,9 +344,7 @@ class Watcher:
         for stamp, _x, _y, _yaw, wall, ns in self.interrupts:
             seen = [p[1] for p in self.paths if p[0] == stamp and p[5] == ns]
             latencies.append((seen[0] - wall) * 1e3 if seen else None)
-        flight = self.flight_figures(self.namespaces[0], s.get('goal_distance'),
-                                     s.get('outcome') == 'goal_reached',
-                                     ended(s.get('outcome'), num('event_time')))
+        flight = self.mission_flight_figures(num)
         kappa_flown = [abs(r[5] / r[4]) for ns in self.namespaces
                        for r in self.fleet[ns]['odom'] if r[4] > 1e-6]
         planned = [float(v['max_curvature']) for v in self.planner_status
@@ -413,6 +411,35 @@ class Watcher:
             left = None
         return metrics.figures(self.nominal_length.get(ns), left, reached)
 
+    def vehicle_flight_figures(self, ns, num):
+        """Return a fleet vehicle's figures, to its own end event (its ``<name>.`` status)."""
+        s, name = self.status or {}, ns.strip('/')
+        return self.flight_figures(ns, s.get(f'{name}.goal_distance'),
+                                   s.get(f'{name}.outcome') == 'goal_reached',
+                                   ended(s.get(f'{name}.outcome'), num(f'{name}.event_time')))
+
+    def mission_flight_figures(self, num):
+        """
+        Return the result's top-level flight figures.
+
+        One vehicle: its figures (the mission status' end event). A fleet: the first vehicle's
+        (to its own end event), but the cross-track RMS and maximum over every vehicle's
+        counted steps (docs/uav_bringup.md, fleet missions).
+        """
+        s = self.status or {}
+        if len(self.namespaces) == 1:      # one vehicle, with or without a namespace
+            return self.flight_figures(self.namespaces[0], s.get('goal_distance'),
+                                       s.get('outcome') == 'goal_reached',
+                                       ended(s.get('outcome'), num('event_time')))
+        per = [self.vehicle_flight_figures(ns, num) for ns in self.namespaces]
+        out = dict(per[0])
+        steps = sum(f['cross_track_steps'] for f in per)
+        out['cross_track_rms_m'] = (math.sqrt(sum(f['cross_track_sum_sq'] for f in per) / steps)
+                                    if steps else None)
+        out['cross_track_max_m'] = max((f['cross_track_max_m'] for f in per
+                                        if f['cross_track_max_m'] is not None), default=None)
+        return out
+
     def paper_method(self):
         """Return the main vehicle's avoider's printed decision report (None without one)."""
         out = from_status_values(self.avoider_last.get(self.namespaces[0], {}))
@@ -429,10 +456,7 @@ class Watcher:
         out = {}
         for ns in self.namespaces:
             name, data = ns.strip('/'), self.fleet[ns]
-            flight = self.flight_figures(ns, s.get(f'{name}.goal_distance'),
-                                         s.get(f'{name}.outcome') == 'goal_reached',
-                                         ended(s.get(f'{name}.outcome'),
-                                               num(f'{name}.event_time')))
+            flight = self.vehicle_flight_figures(ns, num)
             out[name] = {
                 'outcome': s.get(f'{name}.outcome', 'running'),
                 'event_time_s': num(f'{name}.event_time'),

@@ -26,7 +26,6 @@ SENSOR_QOS = profile(topics.SENSOR)
 INTENT_ACK_QOS = profile(topics.INTENT_ACK)
 #: The same for the publishers of the flight's streams (``topics.WRITER_DEPTH``).
 STATE_PUB_QOS = profile(topics.STATE, topics.WRITER_DEPTH)
-COMMAND_PUB_QOS = profile(topics.COMMAND, topics.WRITER_DEPTH)
 SENSOR_PUB_QOS = profile(topics.SENSOR, topics.WRITER_DEPTH)
 RECORD_PUB_QOS = profile(topics.RECORD, topics.WRITER_DEPTH)
 #: The readers of the latched streams: deeper than the writers (topics.LATCHED_READER_DEPTH).

@@ -42,7 +42,8 @@ STATE = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 COMMAND = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 STATUS = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
 SENSOR = {'reliability': 'reliable', 'durability': 'volatile', 'depth': 10}
-#: The tracker's errors (the cross-track figures of results and bags): transient local, so a
+#: The tracker's errors (the cross-track figures of results and bags) and commands: transient
+#: local (their readers in the stack are volatile and take only new samples), so a
 #: recorder whose reader matched the writer late (discovery is per endpoint pair: the graph
 #: can show the recorder's reader before the tracker's writer has matched it) still gets the
 #: steps before, from the writer's history (WRITER_DEPTH). A fleet bag whose recorder was

@@ -17,7 +17,8 @@ from pyclothoids import Clothoid
 
 from ph_planner.design import InfeasibleCurvatureError, design_segment
 from ph_planner.path import PHPath
-from ph_planner.quintic import ph_hermite, ph_hermite_batch
+from ph_planner.quintic import ph_hermite
+from ph_planner.quintic_batch import ph_hermite_batch
 
 
 def _poses(rng, n):

@@ -19,7 +19,7 @@ MUTATION_JOBS ?= 1
 # mutant is killed or not the same way on every run.
 MUTATION_HYPOTHESIS_PROFILE ?= ci
 # Modules to mutate, by short name; `make mutation MUTATION_MODULES=frenet` runs one.
-MUTATION_MODULES ?= cones frenet dynamics laws quintic interrupt design bands
+MUTATION_MODULES ?= cones frenet dynamics laws poly quintic quintic_batch interrupt design bands
 # Per module: the source file (src/<pkg>/<pkg>/<module>.py) and the test files that exercise
 # it (space separated). Only these tests run: the full suite has multi-process DDS tests.
 MUTATION_SRC_cones := src/vo_avoider/vo_avoider/cones.py
@@ -35,9 +35,14 @@ MUTATION_TESTS_laws := tests/backstep_tracker/test_tracker_laws.py \
 	tests/backstep_tracker/test_tracker_convergence.py tests/backstep_tracker/test_slew.py \
 	tests/backstep_tracker/test_curvature_limit.py tests/backstep_tracker/test_laws_properties.py \
 	tests/backstep_tracker/test_laws_lookahead.py tests/backstep_tracker/test_laws_tracker.py
+# quintic.py was split (issue 11) into poly.py, quintic.py and quintic_batch.py; one test set
 MUTATION_SRC_quintic := src/ph_planner/ph_planner/quintic.py
 MUTATION_TESTS_quintic := tests/ph_planner/test_quintic.py \
 	tests/ph_planner/test_quintic_properties.py
+MUTATION_SRC_poly := src/ph_planner/ph_planner/poly.py
+MUTATION_TESTS_poly := $(MUTATION_TESTS_quintic)
+MUTATION_SRC_quintic_batch := src/ph_planner/ph_planner/quintic_batch.py
+MUTATION_TESTS_quintic_batch := $(MUTATION_TESTS_quintic)
 MUTATION_SRC_interrupt := src/vo_avoider/vo_avoider/interrupt.py
 MUTATION_TESTS_interrupt := tests/vo_avoider/test_vo_decision.py \
 	tests/vo_avoider/test_interrupt_properties.py

@@ -11,13 +11,12 @@ from scipy.integrate import quad
 
 from ph_planner.quintic import (
     DegenerateCurveError,
-    PHBatch,
     PHQuintic,
     candidates,
     ph_hermite,
-    ph_hermite_batch,
     select_interpolant,
 )
+from ph_planner.quintic_batch import PHBatch, ph_hermite_batch
 from tests.tolerances import RTOL_ALGEBRA, RTOL_HERMITE, RTOL_QUADRATURE
 
 PAPER_START = (0.0, 0.0, math.pi / 9)

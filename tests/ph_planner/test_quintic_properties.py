@@ -17,19 +17,21 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from ph_planner import quintic
+from ph_planner import poly
 from ph_planner.quintic import (
-    PHBatch,
     PHQuintic,
+    candidates,
+    parameter_at,
+    ph_hermite,
+    select_interpolant,
+)
+from ph_planner.quintic_batch import (
+    PHBatch,
     batch_bending_energy,
     batch_max_abs_curvature,
     batch_total_turning,
     batch_turning,
-    candidates,
-    parameter_at,
-    ph_hermite,
     ph_hermite_batch,
-    select_interpolant,
 )
 
 P = np.polynomial.polynomial
@@ -642,7 +644,7 @@ def test_batch_holds_read_only_flat_complex_arrays():
 # ---- root finders (hand-made polynomials, roots from their factors) -------------------------
 
 def test_real_roots_in_the_open_unit_interval():
-    roots = quintic._real_roots_01
+    roots = poly.real_roots_01
     # (t - 0.25)(t - 0.5)(t - 2) t : the root at 0 and the one at 2 are outside (0, 1)
     c = P.polyfromroots([0.25, 0.5, 2.0, 0.0])[::-1]
     assert np.allclose(roots(c), [0.25, 0.5], atol=1e-12)
@@ -675,12 +677,12 @@ def test_real_roots_in_the_open_unit_interval():
 ])
 def test_quadratic_roots_01(a, b, c, want):
     want = [w for w in want if 0 < w < 1]
-    got = quintic._quadratic_roots_01(a, b, c)
+    got = poly.quadratic_roots_01(a, b, c)
     assert got == pytest.approx(sorted(want), abs=1e-12)
     out = [0.0, 1.0]
-    assert quintic._quadratic_roots_01(a, b, c, out) is out
+    assert poly.quadratic_roots_01(a, b, c, out) is out
     assert sorted(out[2:]) == pytest.approx(sorted(want), abs=1e-12)
-    br = quintic._batch_quadratic_roots_01(np.array([a, a]), np.array([b, b]), np.array([c, c]))
+    br = poly.batch_quadratic_roots_01(np.array([a, a]), np.array([b, b]), np.array([c, c]))
     assert len(br) == 2 and br[0].shape == (2,)
     got_b = sorted(float(r[0]) for r in br if not np.isnan(r[0]))
     assert got_b == pytest.approx(sorted(want), abs=1e-12)
@@ -694,7 +696,7 @@ def test_batch_roots_of_quintics_and_of_lower_degree_rows():
             np.zeros(6),                                              # nothing at all
             P.polymul([0.5, -1.0, 1.0], P.polyfromroots([0.7, 5.0, -5.0]))]   # 0.5 +- 0.5i
     want = [[0.1, 0.35, 0.8], [0.5], [0.2, 0.6], [0.3, 0.9], [], [0.7]]
-    out = quintic._batch_roots_01(np.array(rows))
+    out = poly.batch_roots_01(np.array(rows))
     assert out.shape == (6, 5)
     for i, w in enumerate(want):
         got = np.sort(out[i][~np.isnan(out[i])])
@@ -705,19 +707,19 @@ def test_bernstein_to_monomial_matrix():
     rng = np.random.default_rng(2)
     t = np.linspace(0.0, 1.0, 7)
     for n in (1, 2, 4, 5):
-        m = quintic._bernstein_to_monomial(n)
+        m = poly.bernstein_to_monomial(n)
         b = rng.normal(size=n + 1)
         bern = sum(math.comb(n, k) * (1 - t) ** (n - k) * t ** k * b[k] for k in range(n + 1))
         assert np.allclose(P.polyval(t, m @ b), bern, atol=1e-12)
-    assert np.array_equal(quintic.B2M_2, quintic._bernstein_to_monomial(2))
+    assert np.array_equal(poly.B2M_2, poly.bernstein_to_monomial(2))
 
 
 def test_polyval_rows_is_horner_per_row():
     power = np.array([[1.0, -2.0, 0.5], [0.0, 3.0, 1.0]])
     t = np.array([[0.0, 0.5, 2.0], [1.0, -1.0, 0.25]])
     want = np.array([[P.polyval(x, power[i]) for x in t[i]] for i in range(2)])
-    assert np.allclose(quintic.polyval_rows(power, t), want, atol=1e-15)
-    assert quintic.polyval_rows(power[:, :1], t).tolist() == [[1.0] * 3, [0.0] * 3]
+    assert np.allclose(poly.polyval_rows(power, t), want, atol=1e-15)
+    assert poly.polyval_rows(power[:, :1], t).tolist() == [[1.0] * 3, [0.0] * 3]
 
 
 @settings(max_examples=60)

@@ -29,13 +29,12 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from ph_planner.quintic import (
-    DegenerateCurveError,
-    PHQuintic,
+from ph_planner.poly import polyval_rows
+from ph_planner.quintic import DegenerateCurveError, PHQuintic
+from ph_planner.quintic_batch import (
     batch_bending_energy,
     batch_curvature_polys,
     batch_max_abs_curvature,
-    polyval_rows,
     select_batch,
 )
 

@@ -51,7 +51,7 @@ class PHPath:
         self._w = np.array([[c.w0, c.w1, c.w2] for c in segments])
         # Scalar fast path (one s at a time, as a tracker asks 50 times a second): per segment,
         # plain-float power coefficients of s(t), sigma(t) = s'(t), r(t) and w(t).
-        from ph_planner.quintic import B2M_5
+        from ph_planner.poly import B2M_5
         self._scalar = []
         for c, cp in zip(segments, self._cp, strict=True):
             sp = [float(v) for v in B2M_5 @ c.arc_length_coefficients]

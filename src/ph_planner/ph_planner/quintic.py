@@ -9,9 +9,10 @@ Every quantity here is closed form: length and arc length are polynomials, curva
 of polynomials, and its extrema are the real roots of a quintic. The only iterative step is the
 inverse arc-length map t(s), which is a safeguarded Newton solve of the monotone quintic s(t).
 
-Two implementations share one set of formulas: :class:`PHQuintic` (scalar, plain ``complex``
-arithmetic, for single calls where numpy's per-call overhead would dominate) and
-:class:`PHBatch` (numpy arrays over many segments). The tests check that they agree.
+Two implementations share one set of formulas: :class:`PHQuintic` here (scalar, plain
+``complex`` arithmetic, for single calls where numpy's per-call overhead would dominate) and
+:class:`ph_planner.quintic_batch.PHBatch` (numpy arrays over many segments); both stand on
+the polynomial layer :mod:`ph_planner.poly`. The tests check that they agree.
 
 References
 ----------
@@ -28,34 +29,20 @@ import math
 
 import numpy as np
 
+from ph_planner.poly import (
+    B2M_5,
+    GL_T,
+    GL_W,
+    polyval_rows,
+    quadratic_roots_01,
+    real_roots_01,
+)
+
 #: A parametric speed below this fraction of the mean speed counts as a cusp (w(t) = 0).
 CUSP_RTOL = 1e-9
 #: A Newton step of t(s) shorter than this ends the solve: 4 ulps of t in [0.5, 1] (a 1e-16
 #: test could never pass where rounding makes t alternate between two neighbours).
 T_STEP_TOL = 4.5e-16
-
-# Gauss-Legendre rule for the bending energy (the integrand is a smooth rational function on
-# [0, 1] for a curve without cusps; 48 nodes converge to ~1e-13 relative on the tests' curves).
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(48)
-_GL_T = 0.5 * (_GL_X + 1.0)
-_GL_W = 0.5 * _GL_W
-
-# Bernstein-to-monomial matrices: row k of the power coefficients from Bernstein coefficients.
-B2M_2 = np.array([[1.0, 0.0, 0.0], [-2.0, 2.0, 0.0], [1.0, -2.0, 1.0]])
-
-
-def _bernstein_to_monomial(n):
-    """Return M with power coefficients a = M @ b for Bernstein coefficients b of degree n."""
-    m = np.zeros((n + 1, n + 1))
-    for k in range(n + 1):          # power t^k
-        for j in range(k + 1):      # from b_j
-            m[k, j] = math.comb(n, k) * math.comb(k, j) * (-1) ** (k - j)
-    return m
-
-
-B2M_4 = _bernstein_to_monomial(4)
-B2M_5 = _bernstein_to_monomial(5)
-
 
 class DegenerateCurveError(ValueError):
     """The Hermite data have no regular PH interpolant (zero tangent length or coincident ends)."""
@@ -110,64 +97,6 @@ def hermite_coefficients(p0, d0, p5, d1):
     return out
 
 
-#: Leading coefficients at most this fraction of a polynomial's largest one are dropped before
-#: its roots are taken: a negligible but nonzero leading coefficient (1e-30 next to O(1) ones)
-#: makes numpy's companion matrix useless and lost the real critical point of max|kappa|
-#: (found by the mutation work of issue 17: 10.4 instead of 11.64 for w1 = 1 + 1e-30 i, and 4.0
-#: for a subnormal part); the roots it drops are beyond 1e12 in magnitude, none in (0, 1).
-ROOT_TRIM = 1e-12
-
-
-def _real_roots_01(coeffs_high_first):
-    """Return the real roots in (0, 1) of a real polynomial (numpy order, highest first)."""
-    c = np.asarray(coeffs_high_first, dtype=float)
-    scale = float(np.max(np.abs(c))) if c.size else 0.0
-    if not scale > 0.0:
-        return np.empty(0)
-    c = c[int(np.argmax(np.abs(c) > ROOT_TRIM * scale)):]
-    if c.size < 2:
-        return np.empty(0)
-    r = np.roots(c)
-    r = r[np.abs(r.imag) <= 1e-9 * (1.0 + np.abs(r.real))].real
-    return np.sort(r[(r > 0.0) & (r < 1.0)])
-
-
-def _quadratic_roots_01(a, b, c, out=None):
-    """
-    Real roots in (0, 1) of a t^2 + b t + c (plain floats; a or b may vanish).
-
-    Appended to ``out`` when given (unsorted), else returned sorted. Roots within 1e-12 of an
-    end are dropped: the ends are always sampled.
-
-    """
-    if out is None:
-        out = []
-        _quadratic_roots_01(a, b, c, out)
-        out.sort()
-        return out
-    scale = max(abs(a), abs(b), abs(c))
-    if scale == 0.0:
-        return out
-    a, b, c = a / scale, b / scale, c / scale
-    if -1e-14 <= a <= 1e-14:
-        if not -1e-14 <= b <= 1e-14:
-            t = -c / b
-            if 1e-12 < t < 1.0 - 1e-12:
-                out.append(t)
-        return out
-    disc = b * b - 4.0 * a * c
-    if disc >= 0.0:
-        q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
-        t = q / a
-        if 1e-12 < t < 1.0 - 1e-12:
-            out.append(t)
-        if q != 0.0:
-            t = c / q
-            if 1e-12 < t < 1.0 - 1e-12:
-                out.append(t)
-    return out
-
-
 def _turning(w0, w1, w2):
     """
     Return (signed total turning, absolute turning) of the tangent [rad], exactly.
@@ -186,8 +115,8 @@ def _turning(w0, w1, w2):
     n0 = 2.0 * (a0.conjugate() * a1).imag
     n1 = 4.0 * (a0.conjugate() * a2).imag
     n2 = 2.0 * (a1.conjugate() * a2).imag
-    ts = _quadratic_roots_01(a2.imag, a1.imag, a0.imag, [0.0, 1.0])
-    _quadratic_roots_01(n2, n1, n0, ts)
+    ts = quadratic_roots_01(a2.imag, a1.imag, a0.imag, [0.0, 1.0])
+    quadratic_roots_01(n2, n1, n0, ts)
     ts.sort()
     atan2 = math.atan2    # not cmath.phase: it raises OverflowError on subnormal parts
     total = absolute = 0.0
@@ -373,7 +302,7 @@ class PHQuintic:
         num, sig = self._curvature_polys()
         P = np.polynomial.polynomial
         crit = P.polysub(P.polymul(P.polyder(num), sig), 2.0 * P.polymul(num, P.polyder(sig)))
-        ts = np.concatenate([[0.0, 1.0], _real_roots_01(crit[::-1])])
+        ts = np.concatenate([[0.0, 1.0], real_roots_01(crit[::-1])])
         s = P.polyval(ts, sig)
         if np.min(s) <= CUSP_RTOL * max(self.length, 1e-300):
             return math.inf, float(ts[np.argmin(s)])
@@ -417,10 +346,10 @@ class PHQuintic:
         """
         num, sig = self._curvature_polys()
         P = np.polynomial.polynomial
-        s = P.polyval(_GL_T, sig)
+        s = P.polyval(GL_T, sig)
         if np.min(s) <= 0.0:
             return math.inf
-        return float(np.sum(_GL_W * P.polyval(_GL_T, num) ** 2 / s ** 3))
+        return float(np.sum(GL_W * P.polyval(GL_T, num) ** 2 / s ** 3))
 
     def parameter_at(self, s):
         """
@@ -480,14 +409,6 @@ def parameter_at(s_coeffs, s_target, w=None, iterations=60):
     return t
 
 
-def polyval_rows(power, t):
-    """Evaluate row-wise power polynomials (m, n) at t (m, k) by Horner."""
-    out = np.zeros_like(t) + power[:, -1:]
-    for j in range(power.shape[1] - 2, -1, -1):
-        out = out * t + power[:, j:j + 1]
-    return out
-
-
 def ph_hermite(start, goal, eps_start, eps_goal, select='rotation_index'):
     """
     Return the selected PH quintic from pose ``start`` to pose ``goal``.
@@ -516,14 +437,11 @@ def ph_hermite(start, goal, eps_start, eps_goal, select='rotation_index'):
     """
     p0, d0, p5, d1 = _hermite_data(start, goal, eps_start, eps_goal)
     if select == 'rotation_index':
-        # the same rule as select_interpolant, without building the three losing curves
+        # the rule of select_interpolant, without building the losing curves
         ws = hermite_coefficients(p0, d0, p5, d1)
-        ri = [_turning(*w)[1] for w in ws]
-        best = min(ri)
-        tied = [w for w, r in zip(ws, ri, strict=True) if r <= best + 1e-9 * 2.0 * math.pi]
-        if len(tied) == 1:
-            return PHQuintic(p0, *tied[0])
-        return min((PHQuintic(p0, *w) for w in tied), key=lambda c: c.bending_energy)
+        k = pick_interpolant([_turning(*w)[1] for w in ws],
+                             lambda i: PHQuintic(p0, *ws[i]).bending_energy)
+        return PHQuintic(p0, *ws[k])
     return select_interpolant(candidates(p0, d0, p5, d1), select)
 
 
@@ -554,6 +472,27 @@ def candidates(p0, d0, p5, d1):
 
 
 SELECTIONS = ('rotation_index', 'bending_energy')
+#: [rad] absolute turnings within this of the least one tie for the rotation-index rule (the
+#: bending energy then decides): 1e-9 of a full turn.
+TIE_TURNING = 1e-9 * 2.0 * math.pi
+
+
+def pick_interpolant(turnings, energy):
+    """
+    Return the index the rotation-index rule picks among candidate interpolants.
+
+    The least absolute turning (the absolute rotation index of Farouki & Neff 1995, times
+    2 pi); among the candidates within :data:`TIE_TURNING` of it, the least ``energy(i)``
+    (the bending energy, evaluated only for the tied ones and only when there are several;
+    the first of equal ones). The one statement of the rule: :func:`ph_hermite`,
+    :func:`select_interpolant` and, vectorized with the same tolerance,
+    :func:`ph_planner.quintic_batch.select_batch` apply it.
+    """
+    best = min(turnings)
+    tied = [i for i, r in enumerate(turnings) if r <= best + TIE_TURNING]
+    if len(tied) == 1:
+        return tied[0]
+    return min(tied, key=energy)
 
 
 def select_interpolant(curves, select='rotation_index'):
@@ -562,271 +501,6 @@ def select_interpolant(curves, select='rotation_index'):
         raise ValueError(f'select={select!r} is not one of {SELECTIONS}')
     if select == 'bending_energy':
         return min(curves, key=lambda c: c.bending_energy)
-    ri = [c.rotation_index for c in curves]
-    best = min(ri)
-    tied = [c for c, r in zip(curves, ri, strict=True) if r <= best + 1e-9 * 2.0 * math.pi]
-    if len(tied) == 1:
-        return tied[0]
-    return min(tied, key=lambda c: c.bending_energy)
-
-
-# --------------------------------------------------------------------------------------------
-# Batch formulas (numpy, many segments at once)
-# --------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True, eq=False)
-class PHBatch:
-    """
-    Many PH quintics at once: arrays p0, w0, w1, w2 of shape (m,), complex.
-
-    Attributes
-    ----------
-    p0, w0, w1, w2 : ndarray, shape (m,), complex
-        As in :class:`PHQuintic`.
-
-    """
-
-    p0: np.ndarray
-    w0: np.ndarray
-    w1: np.ndarray
-    w2: np.ndarray
-
-    def __post_init__(self):
-        for name in ('p0', 'w0', 'w1', 'w2'):
-            arr = np.array(getattr(self, name), dtype=complex).reshape(-1)
-            arr.setflags(write=False)
-            object.__setattr__(self, name, arr)
-
-    def __len__(self):
-        return self.w0.size
-
-    def __getitem__(self, i):
-        return PHQuintic(complex(self.p0[i]), complex(self.w0[i]), complex(self.w1[i]),
-                         complex(self.w2[i]))
-
-    @property
-    def sigma_coefficients(self):
-        w0, w1, w2 = self.w0, self.w1, self.w2
-        return np.stack([np.abs(w0) ** 2, (w0 * np.conj(w1)).real,
-                         (2.0 * np.abs(w1) ** 2 + (w0 * np.conj(w2)).real) / 3.0,
-                         (w1 * np.conj(w2)).real, np.abs(w2) ** 2], axis=-1)
-
-    @property
-    def lengths(self):
-        """Total arc lengths [m], shape (m,)."""
-        return np.sum(self.sigma_coefficients, axis=-1) / 5.0
-
-    @property
-    def control_points(self):
-        """Control points, shape (m, 6, 2) [m]."""
-        w0, w1, w2 = self.w0, self.w1, self.w2
-        steps = np.stack([np.zeros_like(w0), w0 * w0 / 5.0, w0 * w1 / 5.0,
-                          (2.0 * w1 * w1 + w0 * w2) / 15.0, w1 * w2 / 5.0, w2 * w2 / 5.0],
-                         axis=-1)
-        z = self.p0[:, None] + np.cumsum(steps, axis=-1)
-        return np.stack([z.real, z.imag], axis=-1)
-
-    def max_abs_curvature(self):
-        """
-        Return the exact max |kappa| [1/m] of every segment, shape (m,).
-
-        The critical-point quintics of all segments are solved together as a batch of 5x5
-        companion-matrix eigenvalue problems (see :meth:`PHQuintic.max_abs_curvature`).
-
-        """
-        return batch_max_abs_curvature(self.w0, self.w1, self.w2)
-
-    @property
-    def total_turning(self):
-        """Total tangent turning [rad] of every segment, shape (m,), exact (see scalar form)."""
-        return batch_total_turning(self.w0, self.w1, self.w2)
-
-    @property
-    def rotation_indices(self):
-        """Absolute rotation index of every segment, shape (m,)."""
-        return batch_turning(self.w0, self.w1, self.w2)[1] / (2.0 * np.pi)
-
-
-def batch_curvature_polys(w0, w1, w2):
-    a0, a1, a2 = w0, 2.0 * (w1 - w0), w0 - 2.0 * w1 + w2
-    # N(t) = 2 Im(conj(a0 + a1 t + a2 t^2) (a1 + 2 a2 t)); its t^3 term vanishes.
-    n0 = 2.0 * (np.conj(a0) * a1).imag
-    n1 = 2.0 * (2.0 * np.conj(a0) * a2 + np.conj(a1) * a1).imag
-    n2 = 2.0 * (2.0 * np.conj(a1) * a2 + np.conj(a2) * a1).imag
-    num = np.stack([n0, n1, n2], axis=-1)
-    s0 = np.abs(a0) ** 2
-    s1 = 2.0 * (np.conj(a0) * a1).real
-    s2 = np.abs(a1) ** 2 + 2.0 * (np.conj(a0) * a2).real
-    s3 = 2.0 * (np.conj(a1) * a2).real
-    s4 = np.abs(a2) ** 2
-    sig = np.stack([s0, s1, s2, s3, s4], axis=-1)
-    return num, sig
-
-
-def batch_max_abs_curvature(w0, w1, w2):
-    """Exact max |kappa| [1/m] for arrays of (w0, w1, w2); inf where the curve has a cusp."""
-    num, sig = batch_curvature_polys(np.asarray(w0), np.asarray(w1), np.asarray(w2))
-    m = num.shape[0]
-    dnum = np.stack([num[:, 1], 2.0 * num[:, 2]], axis=-1)
-    dsig = sig[:, 1:] * np.arange(1, 5)
-    # crit = N' sigma - 2 N sigma', degree 5 (low first), via explicit convolution.
-    crit = np.zeros((m, 6))
-    for i in range(2):
-        crit[:, i:i + 5] += dnum[:, i:i + 1] * sig
-    for i in range(3):
-        crit[:, i:i + 4] -= 2.0 * num[:, i:i + 1] * dsig
-    ts = np.concatenate([np.zeros((m, 1)), np.ones((m, 1)), _batch_roots_01(crit)], axis=1)
-    s = polyval_rows(sig, np.where(np.isnan(ts), 0.0, ts))
-    k = np.abs(polyval_rows(num, np.where(np.isnan(ts), 0.0, ts))) / np.where(s > 0, s, 1.0) ** 2
-    k = np.where(np.isnan(ts), 0.0, k)
-    lengths = np.sum(sig * (1.0 / np.arange(1, 6)), axis=-1)
-    cusp = np.min(np.where(np.isnan(ts), np.inf, s), axis=1) <= CUSP_RTOL * np.maximum(
-        lengths, 1e-300)
-    out = np.max(k, axis=1)
-    return np.where(cusp, np.inf, out)
-
-
-def _batch_roots_01(power):
-    """Real roots in (0, 1) of row-wise power polynomials (m, n+1); NaN where absent (m, n)."""
-    m, n1 = power.shape
-    n = n1 - 1
-    lead = power[:, -1]
-    scale = np.max(np.abs(power), axis=1)
-    ok = np.abs(lead) > ROOT_TRIM * np.where(scale > 0, scale, 1.0)
-    out = np.full((m, n), np.nan)
-    if np.any(ok):
-        p = power[ok]
-        comp = np.zeros((p.shape[0], n, n))
-        comp[:, 1:, :-1] = np.eye(n - 1)
-        comp[:, :, -1] = -p[:, :-1] / p[:, -1:]
-        r = np.linalg.eigvals(comp)
-        real = np.abs(r.imag) <= 1e-9 * (1.0 + np.abs(r.real))
-        rr = np.where(real & (r.real > 0) & (r.real < 1), r.real, np.nan)
-        out[ok] = rr
-    for i in np.flatnonzero(~ok):   # leading coefficient vanished: lower degree, rare
-        roots = _real_roots_01(power[i, ::-1])
-        out[i, :roots.size] = roots
-    return out
-
-
-def batch_turning(w0, w1, w2):
-    """(signed, absolute) total turning [rad] for arrays of (w0, w1, w2); see :func:`_turning`."""
-    w0, w1, w2 = (np.asarray(w, dtype=complex) for w in (w0, w1, w2))
-    a0, a1, a2 = w0, 2.0 * (w1 - w0), w0 - 2.0 * w1 + w2
-    n0 = 2.0 * (np.conj(a0) * a1).imag
-    n1 = 4.0 * (np.conj(a0) * a2).imag
-    n2 = 2.0 * (np.conj(a1) * a2).imag
-    roots = [*_batch_quadratic_roots_01(a2.imag, a1.imag, a0.imag),
-             *_batch_quadratic_roots_01(n2, n1, n0)]
-    inner = np.sort(np.stack(roots, axis=1), axis=1)        # NaNs sort last
-    ones = np.ones_like(w0.real)
-    ts = np.concatenate([np.zeros_like(ones)[:, None], np.where(np.isnan(inner), 1.0, inner),
-                         ones[:, None]], axis=1)             # (m, 6), non-decreasing
-    tm = 0.5 * (ts[:, :-1] + ts[:, 1:])
-
-    def w(t):
-        return a0[:, None] + a1[:, None] * t + a2[:, None] * t * t
-
-    d = np.sign(w(tm).imag) * np.diff(np.abs(np.angle(w(ts))), axis=1)
-    return 2.0 * np.sum(d, axis=1), 2.0 * np.sum(np.abs(d), axis=1)
-
-
-def batch_total_turning(w0, w1, w2):
-    """Signed total turning [rad] (the integral of kappa ds) for arrays of (w0, w1, w2)."""
-    return batch_turning(w0, w1, w2)[0]
-
-
-def _batch_quadratic_roots_01(a, b, c):
-    scale = np.maximum(np.maximum(np.abs(a), np.abs(b)), np.abs(c))
-    scale = np.where(scale > 0, scale, 1.0)
-    a, b, c = a / scale, b / scale, c / scale
-    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
-        disc = b * b - 4.0 * a * c
-        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
-        q = -0.5 * (b + np.copysign(sq, b))
-        quad = np.abs(a) > 1e-14
-        r1 = np.where(quad, q / a, np.where(np.abs(b) > 1e-14, -c / b, np.nan))
-        r2 = np.where(quad, c / q, np.nan)
-    out = []
-    for r in (r1, r2):
-        out.append(np.where((r > 1e-12) & (r < 1.0 - 1e-12), r, np.nan))
-    return out
-
-
-def batch_candidates(p0, d0, p5, d1):
-    """Return the four interpolants of each Hermite problem as 4 arrays of (w0, w1, w2)."""
-    w0 = np.sqrt(np.asarray(d0, dtype=complex))
-    out = []
-    for s2 in (1.0, -1.0):
-        w2 = s2 * np.sqrt(np.asarray(d1, dtype=complex))
-        root = np.sqrt(120.0 * (p5 - p0) - 15.0 * (d0 + d1) + 10.0 * w0 * w2)
-        for s1 in (1.0, -1.0):
-            out.append((w0, -0.75 * (w0 + w2) + 0.25 * s1 * root, w2))
-    return out
-
-
-def ph_hermite_batch(start, goal, eps_start, eps_goal):
-    """
-    Construct and select PH quintics for many pose pairs at once.
-
-    Parameters
-    ----------
-    start, goal : array_like, shape (m, 3)
-        Poses (x [m], y [m], heading [rad]).
-    eps_start, eps_goal : array_like, shape (m,) or scalar
-        Tangent lengths [m], > 0.
-
-    Returns
-    -------
-    PHBatch
-        The interpolant of smallest absolute rotation index for each pair, ties broken by
-        the least bending energy (the same rule as :func:`ph_hermite`).
-
-    """
-    start = np.asarray(start, dtype=float).reshape(-1, 3)
-    goal = np.asarray(goal, dtype=float).reshape(-1, 3)
-    es = np.broadcast_to(np.asarray(eps_start, dtype=float), start.shape[:1])
-    eg = np.broadcast_to(np.asarray(eps_goal, dtype=float), start.shape[:1])
-    if start.shape != goal.shape:
-        raise ValueError(f'start {start.shape} and goal {goal.shape} must have one shape')
-    for name, arr in (('start', start), ('goal', goal), ('eps_start', es), ('eps_goal', eg)):
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f'{name} has non-finite entries')
-    if np.any(es <= 0) or np.any(eg <= 0):
-        raise ValueError('tangent lengths eps_start, eps_goal must be > 0')
-    p0 = start[:, 0] + 1j * start[:, 1]
-    p5 = goal[:, 0] + 1j * goal[:, 1]
-    d0 = es * np.exp(1j * start[:, 2])
-    d1 = eg * np.exp(1j * goal[:, 2])
-    return PHBatch(p0, *select_batch(p0, d0, p5, d1))
-
-
-def select_batch(p0, d0, p5, d1):
-    """Return (w0, w1, w2) of the selected interpolant for each complex Hermite problem."""
-    m = p0.size
-    cands = batch_candidates(p0, d0, p5, d1)
-    # the four candidates of every problem in one (4 m,) array, so each step is one call
-    w_all = [np.concatenate([c[k] for c in cands]) for k in range(3)]
-    ri = batch_turning(*w_all)[1].reshape(4, m)
-    # smallest rotation index; among ties (same turning), the least bending energy, which is
-    # evaluated only for the problems that have a tie
-    tied = ri <= np.min(ri, axis=0) + 1e-9 * 2.0 * np.pi
-    pick = np.argmax(tied, axis=0)
-    ties = np.flatnonzero(np.sum(tied, axis=0) > 1)
-    if ties.size:
-        idx = (np.arange(4)[:, None] * m + ties[None, :]).ravel()
-        energy = batch_bending_energy(*(w[idx] for w in w_all)).reshape(4, ties.size)
-        pick[ties] = np.argmin(np.where(tied[:, ties], energy, np.inf), axis=0)
-    flat = pick * m + np.arange(m)
-    return tuple(w[flat] for w in w_all)
-
-
-def batch_bending_energy(w0, w1, w2):
-    """Bending energy [1/m] of many segments (48-point Gauss-Legendre; inf at a cusp)."""
-    num, sig = batch_curvature_polys(np.asarray(w0), np.asarray(w1), np.asarray(w2))
-    t = np.broadcast_to(_GL_T, (num.shape[0], _GL_T.size))
-    s = polyval_rows(sig, t)
-    n = polyval_rows(num, t)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        e = np.sum(_GL_W * n ** 2 / s ** 3, axis=1)
-    return np.where(np.min(s, axis=1) > 0, e, np.inf)
+    k = pick_interpolant([_turning(c.w0, c.w1, c.w2)[1] for c in curves],
+                         lambda i: curves[i].bending_energy)
+    return curves[k]

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.polynomial import polynomial as P
 from scipy.optimize import minimize_scalar
 
-from ph_planner.quintic import B2M_5
+from ph_planner.poly import B2M_5
 
 _ROOT_IMAG_TOL = 1e-7
 

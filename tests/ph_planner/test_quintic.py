@@ -299,3 +299,20 @@ def test_bad_input_is_refused_by_name(kwargs, match):
 
 def test_degenerate_error_is_a_value_error():
     assert issubclass(DegenerateCurveError, ValueError)
+
+
+def test_pick_interpolant_is_the_rule_and_asks_energy_only_of_ties():
+    from ph_planner.quintic import TIE_TURNING, pick_interpolant
+    asked = []
+
+    def energy(i):
+        asked.append(i)
+        return {0: 3.0, 2: 1.0, 3: 1.0}[i]
+
+    assert pick_interpolant([5.0, 1.0, 2.0, 9.0], energy) == 1 and asked == []
+    # within TIE_TURNING of the least: the least energy decides, the first of equal ones
+    turn = [1.0, 7.0, 1.0 + 0.5 * TIE_TURNING, 1.0 + TIE_TURNING]
+    assert pick_interpolant(turn, energy) == 2 and sorted(asked) == [0, 2, 3]
+    asked.clear()
+    assert pick_interpolant([1.0, 7.0, 1.0 + 2.0 * TIE_TURNING, 3.0], energy) == 0
+    assert asked == []

@@ -651,6 +651,7 @@ def test_real_roots_in_the_open_unit_interval():
     assert np.allclose(roots(np.r_[0.0, 0.0, c]), [0.25, 0.5], atol=1e-12)   # leading zeros
     assert np.allclose(roots([2.0, -1.0]), [0.5], atol=1e-15)                 # linear
     assert roots([3.0]).size == 0 and roots([0.0, 0.0]).size == 0
+    assert roots([]).size == 0                                                # no polynomial
     assert roots(P.polyfromroots([1.0, 0.3])[::-1]).tolist() == pytest.approx([0.3])
     # complex pair 0.5 +- 0.5i: no real root
     assert roots([1.0, -1.0, 0.5]).size == 0

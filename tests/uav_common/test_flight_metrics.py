@@ -65,3 +65,12 @@ def test_flown_length_and_overhead():
     assert m.figures(10.0, 1.0, reached=False)['overhead'] is None
     assert m.figures(None, 1.0, reached=True)['overhead'] is None
     assert m.figures(10.0, 1.0, reached=True)['nominal_length_m'] == 10.0
+
+
+def test_flight_end_reads_a_vehicle_s_end_from_the_mission_status():
+    from uav_common.flight_metrics import flight_end
+    status = {'outcome': 'goal_reached', 'event_time': '25.03', 'goal_distance': '9.5',
+              'uav2.outcome': 'running', 'uav2.event_time': '12.0', 'uav2.goal_distance': 'x'}
+    assert flight_end(status) == ('goal_reached', 25.03, 9.5)
+    assert flight_end(status, 'uav2') == ('running', None, None)   # still flying; unreadable
+    assert flight_end({}) == (None, None, None)

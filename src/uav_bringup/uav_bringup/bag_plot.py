@@ -117,19 +117,9 @@ def mission_metrics(mission, vehicle=''):
         ``outcome`` and the keys of :meth:`FlightMetrics.figures`.
 
     """
-    from uav_common.flight_metrics import FlightMetrics
+    from uav_common.flight_metrics import FlightMetrics, flight_end
 
-    status = mission.status or {}
-    key = (lambda k: f'{vehicle}.{k}') if vehicle else (lambda k: k)
-    outcome = status.get(key('outcome'))
-
-    def num(k):
-        try:
-            return float(status[key(k)])
-        except (KeyError, ValueError):
-            return None
-
-    end = num('event_time') if outcome not in (None, 'running') else None
+    outcome, end, goal_distance = flight_end(mission.status or {}, vehicle)
     metrics = FlightMetrics(end)
     err = mission.errors
     if 'y_e' in err:
@@ -141,7 +131,7 @@ def mission_metrics(mission, vehicle=''):
     for row in mission.odom[np.argsort(mission.odom[:, 0], kind='stable')]:
         metrics.position(float(row[1]), float(row[2]))
     return {'outcome': outcome or 'unknown',
-            **metrics.figures(mission.nominal_length, num('goal_distance'),
+            **metrics.figures(mission.nominal_length, goal_distance,
                               outcome == 'goal_reached')}
 
 

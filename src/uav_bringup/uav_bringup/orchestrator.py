@@ -144,10 +144,11 @@ class Orchestrator:
                     out[topic] = (ns, key)
         return out
 
-    def _flight_missing(self, watcher, written):
+    def _flight_missing(self, watcher, written, counted=None):
         """Return {counted topic: messages the watcher heard beyond ``written`` [topic: n]}."""
         out = {}
-        for topic, (ns, key) in self._flight_topics().items():
+        counted = self._flight_topics() if counted is None else counted
+        for topic, (ns, key) in counted.items():
             heard = len(watcher.fleet[ns][key])
             if heard > written.get(topic, 0):
                 out[topic] = heard - written.get(topic, 0)
@@ -282,12 +283,14 @@ class Orchestrator:
         after BAG_CATCH_UP_S (BAG_CATCH_UP_INTERRUPTED_S after Ctrl-C) with a warning;
         ``bag_lost`` in the result says what the bag misses.
         """
-        if not self._flight_topics():
+        counted = self._flight_topics()
+        if not counted:
             return
         limit = BAG_CATCH_UP_INTERRUPTED_S if outcome == 'interrupted' else BAG_CATCH_UP_S
         end = time.monotonic() + limit
         while self.recorder.poll() is None:
-            behind = sum(self._flight_missing(watcher, watcher.recorder_counts or {}).values())
+            behind = sum(self._flight_missing(watcher, watcher.recorder_counts or {},
+                                              counted).values())
             if not behind:
                 return
             if time.monotonic() > end:

@@ -19,7 +19,7 @@ from uav_bringup.report import PAPER_ALPHA_DEG, PAPER_Q
 from uav_common import topics
 from uav_common.angles import wrap_angle
 from uav_common.avoider_status import from_status_values
-from uav_common.flight_metrics import FlightMetrics
+from uav_common.flight_metrics import FlightMetrics, flight_end
 
 START_TOPIC = topics.START
 #: The simulator's lockstep counts (mission status) copied into the result's ``lockstep``.
@@ -344,7 +344,8 @@ class Watcher:
         for stamp, _x, _y, _yaw, wall, ns in self.interrupts:
             seen = [p[1] for p in self.paths if p[0] == stamp and p[5] == ns]
             latencies.append((seen[0] - wall) * 1e3 if seen else None)
-        flight = self.mission_flight_figures(num)
+        flights = self.vehicle_flights()
+        flight = self.mission_flight_figures(flights)
         kappa_flown = [abs(r[5] / r[4]) for ns in self.namespaces
                        for r in self.fleet[ns]['odom'] if r[4] > 1e-6]
         planned = [float(v['max_curvature']) for v in self.planner_status
@@ -389,50 +390,48 @@ class Watcher:
                 None),
             'avoider_status_last': self.avoider_status[-1] if self.avoider_status else None,
             'trajectory': [[r[0], r[1], r[2], r[3]] for r in self.odom],
-            **self._fleet_result(num),
+            **self._fleet_result(num, flights),
         }
 
-    def flight_figures(self, ns, goal_distance, reached, end_time=None):
+    def flight_figures(self, ns, vehicle=''):
         """
         Return a vehicle's :class:`uav_common.flight_metrics.FlightMetrics` figures.
 
         Fed as the evaluation feeds it: every tracker command (time order) and every odometry
-        position; ``goal_distance`` is the mission status' text (None when absent),
-        ``end_time`` its event time [s] (None while running).
+        position, to the end event the mission status gives (its ``<vehicle>.`` keys for a
+        fleet's vehicle, :func:`uav_common.flight_metrics.flight_end`).
         """
-        metrics = FlightMetrics(end_time)
+        outcome, end, goal_distance = flight_end(self.status or {}, vehicle)
+        metrics = FlightMetrics(end)
         for t, y_e, omega, at_goal in sorted(self.fleet[ns]['errors']):
             metrics.command(t, y_e, omega, at_goal)
         for row in sorted(self.fleet[ns]['odom']):
             metrics.position(row[1], row[2])
-        try:
-            left = float(goal_distance)
-        except (TypeError, ValueError):
-            left = None
-        return metrics.figures(self.nominal_length.get(ns), left, reached)
+        return metrics.figures(self.nominal_length.get(ns), goal_distance,
+                               outcome == 'goal_reached')
 
-    def vehicle_flight_figures(self, ns, num):
-        """Return a fleet vehicle's figures, to its own end event (its ``<name>.`` status)."""
-        s, name = self.status or {}, ns.strip('/')
-        return self.flight_figures(ns, s.get(f'{name}.goal_distance'),
-                                   s.get(f'{name}.outcome') == 'goal_reached',
-                                   ended(s.get(f'{name}.outcome'), num(f'{name}.event_time')))
-
-    def mission_flight_figures(self, num):
+    def vehicle_flights(self):
         """
-        Return the result's top-level flight figures.
+        Return {vehicle namespace: its flight figures} (:meth:`flight_figures`).
 
-        One vehicle: its figures (the mission status' end event). A fleet: the first vehicle's
-        (to its own end event), but the cross-track RMS and maximum over every vehicle's
-        counted steps (docs/uav_bringup.md, fleet missions).
+        One vehicle (with or without a namespace) reads the mission status' own keys, a
+        fleet's vehicles their ``<name>.`` keys (each to its own end event).
         """
-        s = self.status or {}
-        if len(self.namespaces) == 1:      # one vehicle, with or without a namespace
-            return self.flight_figures(self.namespaces[0], s.get('goal_distance'),
-                                       s.get('outcome') == 'goal_reached',
-                                       ended(s.get('outcome'), num('event_time')))
-        per = [self.vehicle_flight_figures(ns, num) for ns in self.namespaces]
+        if len(self.namespaces) == 1:
+            return {self.namespaces[0]: self.flight_figures(self.namespaces[0])}
+        return {ns: self.flight_figures(ns, ns.strip('/')) for ns in self.namespaces}
+
+    def mission_flight_figures(self, flights):
+        """
+        Return the result's top-level flight figures from :meth:`vehicle_flights`.
+
+        One vehicle: its figures. A fleet: the first vehicle's, but the cross-track RMS and
+        maximum over every vehicle's counted steps (docs/uav_bringup.md, fleet missions).
+        """
+        per = [flights[ns] for ns in self.namespaces]
         out = dict(per[0])
+        if len(per) == 1:
+            return out
         steps = sum(f['cross_track_steps'] for f in per)
         out['cross_track_rms_m'] = (math.sqrt(sum(f['cross_track_sum_sq'] for f in per) / steps)
                                     if steps else None)
@@ -448,7 +447,7 @@ class Watcher:
                         'paper_turn_angle_deg': PAPER_ALPHA_DEG})
         return out
 
-    def _fleet_result(self, num):
+    def _fleet_result(self, num, flights):
         """Return the fleet's figures (none for one vehicle): per vehicle, the closest pair."""
         if self.namespaces == ('',):
             return {}
@@ -456,7 +455,7 @@ class Watcher:
         out = {}
         for ns in self.namespaces:
             name, data = ns.strip('/'), self.fleet[ns]
-            flight = self.vehicle_flight_figures(ns, num)
+            flight = flights[ns]
             out[name] = {
                 'outcome': s.get(f'{name}.outcome', 'running'),
                 'event_time_s': num(f'{name}.event_time'),
@@ -472,11 +471,6 @@ class Watcher:
                 'closest_pair': pair.split(',') if pair else [],
                 'collision_pair': (s.get('collision_pair') or '').split(',')
                 if s.get('collision_pair') else None}
-
-
-def ended(outcome, event_time):
-    """Return the event time [s] of a flight that has ended (None while it runs)."""
-    return event_time if outcome not in (None, 'running') else None
 
 
 def count_value(text):

@@ -35,6 +35,30 @@ def max_step(values):
     return max((abs(b - a) for a, b in zip(v, v[1:], strict=False)), default=None)
 
 
+def flight_end(status, vehicle=''):
+    """
+    Return what a mission status says of a vehicle's end: (outcome, end_time, goal_distance).
+
+    ``status`` is the mission status' values (``uav_sim/mission_status``: text, as the watcher
+    hears them and a bag holds them); a fleet's vehicle reads its ``<vehicle>.`` keys.
+    ``end_time`` [s] is the event time once the flight has ended (None while it runs or
+    without one), ``goal_distance`` [m] None when absent or unreadable, ``outcome`` None
+    without one. The one reading of the status that :class:`FlightMetrics`' callers share.
+    """
+    def key(name):
+        return f'{vehicle}.{name}' if vehicle else name
+
+    def num(name):
+        try:
+            return float(status[key(name)])
+        except (KeyError, TypeError, ValueError):
+            return None
+
+    outcome = status.get(key('outcome'))
+    end = num('event_time') if outcome not in (None, 'running') else None
+    return outcome, end, num('goal_distance')
+
+
 class FlightMetrics:
     """
     Accumulate one vehicle's flight and give its figures (:meth:`figures`).

@@ -476,7 +476,7 @@ class Avoider:
 
         Kept apart from :meth:`step`, which it never changes: the node publishes the step's
         interrupt first, so that the report's one verification (at the first detection; up
-        to 0.8 s among 20 obstacles) does not delay it.
+        to 1.9 s among 20 obstacles, bench_vo --capped 200) does not delay it.
 
         Returns
         -------

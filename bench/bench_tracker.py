@@ -18,7 +18,7 @@ Setup (every law with the default ``TrackerConfig``, only ``law`` changes):
 - starts: on the path (its start pose), and 20 m to the left of it with the course turned
   30 deg further left (away from the path).
 - 50 m/s, omega_max 0.5 rad/s (tracker and vehicle), dt 0.02 s, RK4
-  (``backstep_tracker.closed_loop.simulate``); each run ends when the tracker reports the goal.
+  (``backstep_tracker.closed_loop.fly``); each run ends when the tracker reports the goal.
 
 Measures, all from the flown trajectory, the same for every law (not from each law's own
 virtual target):
@@ -41,11 +41,11 @@ import numpy as np
 from scipy.integrate import cumulative_simpson
 from scipy.interpolate import CubicSpline
 
-from backstep_tracker.closed_loop import simulate
+from backstep_tracker.closed_loop import fly
 from backstep_tracker.config import LAWS, TrackerConfig
 from backstep_tracker.frenet import wrap_angle
 from backstep_tracker.laws import Tracker
-from backstep_tracker.paths import CircleCurve, ExactPath
+from backstep_tracker.reference import CircleCurve, ExactPath
 from ph_planner.design import InfeasibleCurvatureError
 from ph_planner.path import plan_path
 
@@ -146,7 +146,7 @@ class BernoulliCurve:
     Lemniscate of Bernoulli x = a cos t / (1 + sin^2 t), y = a sin t cos t / (1 + sin^2 t).
 
     One loop from (a, 0) heading +y, through the origin (a self-crossing at right angles).
-    Arc-length parameterized like ``backstep_tracker.paths.LemniscateCurve`` (spline of t(s)
+    Arc-length parameterized like ``backstep_tracker.reference.LemniscateCurve`` (spline of t(s)
     from the Simpson-integrated speed); heading and curvature from the analytic derivatives.
     Curvature |kappa| = 3 r / a^2, at most 3 / a at the tips.
 
@@ -290,7 +290,7 @@ def run_case(path, law, condition, start, **overrides):
     config = TrackerConfig(law=law, **overrides)
     kwargs = CONDITIONS[condition]
     duration = 1.6 * path.length / config.speed + 20.0
-    res = simulate(Tracker(config, path), start_pose(path, start), duration, dt=DT,
+    res = fly(Tracker(config, path), start_pose(path, start), duration, dt=DT,
                    stop_at_goal=True, **kwargs)
     s, e, psi_err = geometric_errors(path, res, kwargs.get('wind', (0.0, 0.0)),
                                      kwargs.get('speed_error', 0.0), config.speed)

@@ -125,5 +125,5 @@ def test_internals_checker_catches_one(tmp_path):
     found = _found_in(tmp_path, 'uav_bringup/uav_bringup/w.py',
                       'from vo_avoider.config import AvoiderConfig\n'
                       'def f():\n    from vo_avoider.report import printed_decision\n'
-                      'import uav_eval.simulate\n', _internal_imports)
+                      'import uav_eval.lockstep\n', _internal_imports)
     assert len(found) == 2

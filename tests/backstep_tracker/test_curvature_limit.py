@@ -9,7 +9,7 @@ import pytest
 
 from backstep_tracker.config import TrackerConfig
 from backstep_tracker.laws import Tracker, VehicleState
-from backstep_tracker.paths import PolylinePath
+from backstep_tracker.reference import PolylinePath
 
 DT = 0.02
 KMAX = 0.01

@@ -16,7 +16,7 @@ import pytest
 
 from backstep_tracker.config import TrackerConfig
 from backstep_tracker.laws import L1Guidance, PurePursuit, VehicleState
-from backstep_tracker.paths import CircleCurve, ExactPath, LineCurve
+from backstep_tracker.reference import CircleCurve, ExactPath, LineCurve
 
 #: [m] the L1 law interpolates its reference on a grid of about 1 m: accuracy of s_ref
 ATOL_L1_REFERENCE = 0.01

@@ -30,7 +30,7 @@ from backstep_tracker.laws import (
     VehicleState,
     make_law,
 )
-from backstep_tracker.paths import CircleCurve, ExactPath, LineCurve
+from backstep_tracker.reference import CircleCurve, ExactPath, LineCurve
 from uav_common.angles import wrap_angle
 
 TAU_NODES, TAU_WEIGHTS = np.polynomial.legendre.leggauss(24)

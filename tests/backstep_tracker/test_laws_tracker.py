@@ -23,7 +23,7 @@ from backstep_tracker.laws import (
     TunedBackstepping,
     VehicleState,
 )
-from backstep_tracker.paths import ExactPath, LineCurve, PolylinePath
+from backstep_tracker.reference import ExactPath, LineCurve, PolylinePath
 
 ATOL_S = 1e-7     # [m] a Newton-refined projection onto a line
 

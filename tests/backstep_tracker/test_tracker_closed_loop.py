@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from backstep_tracker.closed_loop import simulate
+from backstep_tracker.closed_loop import fly
 from backstep_tracker.config import TrackerConfig
 from backstep_tracker.laws import LawOutput, Tracker
-from backstep_tracker.paths import ExactPath, LineCurve
+from backstep_tracker.reference import ExactPath, LineCurve
 
 
 class _ConstantLaw:
@@ -33,27 +33,27 @@ def _tracker(omega):
 
 
 def test_zero_yaw_rate_flies_straight_at_speed():
-    r = simulate(_tracker(0.0), (0.0, 0.0, 0.3), 10.0)
+    r = fly(_tracker(0.0), (0.0, 0.0, 0.3), 10.0)
     assert abs(r.x[-1] - 500.0 * math.cos(0.3)) < 1e-9
     assert abs(r.y[-1] - 500.0 * math.sin(0.3)) < 1e-9
 
 
 def test_constant_yaw_rate_flies_a_circle_of_radius_v_over_omega():
-    r = simulate(_tracker(0.25), (0.0, 0.0, 0.0), 20.0)
+    r = fly(_tracker(0.25), (0.0, 0.0, 0.0), 20.0)
     radius = 50.0 / 0.25
     assert np.max(np.abs(np.hypot(r.x, r.y - radius) - radius)) < 1e-6
 
 
 def test_yaw_rate_limit_and_wind_drift():
-    r = simulate(_tracker(3.0), (0.0, 0.0, 0.0), 5.0, wind=(0.0, 0.0))
+    r = fly(_tracker(3.0), (0.0, 0.0, 0.0), 5.0, wind=(0.0, 0.0))
     assert np.all(r.omega == 0.5)
-    r = simulate(_tracker(0.0), (0.0, 0.0, 0.0), 10.0, wind=(0.0, 5.0))
+    r = fly(_tracker(0.0), (0.0, 0.0, 0.0), 10.0, wind=(0.0, 5.0))
     assert abs(r.y[-1] - 50.0) < 1e-9
 
 
 def test_rk4_order_with_sideslip():
     def run(dt):
-        r = simulate(_tracker(0.1), (0.0, 0.0, 0.0), 10.0, dt=dt,
+        r = fly(_tracker(0.1), (0.0, 0.0, 0.0), 10.0, dt=dt,
                      beta=lambda t: 0.05 * math.sin(t))
         return np.array([r.x[-1], r.y[-1]])
 
@@ -66,4 +66,4 @@ def test_rk4_order_with_sideslip():
                                        ({'wind': (1.0,)}, 'wind')])
 def test_bad_simulation_arguments(kw, match):
     with pytest.raises(ValueError, match=match):
-        simulate(_tracker(0.0), (0.0, 0.0, 0.0), 1.0, **kw)
+        fly(_tracker(0.0), (0.0, 0.0, 0.0), 1.0, **kw)

@@ -12,10 +12,10 @@ import math
 import numpy as np
 import pytest
 
-from backstep_tracker.closed_loop import simulate
+from backstep_tracker.closed_loop import fly
 from backstep_tracker.config import TrackerConfig
 from backstep_tracker.laws import Tracker
-from backstep_tracker.paths import CircleCurve, ExactPath, LineCurve
+from backstep_tracker.reference import CircleCurve, ExactPath, LineCurve
 
 CURVES = {
     'line': lambda: LineCurve((0.0, 0.0), 0.0, 4000.0),
@@ -39,7 +39,7 @@ CASES = [(c, s) for c in CURVES for s in STARTS[c]]
 def _run(law, curve, start, duration=40.0):
     tracker = Tracker(TrackerConfig(speed=50.0, omega_max=0.5, law=law),
                       ExactPath(CURVES[curve]()))
-    return simulate(tracker, start, duration)
+    return fly(tracker, start, duration)
 
 
 def _distance_to_curve(curve, x, y):
@@ -80,7 +80,7 @@ def test_paper_law_makes_z2_follow_its_design_rate(curve, start):
     # and differentiated numerically.
     cfg = TrackerConfig(speed=50.0, omega_max=0.5, law='backstepping')
     dt = 0.005
-    r = simulate(Tracker(cfg, ExactPath(CURVES[curve]())), start, 8.0, dt=dt)
+    r = fly(Tracker(cfg, ExactPath(CURVES[curve]())), start, 8.0, dt=dt)
     x1, x2, x3 = r.x_e, r.y_e, r.psi_e
     lam1, lam2, k, v = cfg.lambda1, cfg.lambda2, cfg.k_s, cfg.speed
     z1 = x1 ** 2 + x2 ** 2

@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 from tracker_tolerances import ATOL_POSITION, RTOL_FINITE_DIFFERENCE
 
 from backstep_tracker.frenet import error_rates, frenet_errors, paper_heading_to_rep103, wrap_angle
-from backstep_tracker.paths import CircleCurve, ExactPath, LemniscateCurve, LineCurve
+from backstep_tracker.reference import CircleCurve, ExactPath, LemniscateCurve, LineCurve
 
 H = 1e-3  # [s] central-difference step
 

@@ -15,10 +15,10 @@ from tracker_tolerances import (
     POLYLINE_VS_EXACT,
 )
 
-from backstep_tracker.closed_loop import simulate
+from backstep_tracker.closed_loop import fly
 from backstep_tracker.config import LAWS, TrackerConfig
 from backstep_tracker.laws import PaperBackstepping, Tracker, VehicleState
-from backstep_tracker.paths import CircleCurve, ExactPath, LineCurve, PolylinePath
+from backstep_tracker.reference import CircleCurve, ExactPath, LineCurve, PolylinePath
 
 V = 50.0          # [m/s] speed of every run
 OMEGA_MAX = 0.5   # [rad/s] yaw-rate limit: minimum turn radius V / OMEGA_MAX = 100 m
@@ -104,7 +104,7 @@ def _assert_converged(result, after):
 @pytest.mark.parametrize('start', STARTS_LINE + [('circle', s) for s in STARTS_CIRCLE])
 def test_convergence_from_50_m_and_90_deg(law, start):
     path, start = (CIRCLE, start[1]) if start[0] == 'circle' else (LINE, start)
-    result = simulate(Tracker(_config(law), path), start, 60.0, dt=DT)
+    result = fly(Tracker(_config(law), path), start, 60.0, dt=DT)
     assert np.all(np.abs(result.omega) <= OMEGA_MAX)
     _assert_converged(result, after=40.0)
 
@@ -113,7 +113,7 @@ def test_convergence_from_50_m_and_90_deg(law, start):
 def test_paper_law_converges_slowly_where_it_converges(start):
     """The completed paper law (exact solve): the slow mode leaves metres after 40 s."""
     path, start = (CIRCLE, start[1]) if start[0] == 'circle' else (LINE, start)
-    result = simulate(Tracker(_config('backstepping'), path), start, 70.0, dt=DT)
+    result = fly(Tracker(_config('backstepping'), path), start, 70.0, dt=DT)
     d = np.hypot(result.x_e, result.y_e)
     assert d[-1] < 1.0
     assert d[-1] < 0.05 * d[int(10.0 / DT)]
@@ -125,7 +125,7 @@ def test_paper_law_converges_slowly_where_it_converges(start):
 @given(st.floats(-20.0, 20.0), st.floats(-0.3, 0.3))
 def test_v2_does_not_increase_while_unsaturated_tuned(offset, heading):
     tracker = Tracker(_config('backstepping_tuned'), LINE)
-    result = simulate(tracker, (100.0, offset, heading), 20.0, dt=DT)
+    result = fly(tracker, (100.0, offset, heading), 20.0, dt=DT)
     ok = ~result.saturated[:-1] & ~result.saturated[1:]
     inc = np.diff(result.v2)[ok]
     assert np.all(inc <= ATOL_LYAPUNOV * (1.0 + result.v2[:-1][ok]))
@@ -143,7 +143,7 @@ def test_v2_of_16_does_not_increase_where_the_derivation_applies(size, sign, hea
     """
     offset = sign * size
     cfg = _config('backstepping', omega_max=5.0, solve_epsilon=1e-6)
-    result = simulate(Tracker(cfg, CIRCLE), (RADIUS + offset, 0.0, 0.5 * math.pi + heading),
+    result = fly(Tracker(cfg, CIRCLE), (RADIUS + offset, 0.0, 0.5 * math.pi + heading),
                       10.0, dt=DT)
     ok = ~result.saturated[:-1] & ~result.saturated[1:]
     v2 = result.v2
@@ -158,7 +158,7 @@ def test_v2_of_16_does_not_increase_where_the_derivation_applies(size, sign, hea
 @given(st.sampled_from(LAWS), st.floats(-60.0, 60.0), st.floats(-math.pi, math.pi))
 def test_saturation_is_respected_and_commands_are_finite(law, offset, heading):
     tracker = Tracker(_config(law), CIRCLE)
-    result = simulate(tracker, (RADIUS + offset, 0.0, heading), 6.0, dt=DT)
+    result = fly(tracker, (RADIUS + offset, 0.0, heading), 6.0, dt=DT)
     assert np.all(np.isfinite(result.omega_raw))
     assert np.all(np.abs(result.omega) <= OMEGA_MAX)
     assert np.array_equal(result.saturated, np.abs(result.omega_raw) > OMEGA_MAX)
@@ -195,8 +195,8 @@ def test_polyline_path_gives_nearly_the_exact_result(law):
     poly = PolylinePath(np.column_stack([x, y, h]))
     exact = ExactPath(curve)
     start = (RADIUS + 30.0, 0.0, 0.5 * math.pi)
-    r_exact = simulate(Tracker(_config(law), exact), start, 30.0, dt=DT)
-    r_poly = simulate(Tracker(_config(law), poly), start, 30.0, dt=DT)
+    r_exact = fly(Tracker(_config(law), exact), start, 30.0, dt=DT)
+    r_poly = fly(Tracker(_config(law), poly), start, 30.0, dt=DT)
     assert np.max(np.abs(r_exact.y_e - r_poly.y_e)) < POLYLINE_VS_EXACT
 
 
@@ -205,7 +205,7 @@ def test_polyline_path_gives_nearly_the_exact_result(law):
 @pytest.mark.parametrize('law', LAWS)
 def test_join_of_the_same_geometry_mid_flight_does_not_jump(law):
     tracker = Tracker(_config(law), CIRCLE)
-    result = simulate(tracker, (RADIUS + 20.0, 0.0, 0.5 * math.pi + 0.2), 5.0, dt=DT)
+    result = fly(tracker, (RADIUS + 20.0, 0.0, 0.5 * math.pi + 0.2), 5.0, dt=DT)
     state = VehicleState(float(result.x[-1]), float(result.y[-1]), float(result.psi[-1]), V)
     t = float(result.t[-1]) + DT
     # the replanned path: the same circle, starting 50 m behind the virtual target
@@ -221,7 +221,7 @@ def test_join_of_the_same_geometry_mid_flight_does_not_jump(law):
 def test_end_of_path_reports_the_goal_and_holds_the_final_heading(law):
     path = ExactPath(LineCurve((0.0, 0.0), 0.3, 500.0))
     tracker = Tracker(_config(law), path)
-    result = simulate(tracker, (0.0, 10.0, 0.3), 20.0, dt=DT)
+    result = fly(tracker, (0.0, 10.0, 0.3), 20.0, dt=DT)
     assert result.goal_reached[-1]
     first = int(np.argmax(result.goal_reached))
     assert abs(result.t[first] * V - 500.0) < 30.0

@@ -14,7 +14,13 @@ from tracker_tolerances import (
 )
 
 from backstep_tracker.frenet import wrap_angle
-from backstep_tracker.paths import CircleCurve, ExactPath, LemniscateCurve, LineCurve, PolylinePath
+from backstep_tracker.reference import (
+    CircleCurve,
+    ExactPath,
+    LemniscateCurve,
+    LineCurve,
+    PolylinePath,
+)
 
 R = 300.0
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from tracker_tolerances import POLYLINE_VS_EXACT
 
-from backstep_tracker.closed_loop import cross_track_stats, simulate
+from backstep_tracker.closed_loop import cross_track_stats, fly
 from backstep_tracker.config import TrackerConfig
 from backstep_tracker.laws import Tracker
-from backstep_tracker.paths import ExactPath, PolylinePath
+from backstep_tracker.reference import ExactPath, PolylinePath
 from ph_planner.path import PHPath, plan_path
 
 V, OMEGA_MAX, DT = 50.0, 0.5, 0.02
@@ -28,7 +28,7 @@ def _config(law):
 
 @pytest.mark.parametrize('law', ['backstepping_tuned', 'lsp'])
 def test_zero_initial_error_tracks_the_ph_path_to_centimetres(paper_path, law):
-    result = simulate(Tracker(_config(law), ExactPath(paper_path)), START, 30.0, dt=DT,
+    result = fly(Tracker(_config(law), ExactPath(paper_path)), START, 30.0, dt=DT,
                       stop_at_goal=True)
     rms, worst = cross_track_stats(result)
     assert result.goal_reached[-1]
@@ -47,7 +47,7 @@ def test_convergence_on_the_ph_path_from_50_m_or_90_deg(paper_path, law, offset)
 
     """
     start = (START[0] + offset[0], START[1] + offset[1], START[2] + offset[2])
-    result = simulate(Tracker(_config(law), ExactPath(paper_path)), start, 30.0, dt=DT,
+    result = fly(Tracker(_config(law), ExactPath(paper_path)), start, 30.0, dt=DT,
                       stop_at_goal=True)
     assert result.goal_reached[-1]
     m = ~result.goal_reached
@@ -64,7 +64,7 @@ def test_exact_path_from_control_points_and_polyline_agree(paper_path):
     x, y, h, _ = paper_path.evaluate(s)
     poly = PolylinePath(np.column_stack([x, y, h]))
     start = (START[0], START[1] - 20.0, START[2])
-    r_exact = simulate(Tracker(_config('backstepping_tuned'), exact), start, 20.0, dt=DT)
-    r_poly = simulate(Tracker(_config('backstepping_tuned'), poly), start, 20.0, dt=DT)
+    r_exact = fly(Tracker(_config('backstepping_tuned'), exact), start, 20.0, dt=DT)
+    r_poly = fly(Tracker(_config('backstepping_tuned'), poly), start, 20.0, dt=DT)
     n = min(len(r_exact.t), len(r_poly.t))
     assert np.max(np.abs(r_exact.y_e[:n] - r_poly.y_e[:n])) < 10.0 * POLYLINE_VS_EXACT

@@ -8,8 +8,8 @@ import sys
 
 import pytest
 from uav_eval.encounters import canonical, generate
+from uav_eval.lockstep import run_encounter
 from uav_eval.replay import batch_twin, write_mission
-from uav_eval.simulate import run_encounter
 
 pytestmark = pytest.mark.ros
 

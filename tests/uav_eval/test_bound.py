@@ -87,7 +87,7 @@ def _ramped_witness_clearance(enc, b, accel, dt=2e-4):
 
 def test_the_roll_limited_bound_witness_clears_when_flown_independently():
     from uav_eval.bound import detection_state
-    from uav_eval.simulate import Stress, obstacle_tracks
+    from uav_eval.lockstep import Stress, obstacle_tracks
     stress = Stress(yaw_accel_limit=0.3)
     for kind in ('head_on', 'crossing'):
         enc = canonical(kind)

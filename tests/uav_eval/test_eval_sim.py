@@ -11,8 +11,8 @@ from eval_tolerances import (
 import numpy as np
 import pytest
 from uav_eval.encounters import generate
+from uav_eval.lockstep import direct_vo_heading, run_encounter
 from uav_eval.report import strip_timing
-from uav_eval.simulate import direct_vo_heading, run_encounter
 
 from ph_planner.path import plan_path
 from vo_avoider.cones import ConeStatus, collision_cones, heading_velocity

@@ -100,7 +100,7 @@ def test_without_a_fleet_the_one_vehicle_is_the_configured_one():
 def _world(fly_through=False, obstacle=None, goals=(400.0, 200.0), dt=0.02):
     from uav_sim.dynamics import VehicleModel
     from uav_sim.fleet import World
-    from uav_sim.obstacles import MissionSpec, constant_velocity
+    from uav_sim.scenario import MissionSpec, constant_velocity
     from uav_sim.stepper import Vehicle
 
     model = VehicleModel(yaw_rate_limit=0.5)
@@ -151,7 +151,7 @@ def test_an_obstacle_hit_ends_the_node_world_but_the_evaluation_flies_on():
 def test_a_separation_loss_is_the_world_outcome_at_its_time():
     from uav_sim.dynamics import VehicleModel
     from uav_sim.fleet import World
-    from uav_sim.obstacles import MissionSpec
+    from uav_sim.scenario import MissionSpec
     from uav_sim.stepper import Vehicle
 
     model = VehicleModel(yaw_rate_limit=0.5)

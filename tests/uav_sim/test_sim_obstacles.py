@@ -9,7 +9,7 @@ import pytest
 from sim_tolerances import ATOL_EVENT_POS, ATOL_EVENT_TIME, RTOL_STATISTICS
 
 from uav_common.obstacles import make_obstacles
-from uav_sim.obstacles import (
+from uav_sim.scenario import (
     COLLISION,
     GOAL_REACHED,
     RUNNING,

@@ -71,7 +71,7 @@ def _beta_rate(beta, t):
     return (beta(t + h) - beta(t - h)) / (2.0 * h)
 
 
-def simulate(tracker, start, duration, dt=0.02, speed=None, omega_limit=None,
+def fly(tracker, start, duration, dt=0.02, speed=None, omega_limit=None,
              wind=(0.0, 0.0), beta=None, speed_error=0.0, stop_at_goal=False):
     """
     Fly ``tracker`` from ``start`` for ``duration`` seconds.

@@ -45,7 +45,7 @@ from std_msgs.msg import Float64MultiArray, Header
 from backstep_tracker.config import TrackerConfig
 from backstep_tracker.frenet import wrap_angle
 from backstep_tracker.laws import Tracker, VehicleState
-from backstep_tracker.paths import ExactPath, PolylinePath
+from backstep_tracker.reference import ExactPath, PolylinePath
 from uav_common import convert_ros, topics
 from uav_common.managed_ros import ManagedNode
 from uav_common.node_main_ros import run_node

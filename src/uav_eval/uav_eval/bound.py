@@ -36,8 +36,8 @@ import math
 import numpy as np
 
 from backstep_tracker.laws import Tracker, VehicleState
-from backstep_tracker.paths import ExactPath
-from uav_sim.obstacles import track_positions
+from backstep_tracker.reference import ExactPath
+from uav_sim.scenario import track_positions
 from uav_sim.stepper import Vehicle
 
 #: [rad] turn amounts of the turn-then-straight family (both senses, [0, 2 pi)).
@@ -103,7 +103,7 @@ def detection_state(encounter, tracks, dt=FLIGHT_DT, stress=None, with_rate=Fals
 
     """
     from ph_planner.replan import Planner, PlanningConfig
-    from uav_eval.simulate import NO_STRESS, tracker_config, vehicle_model
+    from uav_eval.lockstep import NO_STRESS, tracker_config, vehicle_model
     stress = NO_STRESS if stress is None else stress
 
     enc = encounter
@@ -264,7 +264,7 @@ def avoidability(encounter, detection=None, chunk=400, tracks=None, accel=0.0):
     """
     enc = encounter
     if tracks is None:
-        from uav_eval.simulate import obstacle_tracks
+        from uav_eval.lockstep import obstacle_tracks
         tracks = obstacle_tracks(enc)
     det = detection_state(enc, tracks) if detection is None else detection
     if det is None:
@@ -315,7 +315,7 @@ def bound_record(encounter, stress=None):
     """Return the evaluation record of configuration ``bound`` for one encounter."""
     import time
 
-    from uav_eval.simulate import NO_STRESS, obstacle_tracks
+    from uav_eval.lockstep import NO_STRESS, obstacle_tracks
     stress = NO_STRESS if stress is None else stress
     enc = stress.apply(encounter)
     t0 = time.process_time()

@@ -13,8 +13,8 @@ import sys
 import time
 
 from uav_eval.encounters import parse_id
+from uav_eval.lockstep import CONFIGURATIONS, DEFAULT_CONFIGS, Stress, parse_configs
 from uav_eval.runner import DEFAULT_CHUNK, DEFAULT_WORKERS, run_batch
-from uav_eval.simulate import CONFIGURATIONS, DEFAULT_CONFIGS, Stress, parse_configs
 
 
 class ProgressBar:

@@ -26,7 +26,7 @@ plan_fleet`, margin 1 m + the avoiders' clearance margin, as ``uav-mission`` pla
 per vehicle and step the tracker's command, the bands avoider on the intruders plus the other
 vehicles as traffic (:func:`uav_sim.fleet.traffic_rows`, traffic rule ``right``), the planner's
 replan on an interrupt, the vehicle's step; :class:`uav_sim.fleet.SeparationMonitor` watches
-constraint (2) and a :class:`uav_sim.obstacles.MissionMonitor` per vehicle the intruders. A
+constraint (2) and a :class:`uav_sim.scenario.MissionMonitor` per vehicle the intruders. A
 vehicle lands at its goal. Losses of separation and intruder collisions are counted apart.
 """
 
@@ -38,14 +38,14 @@ import numpy as np
 
 from backstep_tracker.config import TrackerConfig
 from backstep_tracker.laws import Tracker, VehicleState
-from backstep_tracker.paths import ExactPath
+from backstep_tracker.reference import ExactPath
 from ph_planner.fleet import FleetPlanningError, Vehicle, plan_fleet
 from ph_planner.replan import Planner, PlanningConfig
 from uav_common.angles import wrap_angle
 from uav_common.obstacles import TRAFFIC_ID_BASE
 from uav_sim.dynamics import VehicleModel
 from uav_sim.fleet import World
-from uav_sim.obstacles import (
+from uav_sim.scenario import (
     COLLISION,
     MissionSpec,
     constant_velocity,

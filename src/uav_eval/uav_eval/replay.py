@@ -19,7 +19,7 @@ import math
 from pathlib import Path
 
 from uav_eval.encounters import generate, parse_id
-from uav_eval.simulate import CONFIGURATIONS, avoider_config, tracker_config
+from uav_eval.lockstep import CONFIGURATIONS, avoider_config, tracker_config
 
 #: Where config/paper/*.yaml live (the repository's config/, editable install).
 CONFIG_DIR = Path(__file__).resolve().parents[3] / 'config'

@@ -10,7 +10,7 @@ import math
 from pathlib import Path
 
 from uav_eval.encounters import generate
-from uav_eval.simulate import BOUND, CONFIGURATIONS, TIMING_FIELDS, run_encounter
+from uav_eval.lockstep import BOUND, CONFIGURATIONS, TIMING_FIELDS, run_encounter
 from uav_eval.stats import QUANTILES, summarize, summarize_bound
 
 INTERFACE_VERSION = 1

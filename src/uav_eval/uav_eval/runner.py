@@ -5,7 +5,7 @@ Work is split into chunks of encounter indices; a chunk generates each of its en
 (seed, index) and flies it under every configuration. A record depends only on (seed, index,
 configuration), so the results (sorted by index, then configuration) are the same for any
 worker count, chunk size or scheduler; only the wall-time fields differ
-(:data:`uav_eval.simulate.TIMING_FIELDS`).
+(:data:`uav_eval.lockstep.TIMING_FIELDS`).
 """
 
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -13,7 +13,7 @@ import os
 
 from uav_common.procs import die_with_parent
 from uav_eval.encounters import generate
-from uav_eval.simulate import BOUND, CONFIGURATIONS, NO_STRESS, run_encounter
+from uav_eval.lockstep import BOUND, CONFIGURATIONS, NO_STRESS, run_encounter
 
 DEFAULT_WORKERS = 2
 DEFAULT_CHUNK = 5
@@ -67,7 +67,7 @@ def run_batch(n, seed=0, configs=tuple(CONFIGURATIONS), workers=DEFAULT_WORKERS,
     seed : int
         Root seed.
     configs : sequence of str
-        Configuration names (:data:`uav_eval.simulate.CONFIGURATIONS`).
+        Configuration names (:data:`uav_eval.lockstep.CONFIGURATIONS`).
     workers : int
         Processes of the local pool (1: run in this process). Ignored with ``scheduler``.
     scheduler : str or distributed.Client, optional

@@ -118,7 +118,7 @@ def summarize(rows, avoidable=None):
     Parameters
     ----------
     rows : list of dict
-        Records of :func:`uav_eval.simulate.run_encounter`, one configuration.
+        Records of :func:`uav_eval.lockstep.run_encounter`, one configuration.
     avoidable : set of str, optional
         Ids of the encounters the bound avoids; adds the ``*_avoidable`` rates.
 

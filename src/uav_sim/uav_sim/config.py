@@ -26,7 +26,7 @@ import numpy as np
 from uav_common import schema
 from uav_common.schema import choice, flag, number, numbers, strings, text
 from uav_sim.dynamics import MAX_DT_OVER_TAU, VehicleModel
-from uav_sim.obstacles import MissionSpec, constant_velocity, scripted
+from uav_sim.scenario import MissionSpec, constant_velocity, scripted
 
 MODES = ('realtime', 'lockstep')
 
@@ -193,7 +193,7 @@ class SimConfig:
             sideslip_frequency=self.sideslip_frequency, sideslip_phase=self.sideslip_phase)
 
     def mission_spec(self):
-        """Return the :class:`uav_sim.obstacles.MissionSpec` of this configuration."""
+        """Return the :class:`uav_sim.scenario.MissionSpec` of this configuration."""
         return MissionSpec((self.goal_x, self.goal_y), self.goal_tolerance, self.safety_radius,
                            self.timeout)
 

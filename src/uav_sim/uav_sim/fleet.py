@@ -4,7 +4,7 @@ Several UAVs in one simulated world: the separation between vehicles (constraint
 Section 2.1 of the paper states the problem for the i-th UAV of several: the safety circles of
 two UAVs (radius R_s each) must never intersect, i.e. their centres stay >= 2 R_s apart.
 :class:`SeparationMonitor` watches that sample by sample the way
-:class:`uav_sim.obstacles.MissionMonitor` watches the obstacles: between samples k and k+1
+:class:`uav_sim.scenario.MissionMonitor` watches the obstacles: between samples k and k+1
 both centres move linearly, so the relative position does too and its minimum over the step
 is exact for that interpolation (the same O(v dt^2 omega) error as the monitor's).
 
@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from uav_common.obstacles import OBSTACLE_DTYPE, TRAFFIC_ID_BASE
-from uav_sim.obstacles import (
+from uav_sim.scenario import (
     COLLISION,
     GOAL_REACHED,
     RUNNING,
@@ -175,7 +175,7 @@ class World:
         Vehicle names ('' for the one vehicle of a mission without a fleet).
     vehicles : sequence of uav_sim.stepper.Vehicle
         The vehicles, at step ``k``.
-    specs : sequence of uav_sim.obstacles.MissionSpec
+    specs : sequence of uav_sim.scenario.MissionSpec
         Each vehicle's goal, tolerance, safety radius and timeout.
     tracks : sequence of ObstacleTrack
         The obstacles.

@@ -80,7 +80,7 @@ from uav_common.qos_ros import (
 )
 from uav_sim.config import SimConfig, ros_name
 from uav_sim.fleet import World
-from uav_sim.obstacles import (
+from uav_sim.scenario import (
     COLLISION,
     RUNNING,
     TIMEOUT,

@@ -14,7 +14,7 @@ without DDS, as four calls per step k (dt = 0.02 s, the simulator's default):
    the tracker takes a new path after the command of step k (``Tracker.set_path``), so the
    command of step k + 1 flies it;
 4. ``Vehicle.step`` with the command (RK4 with wind, gust and sideslip); the obstacles move;
-   ``uav_sim.obstacles.MissionMonitor`` decides collision (centre distance < R_obstacle + R_s),
+   ``uav_sim.scenario.MissionMonitor`` decides collision (centre distance < R_obstacle + R_s),
    goal (within the tolerance) and timeout.
 
 The planner's first plan is ``Planner.plan(start, goal)``. Every configuration object is
@@ -42,14 +42,14 @@ import numpy as np
 
 from backstep_tracker.config import LAWS, TrackerConfig
 from backstep_tracker.laws import Tracker, VehicleState
-from backstep_tracker.paths import ExactPath
+from backstep_tracker.reference import ExactPath
 from ph_planner.path import G2_TOL
 from ph_planner.replan import Planner, PlanningConfig
 from uav_common.flight_metrics import FlightMetrics
 from uav_eval.encounters import gust_rng
 from uav_sim.dynamics import VehicleModel
 from uav_sim.fleet import World
-from uav_sim.obstacles import (
+from uav_sim.scenario import (
     COLLISION,
     GOAL_REACHED,
     TIMEOUT,

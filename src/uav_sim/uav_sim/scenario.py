@@ -1,5 +1,7 @@
 """
-Moving obstacles, the obstacle feed, and the mission status (goal, collision, timeout).
+The scenario the simulator flies: moving obstacles, their feed, and the mission status.
+
+The mission status is the goal, a collision or the timeout.
 
 Obstacles are circles in frame ``map`` that move piecewise-linearly: either at a constant
 velocity, or through scripted waypoints at a constant speed. Their states at a time t are an

@@ -289,11 +289,11 @@ def run_case(path, law, condition, start, **overrides):
     """Fly one law on one path (config ``overrides``); return (metrics dict, SimResult, e)."""
     config = TrackerConfig(law=law, **overrides)
     kwargs = CONDITIONS[condition]
-    duration = 1.6 * path.length / config.speed + 20.0
+    duration = 1.6 * path.length / config.cruise_speed + 20.0
     res = fly(Tracker(config, path), start_pose(path, start), duration, dt=DT,
                    stop_at_goal=True, **kwargs)
     s, e, psi_err = geometric_errors(path, res, kwargs.get('wind', (0.0, 0.0)),
-                                     kwargs.get('speed_error', 0.0), config.speed)
+                                     kwargs.get('speed_error', 0.0), config.cruise_speed)
     live = ~res.goal_reached & (s < path.length - 1e-6)
     inside = np.flatnonzero(live & (np.abs(e) <= IN_BAND))
     m = {'goal': bool(res.goal_reached[-1]), 't_end': float(res.t[-1]),

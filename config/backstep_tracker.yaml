@@ -2,8 +2,8 @@
 backstep_tracker:
   ros__parameters:
     law: 'backstepping_tuned'  # path-following law
-    speed: 50.0  # cruise speed command [m/s]
-    omega_max: 0.5  # yaw-rate limit |omega| <= omega_max [rad/s]
+    cruise_speed: 50.0  # the speed command [m/s]
+    yaw_rate_limit: 0.5  # the command saturation |omega| <= yaw_rate_limit [rad/s]
     k_s: 1.0  # virtual-target gain k of s_dot = v cos psi_e - k x_e [1/s]
     lambda1: 0.01  # paper lambda1 of (15), weight of z1 [1/s]
     lambda2: 17.0  # paper lambda2 of (20), gain on z2 [1/s]

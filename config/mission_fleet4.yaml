@@ -10,12 +10,12 @@
 # Format: docs/uav_bringup.md (fleet missions). Params files are relative to this file.
 name: fleet4_circle_swap
 description: Circle swap of four UAVs (paper section 2.1, constraint 2), lockstep over DDS.
+facts: paper/facts.yaml   # R_s, kappa_max, cruise_speed, yaw_rate_limit, for every node
 nodes:
   uav_sim:
     package: uav_sim
     executable: uav_sim_node
     params: [paper/uav_sim.yaml]
-    parameters: {speed: 40.0}
   ph_planner:
     package: ph_planner
     executable: ph_planner_node

@@ -5,12 +5,12 @@
 # Run it with `uav-mission mission_fleet4_traffic.yaml`. Format: docs/uav_bringup.md.
 name: fleet4_circle_swap_traffic
 description: Circle swap of four UAVs resolved by the avoiders alone (traffic, right of way).
+facts: paper/facts.yaml   # R_s, kappa_max, cruise_speed, yaw_rate_limit, for every node
 nodes:
   uav_sim:
     package: uav_sim
     executable: uav_sim_node
     params: [paper/uav_sim.yaml]
-    parameters: {speed: 40.0}
   ph_planner:
     package: ph_planner
     executable: ph_planner_node

@@ -3,6 +3,7 @@
 # Format: README.md (uav-mission). Params files are relative to this file.
 name: paper_section5
 description: Section 5 of the paper, four nodes in lockstep over DDS.
+facts: paper/facts.yaml   # R_s, kappa_max, cruise_speed, yaw_rate_limit, for every node
 nodes:
   uav_sim:
     package: uav_sim

@@ -8,6 +8,7 @@
 # config/mission_paper_exact_bands.yaml.
 name: paper_section5_exact_fit_paper_method
 description: Section 5 with the exact fit of the printed Q and alpha, flown with the paper's own decision (section 2.3, verified).
+facts: paper/facts.yaml   # R_s, kappa_max, cruise_speed, yaw_rate_limit, for every node
 nodes:
   uav_sim:
     package: uav_sim
@@ -34,7 +35,8 @@ scenario:
   startup_timeout: 60.0
   seed: 0
   sim_node: uav_sim
-  # The exact fit's obstacle (above); R_s, kappa_max and the detection range: paper/*.yaml.
+  # The exact fit's obstacle (above); R_s and kappa_max: paper/facts.yaml; detection range:
+  # paper/vo_avoider.yaml.
   obstacles: {x: [-30.59399793], y: [171.58380494], vx: [39.73491062], vy: [4.59748602], radius: [20.0]}
 recording:
   enabled: true

@@ -4,6 +4,7 @@
 # Format: README.md (uav-mission). Params files are relative to this file.
 name: paper_section5_paper_method
 description: Section 5 of the paper flown with the paper's own decision (section 2.3, verified), four nodes in lockstep.
+facts: paper/facts.yaml   # R_s, kappa_max, cruise_speed, yaw_rate_limit, for every node
 nodes:
   uav_sim:
     package: uav_sim

@@ -12,6 +12,7 @@
 # (uav-mission). The section 5 table of README.md has what this flies beside the ideal vehicle.
 name: paper_section5_roll_limited
 description: Section 5 of the paper with a roll-limited vehicle (yaw acceleration 0.616 rad/s^2).
+facts: paper/facts.yaml   # R_s, kappa_max, cruise_speed, yaw_rate_limit, for every node
 nodes:
   uav_sim:
     package: uav_sim

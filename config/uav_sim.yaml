@@ -6,7 +6,7 @@ uav_sim:
     x0: 0.0
     y0: 0.0
     yaw0: 0.3490658503988659
-    speed: 50.0
+    cruise_speed: 50.0
     speed_from_cmd: false
     dt: 0.02
     # Not given by the paper (ERRATA 2.3): 0.5 rad/s is a 100 m turn radius at 50 m/s.

@@ -5,8 +5,8 @@ vo_avoider:
     safety_radius: 5.0              # R_s [m]; R_i = R_obstacle + R_s; as in uav_sim, ph_planner
     q_margin: 0.0                   # R of Q = R_i + q_margin [m]
     kappa_max: 0.01                 # curvature bound of replanned paths [1/m]
-    speed: 50.0                     # fallback speed [m/s]
-    min_speed: 1.0                  # odometry speed below this uses `speed` [m/s]
+    cruise_speed: 50.0              # fallback speed [m/s]
+    min_speed: 1.0                  # odometry speed below this uses `cruise_speed` [m/s]
     turn_side_rule: opposite_obstacle_velocity   # or less_angle
     q_heading: turned               # or chord
     max_turn: 3.141592653589793     # largest usable turn per side [rad]

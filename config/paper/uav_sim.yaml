@@ -1,5 +1,6 @@
 # uav_sim in the paper's section 5 mission (config/mission_paper.yaml). Only what differs from
-# the node's defaults (src/uav_sim/uav_sim/config.py) or matters to the scenario is listed.
+# the node's defaults (src/uav_sim/uav_sim/config.py) or matters to the scenario is listed;
+# R_s, the speed and the yaw-rate limit are in facts.yaml.
 # The obstacle (start, velocity, radius) is the mission file's scenario.obstacles (its start
 # is fitted so that the printed method comes close to Q = (215, 200), alpha = 76.4 deg:
 # docs/vo_avoider.md).
@@ -8,10 +9,6 @@
     x0: 0.0
     y0: 0.0
     yaw0: 0.3490658503988659      # pi/9
-    speed: 50.0
-    safety_radius: 5.0            # R_s, as the planner's and the avoider's
-    # 0.6 rad/s: the plans use kappa_max v = 0.5 rad/s, which leaves 0.1 rad/s for feedback.
-    yaw_rate_limit: 0.6
     goal_x: 200.0
     goal_y: 500.0
     goal_tolerance: 10.0

@@ -25,8 +25,8 @@ def _circle(radius, n=2000):
        psi=st.floats(-math.pi, math.pi), v=st.floats(20.0, 60.0))
 def test_the_command_never_asks_for_more_curvature_than_the_limit(x, y, psi, v):
     limit = 0.995 * KMAX
-    t = Tracker(TrackerConfig(curvature_limit=limit, omega_max=0.5), _circle(100.0))
-    free = Tracker(TrackerConfig(omega_max=0.5), _circle(100.0))
+    t = Tracker(TrackerConfig(curvature_limit=limit, yaw_rate_limit=0.5), _circle(100.0))
+    free = Tracker(TrackerConfig(yaw_rate_limit=0.5), _circle(100.0))
     s = VehicleState(x, y, psi, v)
     cmd, raw = t.step(s, 0.0), free.step(s, 0.0)
     assert abs(cmd.omega) <= limit * v * (1 + 1e-12)

@@ -431,7 +431,7 @@ def test_law_output_has_its_own_empty_diagnostics():
                                      (1.0 + 1e-9, 1.0 + 1e-9), (12.0, 12.0)])
 def test_laws_use_the_cruise_speed_below_1_m_per_s(cls, v, used):
     """On the path (zero error) every law's virtual-target speed is the speed it used."""
-    cfg = TrackerConfig(law=cls.name, speed=30.0)
+    cfg = TrackerConfig(law=cls.name, cruise_speed=30.0)
     path = ExactPath(LineCurve((0.0, 0.0), 0.0, 1000.0))
     out = cls().command(VehicleState(200.0, 0.0, 0.0, v), path, 200.0, cfg, 0.0,
                         errors=(0.0, 0.0, 0.0, 0.0))

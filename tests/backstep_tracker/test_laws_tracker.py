@@ -79,7 +79,7 @@ def test_a_non_finite_time_is_refused(t):
 def test_first_step_projects_then_s_integrates_the_law_s_dot():
     theta, k, v = 0.4, 0.7, 40.0
     path = _line(5.0, -3.0, theta, 2000.0)
-    cfg = TrackerConfig(law='backstepping_tuned', k_s=k, speed=45.0)
+    cfg = TrackerConfig(law='backstepping_tuned', k_s=k, cruise_speed=45.0)
     tracker = Tracker(cfg, path)
     tx, ty = math.cos(theta), math.sin(theta)
 
@@ -242,7 +242,7 @@ def test_the_tracker_passes_its_errors_and_dt_to_the_law():
     (0.3, 0.5, 0.3, False), (0.5, 0.5, 0.5, False), (0.7, 0.5, 0.5, True),
     (-0.5, 0.5, -0.5, False), (-2.0, 0.5, -0.5, True)])
 def test_saturation_clips_at_omega_max(raw, lim, omega, saturated):
-    tracker = _stub_tracker(TrackerConfig(omega_max=lim), omega=raw)
+    tracker = _stub_tracker(TrackerConfig(yaw_rate_limit=lim), omega=raw)
     cmd = tracker.step(VehicleState(200.0, 10.0, 0.0, 40.0), 0.0)
     assert cmd.omega == omega and cmd.omega_raw == raw and cmd.saturated == saturated
 
@@ -251,7 +251,7 @@ def test_saturation_clips_at_omega_max(raw, lim, omega, saturated):
                                     (1.0, 0.004 * 50.0), (300.0, 0.5)])
 def test_the_curvature_limit_uses_the_speed_the_laws_use(v, lim):
     """|omega| <= min(omega_max, curvature_limit v), v the cruise speed below 1 m/s."""
-    cfg = TrackerConfig(omega_max=0.5, curvature_limit=0.004, speed=50.0)
+    cfg = TrackerConfig(yaw_rate_limit=0.5, curvature_limit=0.004, cruise_speed=50.0)
     for raw in (0.9, -0.9):
         tracker = _stub_tracker(cfg, omega=raw)
         cmd = tracker.step(VehicleState(200.0, 10.0, 0.0, v), 0.0)
@@ -264,7 +264,7 @@ def test_the_curvature_limit_uses_the_speed_the_laws_use(v, lim):
 
 @pytest.mark.parametrize('limit, dt', [(2.0, 0.1), (0.5, 0.4)])
 def test_the_slew_limit_moves_the_command_by_at_most_limit_dt(limit, dt):
-    cfg = TrackerConfig(omega_max=0.5, yaw_accel_limit=limit)
+    cfg = TrackerConfig(yaw_rate_limit=0.5, yaw_accel_limit=limit)
     tracker = _stub_tracker(cfg, omega=0.4)
     state = VehicleState(200.0, 10.0, 0.0, 40.0)
     cmd = tracker.step(state, 0.0)

@@ -109,7 +109,7 @@ def _fly_line_then_arc(preview, accel=0.616, v=40.0, radius=150.0):
     line = np.stack([np.linspace(-400.0, 0.0, 801)[:-1], np.zeros(800)], 1)
     arc = np.stack([radius * np.sin(a), radius * (1.0 - np.cos(a))], 1)
     path = PolylinePath(np.concatenate([line, arc]), chord=1.0)
-    cfg = TrackerConfig(speed=v, yaw_accel_limit=accel, yaw_accel_preview=preview)
+    cfg = TrackerConfig(cruise_speed=v, yaw_accel_limit=accel, yaw_accel_preview=preview)
     tracker = Tracker(cfg, path)
     x, y, psi, omega = -400.0, 0.0, 0.0, 0.0
     errors, steps = [], []

@@ -26,7 +26,7 @@ class _ConstantLaw:
 
 
 def _tracker(omega):
-    tracker = Tracker(TrackerConfig(speed=50.0, omega_max=0.5),
+    tracker = Tracker(TrackerConfig(cruise_speed=50.0, yaw_rate_limit=0.5),
                       ExactPath(LineCurve((0.0, 0.0), 0.0, 1e5)))
     tracker.law = _ConstantLaw(omega)
     return tracker

@@ -37,7 +37,7 @@ CASES = [(c, s) for c in CURVES for s in STARTS[c]]
 
 
 def _run(law, curve, start, duration=40.0):
-    tracker = Tracker(TrackerConfig(speed=50.0, omega_max=0.5, law=law),
+    tracker = Tracker(TrackerConfig(cruise_speed=50.0, yaw_rate_limit=0.5, law=law),
                       ExactPath(CURVES[curve]()))
     return fly(tracker, start, duration)
 
@@ -78,11 +78,11 @@ def test_paper_law_makes_z2_follow_its_design_rate(curve, start):
     # wherever B = v x2 cos x3 is well away from 0. z2 is recomputed here from the errors the
     # closed loop flew, by the closed form z2 = (lambda1 - k) x1^2 + lambda1 x2^2 - v x2 sin x3,
     # and differentiated numerically.
-    cfg = TrackerConfig(speed=50.0, omega_max=0.5, law='backstepping')
+    cfg = TrackerConfig(cruise_speed=50.0, yaw_rate_limit=0.5, law='backstepping')
     dt = 0.005
     r = fly(Tracker(cfg, ExactPath(CURVES[curve]())), start, 8.0, dt=dt)
     x1, x2, x3 = r.x_e, r.y_e, r.psi_e
-    lam1, lam2, k, v = cfg.lambda1, cfg.lambda2, cfg.k_s, cfg.speed
+    lam1, lam2, k, v = cfg.lambda1, cfg.lambda2, cfg.k_s, cfg.cruise_speed
     z1 = x1 ** 2 + x2 ** 2
     z2 = (lam1 - k) * x1 ** 2 + lam1 * x2 ** 2 - v * x2 * np.sin(x3)
     rate = np.gradient(z2, dt)

@@ -30,7 +30,7 @@ GOOD_LAWS = ('backstepping_tuned', 'lsp', 'l1', 'pure_pursuit')
 
 
 def _config(law, **kw):
-    return TrackerConfig(**{'law': law, 'speed': V, 'omega_max': OMEGA_MAX, **kw})
+    return TrackerConfig(**{'law': law, 'cruise_speed': V, 'yaw_rate_limit': OMEGA_MAX, **kw})
 
 
 # --- psi_d of (14) -------------------------------------------------------------------------
@@ -142,7 +142,7 @@ def test_v2_of_16_does_not_increase_where_the_derivation_applies(size, sign, hea
 
     """
     offset = sign * size
-    cfg = _config('backstepping', omega_max=5.0, solve_epsilon=1e-6)
+    cfg = _config('backstepping', yaw_rate_limit=5.0, solve_epsilon=1e-6)
     result = fly(Tracker(cfg, CIRCLE), (RADIUS + offset, 0.0, 0.5 * math.pi + heading),
                       10.0, dt=DT)
     ok = ~result.saturated[:-1] & ~result.saturated[1:]
@@ -165,7 +165,7 @@ def test_saturation_is_respected_and_commands_are_finite(law, offset, heading):
 
 
 @pytest.mark.parametrize('name, value', [('lambda1', -1.0), ('lambda2', 0.0),
-                                         ('omega_max', 0.0), ('lsp_theta_a', 2.0),
+                                         ('yaw_rate_limit', 0.0), ('lsp_theta_a', 2.0),
                                          ('l1_distance', math.nan), ('k_s', 100.0)])
 def test_bad_gains_are_refused_naming_the_gain(name, value):
     with pytest.raises(ValueError, match=name):

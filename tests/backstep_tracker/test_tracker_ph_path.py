@@ -23,7 +23,7 @@ def paper_path():
 
 
 def _config(law):
-    return TrackerConfig(law=law, speed=V, omega_max=OMEGA_MAX)
+    return TrackerConfig(law=law, cruise_speed=V, yaw_rate_limit=OMEGA_MAX)
 
 
 @pytest.mark.parametrize('law', ['backstepping_tuned', 'lsp'])

@@ -40,7 +40,7 @@ def test_every_vehicle_gets_its_namespaced_planner_avoider_and_tracker(fleet4):
         ['uav1', 'uav2', '', 'uav4']
     p3 = node_parameters(fleet4, fleet4.node('uav3.ph_planner'))
     assert (p3['start_x'], p3['goal_x'], p3['cruise_speed']) == (-500.0, 500.0, 40.0)
-    assert node_parameters(fleet4, fleet4.node('uav3.backstep_tracker'))['speed'] == 40.0
+    assert node_parameters(fleet4, fleet4.node('uav3.backstep_tracker'))['cruise_speed'] == 40.0
 
 
 def _dense_separation(paths, speeds, n=20001):
@@ -85,6 +85,7 @@ def test_each_planner_builds_the_fleet_plans_path_and_the_circles_stay_disjoint(
 
 def _fleet_mission(tmp_path, vehicles, extra=''):
     text = f"""
+facts: {ROOT}/config/paper/facts.yaml
 nodes:
   uav_sim: {{package: uav_sim, executable: uav_sim_node,
             params: [{ROOT}/config/paper/uav_sim.yaml]}}

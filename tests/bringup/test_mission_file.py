@@ -29,7 +29,7 @@ def _mission(tmp_path, text, params=None):
     return path
 
 
-SIM_PARAMS = '/**:\n  ros__parameters:\n    speed: 50.0\n'
+SIM_PARAMS = '/**:\n  ros__parameters:\n    cruise_speed: 50.0\n'
 GOOD = """
 nodes:
   uav_sim:
@@ -130,11 +130,11 @@ def test_unknown_node_executable_lists_the_known_ones(tmp_path):
 
 
 @pytest.mark.parametrize('body, words', [
-    ('/**:\n  ros__parameters:\n    speed: -3.0\n', ('sim.yaml', 'speed', '-3.0')),
+    ('/**:\n  ros__parameters:\n    cruise_speed: -3.0\n', ('sim.yaml', 'cruise_speed', '-3.0')),
     ('/**:\n  ros__parameters:\n    sped: 50.0\n', ('sim.yaml', 'sped', 'not a parameter')),
     ('/**:\n  ros__parameters:\n    mode: fast\n', ('sim.yaml', 'mode', 'fast')),
-    ('other_node:\n  ros__parameters:\n    speed: 50.0\n', ('sim.yaml', 'no section')),
-    ('/**:\n  speed: 50.0\n', ('sim.yaml', 'ros__parameters')),
+    ('other_node:\n  ros__parameters:\n    cruise_speed: 50.0\n', ('sim.yaml', 'no section')),
+    ('/**:\n  cruise_speed: 50.0\n', ('sim.yaml', 'ros__parameters')),
     ('/**: [1, 2\n', ('sim.yaml', 'YAML')),
 ])
 def test_bad_params_file_is_named_with_the_key_and_value(tmp_path, body, words):
@@ -174,7 +174,7 @@ scenario:""")
         path = _mission(tmp_path, text, {
             'sim.yaml': f'/**:\n  ros__parameters:\n    yaw_rate_limit: {limit}\n',
             'planner.yaml': f'/**:\n  ros__parameters:\n    kappa_max: {kappa}\n'
-                            '    cruise_speed: 50.0\n'})
+                            '    cruise_speed: 50.0\n    yaw_rate_limit: 1.0\n'})
         return load_mission(path, known=known)
 
     load(0.012, 0.6)                      # at the limit: taken
@@ -282,7 +282,8 @@ def test_a_large_file_is_refused_before_it_is_read(tmp_path):
 def test_the_roll_limited_mission_checks_and_an_unflyable_plan_is_refused(tmp_path):
     roll = ROOT / 'config' / 'mission_paper_roll.yaml'
     assert mission_cli.main([str(roll), '--check']) == 0
-    text = roll.read_text().replace('params: [paper/', f'params: [{ROOT}/config/paper/')
+    text = roll.read_text().replace('params: [paper/', f'params: [{ROOT}/config/paper/').replace(
+        'facts: paper/', f'facts: {ROOT}/config/paper/')
     bad = tmp_path / 'bad.yaml'
     # transitions faster than the vehicle can roll: refused before start, naming both values
     bad.write_text(text.replace('kappa_rate_max: 0.0002464', 'kappa_rate_max: 0.001'))
@@ -337,3 +338,76 @@ def test_a_resumed_route_keeps_only_the_via_poses_ahead_of_the_vehicle():
     assert vias_ahead(route, (150.0, 0.0, math.pi)) == route
     assert vias_ahead(route, (350.0, 0.0, math.pi)) == route
     assert vias_ahead([], (0.0, 0.0, 0.0)) == []
+
+
+FACTS = ('/**:\n  ros__parameters:\n    safety_radius: 4.0\n    kappa_max: 0.008\n'
+         '    cruise_speed: 45.0\n    yaw_rate_limit: 0.55\n')
+WITH_TRACKER = GOOD.replace('scenario:', """  backstep_tracker:
+    package: backstep_tracker
+    executable: backstep_tracker_node
+    params: [tracker.yaml]
+scenario:""")
+TRACKER_PARAMS = '/**:\n  ros__parameters:\n    law: backstepping\n'
+
+
+def test_the_facts_file_is_read_first_by_every_node(tmp_path):
+    path = _mission(tmp_path, 'facts: facts.yaml\n' + WITH_TRACKER,
+                    {'facts.yaml': FACTS, 'sim.yaml': '/**:\n  ros__parameters:\n    dt: 0.02\n',
+                     'tracker.yaml': TRACKER_PARAMS})
+    m = load_mission(path, known=KNOWN)
+    assert m.facts == (tmp_path / 'facts.yaml').resolve()
+    sim, tracker = m.node('uav_sim'), m.node('backstep_tracker')
+    for spec in (sim, tracker):
+        args = spec.ros_arguments()
+        assert args[args.index('--params-file') + 1] == str(m.facts)    # first, before its own
+    s, t = node_parameters(m, sim), node_parameters(m, tracker)
+    assert (s['safety_radius'], s['cruise_speed'], s['yaw_rate_limit']) == (4.0, 45.0, 0.55)
+    assert (t['cruise_speed'], t['yaw_rate_limit'], t['law']) == (45.0, 0.55, 'backstepping')
+
+
+def test_the_paper_missions_set_each_fact_once(tmp_path):
+    for path in sorted((ROOT / 'config').glob('mission_*.yaml')):
+        m = load_mission(path)
+        assert m.facts == (ROOT / 'config' / 'paper' / 'facts.yaml').resolve(), path
+        for spec in m.nodes:
+            values = node_parameters(m, spec)
+            assert values['yaw_rate_limit'] == 0.6 and values['safety_radius'] == 5.0, spec
+            if not spec.vehicle:
+                assert values['cruise_speed'] == 50.0 and values['kappa_max'] == 0.01, spec
+            elif spec.package != 'uav_sim':
+                assert values['cruise_speed'] == 40.0, spec      # the vehicle's own speed
+
+
+@pytest.mark.parametrize('where, body, named', [
+    ('sim.yaml', '/**:\n  ros__parameters:\n    safety_radius: 4.0\n',
+     ['sim.yaml', 'sets safety_radius, a mission fact', 'facts.yaml']),
+    ('facts.yaml', FACTS + '    goal_x: 3.0\n',
+     ['facts.yaml', 'goal_x', 'not a mission fact']),
+    ('facts.yaml', FACTS.replace('cruise_speed', 'speed'),
+     ['facts.yaml', 'speed', 'not a mission fact (renamed cruise_speed)']),
+    ('facts.yaml', FACTS.replace('0.55', '0.3'),
+     ['facts.yaml', 'kappa_max 0.008', 'yaw_rate_limit 0.3', '<= 0.00666667']),
+    ('facts.yaml', 'uav_sim:\n  ros__parameters:\n    safety_radius: 4.0\n',
+     ['facts.yaml', '/**: ros__parameters']),
+])
+def test_a_fact_set_twice_or_a_bad_facts_file_is_refused(tmp_path, where, body, named):
+    files = {'facts.yaml': FACTS, 'sim.yaml': '/**:\n  ros__parameters:\n    dt: 0.02\n',
+             where: body}
+    msg, _ = _error(tmp_path, 'facts: facts.yaml\n' + GOOD, files)
+    for word in named:
+        assert word in msg, (word, msg)
+
+
+def test_inline_parameters_may_not_set_a_fact_and_an_old_name_is_hinted(tmp_path):
+    inline = 'params: [sim.yaml]\n    parameters: {kappa_max: 0.01}'
+    text = 'facts: facts.yaml\n' + GOOD.replace('params: [sim.yaml]', inline)
+    msg, _ = _error(tmp_path, text, {'facts.yaml': FACTS,
+                                     'sim.yaml': '/**:\n  ros__parameters:\n    dt: 0.02\n'})
+    assert 'nodes.uav_sim.parameters' in msg and 'sets kappa_max, a mission fact' in msg
+    msg, _ = _error(tmp_path, GOOD, {'sim.yaml': '/**:\n  ros__parameters:\n    speed: 50.0\n'})
+    assert 'parameter speed = 50.0' in msg and '(renamed cruise_speed)' in msg
+    # without facts, a fact a node does not read is ignored, as the node ignores it
+    path = _mission(tmp_path, WITH_TRACKER, {'sim.yaml': SIM_PARAMS,
+                                             'tracker.yaml': FACTS})
+    m = load_mission(path, known=KNOWN)
+    assert node_parameters(m, m.node('backstep_tracker'))['yaw_rate_limit'] == 0.55

@@ -51,6 +51,7 @@ def _plan(seed):
 
 def _mission(tmp_path, victim, respawn):
     doc = yaml.safe_load((CONFIG / 'mission_paper.yaml').read_text())
+    doc['facts'] = str(CONFIG / doc['facts'])
     for name, node in doc['nodes'].items():
         node['params'] = [str(CONFIG / f) for f in node.get('params', [])]
         if name == victim and respawn:

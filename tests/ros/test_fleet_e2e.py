@@ -39,9 +39,9 @@ def _write_mission(d, vehicles, scenario=''):
                      for n, (s, g) in vehicles.items())
     (d / 'fleet2.yaml').write_text(f"""
 name: fleet2_cross
+facts: {paper}/facts.yaml
 nodes:
-  uav_sim: {{package: uav_sim, executable: uav_sim_node, params: [{paper}/uav_sim.yaml],
-            parameters: {{speed: 40.0}}}}
+  uav_sim: {{package: uav_sim, executable: uav_sim_node, params: [{paper}/uav_sim.yaml]}}
   ph_planner: {{package: ph_planner, executable: ph_planner_node,
                params: [{paper}/ph_planner.yaml]}}
   vo_avoider: {{package: vo_avoider, executable: vo_avoider_node,

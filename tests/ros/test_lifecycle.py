@@ -9,6 +9,8 @@ transition; the process test drives a planner process through its ``~/change_sta
 ``~/get_state`` client and with what reaches a subscriber over DDS.
 """
 
+from pathlib import Path
+
 import pytest
 from rclpy.lifecycle import TransitionCallbackReturn
 
@@ -80,6 +82,29 @@ def test_a_parameter_out_of_range_fails_configure_with_its_reason(probe):
     # started on its own (autostart), the refusal is the constructor's error: exit status 2
     with pytest.raises(NodeStartError, match='kappa_max'):
         PlannerNode(context=probe.context, cli_args=['--ros-args', '-p', 'kappa_max:=-1.0'])
+
+
+def test_a_node_reads_the_mission_facts_it_has_and_ignores_the_others(probe):
+    facts = Path(__file__).resolve().parents[2] / 'config' / 'paper' / 'facts.yaml'
+    node = TrackerNode(autostart=False, context=probe.context,
+                       cli_args=['--ros-args', '--params-file', str(facts)])
+    try:
+        assert node.trigger_configure() == SUCCESS, node.failure
+        assert node.get_parameter('yaw_rate_limit').value == 0.6
+        assert node.get_parameter('cruise_speed').value == 50.0
+        assert not node.has_parameter('safety_radius') and not node.has_parameter('kappa_max')
+    finally:
+        node.destroy_node()
+    # a parameter the facts replaced is refused with its new name; an unflyable curvature too
+    for cls, override, named in (
+            (TrackerNode, 'speed:=40.0', 'unknown parameter(s) speed (renamed cruise_speed)'),
+            (PlannerNode, 'kappa_max:=0.02', 'more than the yaw_rate_limit 0.5 rad/s')):
+        node = cls(autostart=False, context=probe.context, cli_args=['--ros-args', '-p', override])
+        try:
+            assert node.trigger_configure() == TransitionCallbackReturn.FAILURE
+            assert named in node.failure, node.failure
+        finally:
+            node.destroy_node()
 
 
 def test_a_planner_process_is_driven_through_its_lifecycle_services(probe, start_node):

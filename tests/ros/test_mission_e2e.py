@@ -220,6 +220,7 @@ def _paper_mission_with(tmp_path, **node_keys):
 
     root = Path(__file__).resolve().parents[2] / 'config'
     doc = yaml.safe_load((root / 'mission_paper.yaml').read_text())
+    doc['facts'] = str(root / doc['facts'])
     for name, node in doc['nodes'].items():
         node['params'] = [str(root / f) for f in node.get('params', [])]
         node.update(node_keys.get(name, {}))

@@ -10,7 +10,7 @@ from uav_sim.config import SimConfig, ros_name
 def test_defaults_are_the_paper_start_and_goal():
     c = SimConfig()
     assert (c.x0, c.y0, c.yaw0) == (0.0, 0.0, math.pi / 9)
-    assert (c.goal_x, c.goal_y, c.speed, c.dt) == (200.0, 500.0, 50.0, 0.02)
+    assert (c.goal_x, c.goal_y, c.cruise_speed, c.dt) == (200.0, 500.0, 50.0, 0.02)
     assert c.mission_spec().goal == (200.0, 500.0)
 
 
@@ -28,7 +28,7 @@ def test_obstacle_encoding_builds_constant_and_scripted_tracks():
 
 
 @pytest.mark.parametrize('changes, match', [
-    ({'speed': -1.0}, 'speed'),
+    ({'cruise_speed': -1.0}, 'cruise_speed'),
     ({'mode': 'fast'}, 'mode'),
     ({'obstacles.x': [1.0]}, 'obstacles.y'),
     ({'obstacles.x': [1.0], 'obstacles.y': [1.0], 'obstacles.vx': [1.0],

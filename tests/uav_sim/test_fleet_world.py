@@ -90,7 +90,7 @@ def test_bad_fleet_parameters_are_named(change, needle):
 
 
 def test_without_a_fleet_the_one_vehicle_is_the_configured_one():
-    c = SimConfig(x0=1.0, y0=2.0, yaw0=0.5, speed=30.0, goal_x=9.0, goal_y=8.0)
+    c = SimConfig(x0=1.0, y0=2.0, yaw0=0.5, cruise_speed=30.0, goal_x=9.0, goal_y=8.0)
     [(name, pose, speed, spec)] = c.vehicles()
     assert (name, pose, speed, spec.goal) == ('', (1.0, 2.0, 0.5), 30.0, (9.0, 8.0))
 

@@ -103,7 +103,7 @@ def _fly(intent_on, shift=0.0):
     """Vehicle 1's avoider while both fly their plans; shift moves vehicle 2 off its path."""
     mine, other = _merging_pair()
     av = Avoider(AvoiderConfig(detection_range=600.0, safety_radius=R_S, kappa_max=KAPPA,
-                               speed=SPEED, traffic_intent=intent_on))
+                               cruise_speed=SPEED, traffic_intent=intent_on))
     statuses, clearances = [], []
     dt = 0.1
     for k in range(int(min(mine.length, other.length) / SPEED / dt)):
@@ -164,7 +164,7 @@ def test_the_kept_pair_clearance_never_exceeds_a_fresh_one():
     # avoider's kept value (less its deduction) is at most the fresh lower bound of that step
     mine, other = _merging_pair()
     av = Avoider(AvoiderConfig(detection_range=600.0, safety_radius=R_S, kappa_max=KAPPA,
-                               speed=SPEED))
+                               cruise_speed=SPEED))
     rng = np.random.default_rng(3)
     s_a = s_b = 0.0
     kept, fresh, loss = 0, 0, []
@@ -209,7 +209,7 @@ def test_the_kept_pair_clearance_holds_where_drift_and_path_ends_matter(case):
         other = plan_path([(2000.0, 12.0, math.pi), (-700.0, 12.0, math.pi)], KAPPA).path
         rate_a, rate_b, v_b = 0.985, 1.0, 2 * SPEED
     av = Avoider(AvoiderConfig(detection_range=600.0, safety_radius=R_S, kappa_max=KAPPA,
-                               speed=SPEED))
+                               cruise_speed=SPEED))
     s_a = s_b = 0.0
     dt, kept = 0.02, 0
     for k in range(int(14.0 / dt)):

@@ -87,9 +87,9 @@ def fly(tracker, start, duration, dt=0.02, speed=None, omega_limit=None,
     dt : float
         Step [s], > 0 (commands are held over a step).
     speed : float, optional
-        Commanded speed [m/s]; default ``tracker.config.speed``.
+        Commanded speed [m/s]; default ``tracker.config.cruise_speed``.
     omega_limit : float, optional
-        Vehicle yaw-rate limit [rad/s]; default ``tracker.config.omega_max``.
+        Vehicle yaw-rate limit [rad/s]; default ``tracker.config.yaw_rate_limit``.
     wind : array_like, shape (2,)
         Constant wind [m/s], added to the ground velocity.
     beta : callable, optional
@@ -121,8 +121,8 @@ def fly(tracker, start, duration, dt=0.02, speed=None, omega_limit=None,
         raise ValueError(f'dt must be > 0 [s], got {dt!r}')
     if not (-1.0 < speed_error < 1.0):
         raise ValueError(f'speed_error must be in (-1, 1), got {speed_error!r}')
-    v_cmd = tracker.config.speed if speed is None else float(speed)
-    w_lim = tracker.config.omega_max if omega_limit is None else float(omega_limit)
+    v_cmd = tracker.config.cruise_speed if speed is None else float(speed)
+    w_lim = tracker.config.yaw_rate_limit if omega_limit is None else float(omega_limit)
     v_true = (1.0 + speed_error) * v_cmd
 
     def rhs(t, z, omega):

@@ -7,7 +7,7 @@ with its unit. The node declares its ROS parameters from this schema (HOUSE_STYL
 
 from dataclasses import dataclass
 
-from uav_common import schema
+from uav_common import facts, schema
 from uav_common.schema import choice, flag, number, text
 from uav_common.topics import MAP_FRAME, TRACKER_STEP
 
@@ -24,8 +24,8 @@ class TrackerConfig:
     """Gains, limits and node settings of the path tracker (SI units)."""
 
     law: str = choice('backstepping_tuned', LAWS, 'path-following law')
-    speed: float = number(50.0, 1.0, 200.0, 'cruise speed command [m/s]')
-    omega_max: float = number(0.5, 0.01, 5.0, 'yaw-rate limit |omega| <= omega_max [rad/s]')
+    cruise_speed: float = facts.cruise_speed(doc='the speed command')
+    yaw_rate_limit: float = facts.yaw_rate_limit(doc='the command saturation, |omega| <= it')
     curvature_limit: float = number(0.0, 0.0, 10.0,
                                     'largest ground curvature commanded, |omega| <= limit v '
                                     "(v the ground speed): set a little under the planner's "

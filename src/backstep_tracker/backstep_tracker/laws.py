@@ -93,7 +93,7 @@ def _errors(state, path, s, known=None):
 
 def _speed(state, config):
     """Speed used by the laws: the measured one, or the cruise speed below 1 m/s (start-up)."""
-    return state.v if state.v > 1.0 else config.speed
+    return state.v if state.v > 1.0 else config.cruise_speed
 
 
 def _beta_dot(state, config):
@@ -663,7 +663,7 @@ class Tracker:
             warnings.append('non-finite virtual-target speed; holding s')
             s_dot = 0.0
         self._s_dot = s_dot
-        lim = cfg.omega_max
+        lim = cfg.yaw_rate_limit
         if cfg.curvature_limit > 0.0:       # a ground curvature the planner's paths keep
             lim = min(lim, cfg.curvature_limit * _speed(state, cfg))
         omega = min(max(raw, -lim), lim)
@@ -683,7 +683,7 @@ class Tracker:
             limited, omega = slewed != omega, slewed
         self._omega_last = omega
         diag = {k: float(v) for k, v in diag.items() if math.isfinite(v)}
-        return TrackerCommand(omega=omega, speed=cfg.speed, s=self.s, x_e=x_e, y_e=y_e,
+        return TrackerCommand(omega=omega, speed=cfg.cruise_speed, s=self.s, x_e=x_e, y_e=y_e,
                               psi_e=psi_e, curvature=c, omega_raw=raw,
                               saturated=abs(raw) > lim, goal_reached=self.goal_reached,
                               law=self.law.name, rate_limited=limited,

@@ -254,13 +254,13 @@ class TrackerNode(ManagedNode):
         if self._tracker.path is None:
             self._warning = 'no path yet: safe command'
             self.get_logger().warn(self._warning, throttle_duration_sec=2.0)
-            return 0.0, cfg.speed
+            return 0.0, cfg.cruise_speed
         try:
             cmd = self._tracker.step(self._state, t)
         except Exception as err:  # noqa: BLE001 - any failure gives the safe command
             self._warning = f'command failed ({err}): safe command'
             self.get_logger().error(self._warning, throttle_duration_sec=1.0)
-            return 0.0, cfg.speed
+            return 0.0, cfg.cruise_speed
         self._last = cmd
         self._warning = '; '.join(cmd.warnings)
         row = [t, cmd.x_e, cmd.y_e, cmd.psi_e, cmd.s, cmd.omega, float(cmd.goal_reached)]
@@ -271,7 +271,7 @@ class TrackerNode(ManagedNode):
     def _publish(self, command, stamp=None):
         omega, speed = command
         if not (math.isfinite(omega) and math.isfinite(speed)):
-            omega, speed = 0.0, self._config.speed
+            omega, speed = 0.0, self._config.cruise_speed
         twist = Twist()
         twist.linear.x = float(speed)
         twist.angular.z = float(omega)
@@ -293,7 +293,7 @@ class TrackerNode(ManagedNode):
                 self._warning = (f'odometry {now - self._odom_rx:.2f} s old: safe command '
                                  '(zero yaw rate, cruise speed)')
                 self.get_logger().warn(self._warning, throttle_duration_sec=2.0)
-                self._publish((0.0, self._config.speed))
+                self._publish((0.0, self._config.cruise_speed))
             elif self._state is not None and not self._config.command_on_odom:
                 self._publish(self._compute(now))
             if self._ticks % max(1, int(self._config.rate / 5.0)) == 0:

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import math
 
 from ph_planner.design import OBJECTIVES
-from uav_common import schema
+from uav_common import facts, schema
 from uav_common.schema import choice, flag, number, numbers, text
 
 
@@ -35,8 +35,10 @@ class PlannerConfig:
                                    'ph-plan --fleet); empty = start -> goal')
     via_y: tuple = numbers((), 'via poses of the first plan, y [m]')
     via_yaw: tuple = numbers((), 'via poses of the first plan, heading [rad]')
-    kappa_max: float = number(0.01, 1e-5, 10.0, 'curvature bound [1/m] (turn radius 1/kappa)')
-    cruise_speed: float = number(50.0, 0.1, 500.0, 'UAV speed along the path [m/s]')
+    kappa_max: float = facts.kappa_max()
+    cruise_speed: float = facts.cruise_speed()
+    yaw_rate_limit: float = facts.yaw_rate_limit(
+        doc="the vehicle's yaw-rate limit: kappa_max cruise_speed must not exceed it")
     eps_min_ratio: float = number(0.1, 0.01, 10.0, 'smallest tangent length / chord [-]')
     eps_max_ratio: float = number(3.0, 0.02, 50.0, 'largest tangent length / chord [-]')
     objective: str = choice('length', OBJECTIVES, 'what the eps search minimizes')
@@ -65,10 +67,11 @@ class PlannerConfig:
     obstacles_x: tuple = numbers((), 'known static obstacle centres x [m]')
     obstacles_y: tuple = numbers((), 'known static obstacle centres y [m]')
     obstacles_radius: tuple = numbers((), 'known static obstacle radii R_obstacle [m]')
-    safety_radius: float = number(5.0, 0.0, 1e4, 'UAV safety radius R_s [m]')
+    safety_radius: float = facts.safety_radius()
 
     def __post_init__(self):
         schema.validate(self)
+        facts.check_turn_rate(self.kappa_max, self.cruise_speed, self.yaw_rate_limit)
         if (self.nominal_eps_start > 0) != (self.nominal_eps_goal > 0):
             raise ValueError('give both nominal_eps_start and nominal_eps_goal (> 0), or '
                              f'neither; got {self.nominal_eps_start} and {self.nominal_eps_goal}')

@@ -30,7 +30,7 @@ vehicles' first paths come from :func:`ph_planner.fleet.plan_fleet` (constraint 
 time): its via poses go to each planner, which builds the same path with the same config.
 """
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 import importlib
 import importlib.metadata
 import math
@@ -39,7 +39,9 @@ import re
 
 import yaml
 
+from uav_common import facts as mission_facts
 from uav_common import topics
+from uav_common.facts import FACTS, renamed_hint
 from uav_common.yamlsafe import YamlFileError, load_file
 
 MODES = ('lockstep', 'realtime')
@@ -58,7 +60,7 @@ FLEET_PLAN_MARGIN = 1.0
 SAFETY_RADIUS_PACKAGES = ('uav_sim', 'ph_planner', 'vo_avoider')
 RECORDING_KEYS = {'enabled', 'dir', 'topics', 'exclude'}
 TOP_KEYS = {'name', 'description', 'nodes', 'scenario', 'recording', 'result', 'vehicles',
-            'process'}
+            'process', 'facts'}
 #: How nodes map to processes: one each (default), the simulator alone and one per vehicle,
 #: or all in one (uav-container).
 PROCESS_MODES = ('per_node', 'per_vehicle', 'single')
@@ -224,6 +226,7 @@ class Mission:
     vehicles: tuple = ()
     fleet: object = None
     process: str = 'per_node'
+    facts: Path = None
 
     def process_groups(self, process=None):
         """
@@ -367,18 +370,21 @@ def check_parameters(package, values, where):
     """
     Check parameter values against the package's schema; raise MissionError naming ``where``.
 
-    Unknown names are errors (a typo would otherwise be ignored silently by the node). Packages
-    without a schema here are not checked.
+    Unknown names are errors (a typo would otherwise be ignored silently by the node), except
+    a mission fact the package does not read (uav_common.facts; the node ignores it too).
+    Packages without a schema here are not checked.
 
     """
     schema = _schema(package)
     if schema is None:
         return
     known = _parameter_names(schema)
+    values = {k: v for k, v in values.items() if k in known or k not in FACTS}
     for key, value in values.items():
         if key not in known:
             raise MissionError(f'{where}: parameter {key} = {value!r}: not a parameter of '
-                               f'{package} (known: {", ".join(sorted(known))})')
+                               f'{package}{renamed_hint(key)} (known: '
+                               f'{", ".join(sorted(known))})')
     mine = {k: v for k, v in values.items() if k not in COMMON_PARAMETERS}
     try:
         schema().updated(mine)
@@ -459,6 +465,52 @@ def _node(name, data, path, base, known):
     spec = NodeSpec(name, package, executable, tuple(params), dict(_flatten(parameters)),
                     tuple(remaps.items()), namespace, respawn, respawn_max, args)
     return spec if enabled else None
+
+
+def _facts(value, path, base):
+    """
+    Return the mission's facts file (absolute), or None: a ROS params file of ``/**`` only.
+
+    It holds only the mission facts (uav_common.facts: safety_radius, kappa_max, cruise_speed,
+    yaw_rate_limit), numbers, and kappa_max cruise_speed <= yaw_rate_limit when it has all
+    three.
+    """
+    if value is None:
+        return None
+    _expect(isinstance(value, str) and value, path, 'facts', value,
+            'must be the file name of a ROS params file with a /** section')
+    p = Path(value) if Path(value).is_absolute() else base / value
+    _expect(p.is_file(), path, 'facts', value, f'facts file not found (looked for {p})')
+    data = load_yaml(p, 'facts file')
+    _expect(isinstance(data, dict) and list(data) == ['/**']
+            and isinstance(data['/**'], dict) and list(data['/**']) == ['ros__parameters']
+            and isinstance(data['/**']['ros__parameters'], dict), p, '<top level>',
+            '...', 'a facts file is "/**: ros__parameters: {fact: value}" and nothing else')
+    values = data['/**']['ros__parameters']
+    for key, v in values.items():
+        _expect(key in FACTS, p, f'/**.ros__parameters.{key}', v,
+                f'not a mission fact{renamed_hint(key)} (the facts: {", ".join(FACTS)}; '
+                "other parameters go in a node's params files)")
+        _number(v, p, f'/**.ros__parameters.{key}', 0.0, 1e4)
+    if {'kappa_max', 'cruise_speed', 'yaw_rate_limit'} <= set(values):
+        try:
+            mission_facts.check_turn_rate(values['kappa_max'], values['cruise_speed'],
+                                          values['yaw_rate_limit'])
+        except ValueError as err:
+            raise MissionError(f'{p}: {err}') from None
+    return p.resolve()
+
+
+def _with_facts(spec, facts, path):
+    """Return ``spec`` reading the facts file first; refuse a fact it sets itself."""
+    sources = [(str(p), read_params_file(p, spec.fqn)) for p in spec.params]
+    sources.append((f'nodes.{spec.name}.parameters', spec.parameters))
+    for where, values in sources:
+        for key in values:
+            _expect(key not in FACTS, path, f'nodes.{spec.name}', where,
+                    f'sets {key}, a mission fact: with facts: {facts.name} every node reads '
+                    'it from there (a vehicle of a fleet may override it in its parameters)')
+    return replace(spec, params=(facts, *spec.params))
 
 
 def _scenario(data, path, nodes):
@@ -568,6 +620,9 @@ def parse_mission(data, path, known=None):
     nodes = [n for n in (_node(name, d, path, base, known) for name, d in raw_nodes.items())
              if n is not None]
     _expect(nodes, path, 'nodes', list(raw_nodes), 'every node is disabled')
+    facts = _facts(data.get('facts'), path, base)
+    if facts is not None:
+        nodes = [_with_facts(n, facts, path) for n in nodes]
     by_name = {n.name: n for n in nodes}
     fqns = [n.fqn for n in nodes]
     _expect(len(set(fqns)) == len(fqns), path, 'nodes', fqns, 'two nodes share one name')
@@ -588,7 +643,7 @@ def parse_mission(data, path, known=None):
     mission = Mission(path=path, name=name, nodes=tuple(nodes), scenario=scenario,
                       recording=recording, result=result,
                       description=str(data.get('description', '')), vehicles=vehicles,
-                      fleet=fleet, process=process)
+                      fleet=fleet, process=process, facts=facts)
     check_mission_parameters(mission)
     return mission
 
@@ -651,7 +706,7 @@ def vehicle_parameters(package, vehicle):
                 'goal_y': vehicle.goal[1], 'goal_yaw': vehicle.goal[2],
                 'cruise_speed': vehicle.speed, 'start_from_odom': False}
     if package in ('vo_avoider', 'backstep_tracker'):
-        return {'speed': vehicle.speed}
+        return {'cruise_speed': vehicle.speed}
     return {}
 
 
@@ -844,16 +899,17 @@ def _check_turn_rate(mission, mode):
     Check that each vehicle can fly the tightest turn its planner plans: kappa_max v <= omega_max.
 
     A path of curvature kappa_max flown at the cruise speed v asks for a yaw rate kappa_max v;
-    the simulator's ``yaw_rate_limit`` and the vehicle's tracker's ``omega_max`` must allow it
-    (the paper mission: 0.01 1/m x 50 m/s = 0.5 rad/s within 0.6). Checked where R_s is.
+    the simulator's and the vehicle's tracker's ``yaw_rate_limit`` must allow it (the paper
+    mission: 0.01 1/m x 50 m/s = 0.5 rad/s within 0.6; uav_common.facts.check_turn_rate, which
+    the planner applies to its own three values too). Checked where R_s is.
     """
     def value(spec, name):
         return float(node_parameters(mission, spec, mode).get(
             name, schema_default(spec.package, name)))
 
-    limits = [(f'simulator {s.label} yaw_rate_limit', value(s, 'yaw_rate_limit'), None)
+    limits = [(f'simulator {s.label}', value(s, 'yaw_rate_limit'), None)
               for s in mission.nodes if s.package == 'uav_sim']
-    limits += [(f'tracker {s.label} omega_max', value(s, 'omega_max'), s.vehicle)
+    limits += [(f'tracker {s.label}', value(s, 'yaw_rate_limit'), s.vehicle)
                for s in mission.nodes if s.package == 'backstep_tracker']
     for spec in mission.nodes:
         if spec.package != 'ph_planner':
@@ -862,12 +918,11 @@ def _check_turn_rate(mission, mode):
         for what, limit, vehicle in limits:
             if vehicle not in (None, spec.vehicle):
                 continue                 # another vehicle's tracker
-            if kappa * v > limit * (1 + 1e-9):
-                raise MissionError(
-                    f'{mission.path}: node {spec.label}: kappa_max {kappa:g} 1/m at '
-                    f'cruise_speed {v:g} m/s plans turns of {kappa * v:g} rad/s, more than '
-                    f'the {what} {limit:g} rad/s; lower kappa_max to <= {limit / v:.6g} or '
-                    'raise the limit')
+            try:
+                mission_facts.check_turn_rate(kappa, v, limit)
+            except ValueError as err:
+                raise MissionError(f'{mission.path}: node {spec.label}: {err} of the '
+                                   f'{what}') from None
 
 
 def _check_roll_in(mission, mode):

@@ -2,6 +2,8 @@
 
 from rcl_interfaces.msg import SetParametersResult
 
+from uav_common.facts import FACTS, renamed_hint
+
 
 def check_parameters(config, params):
     """
@@ -42,7 +44,10 @@ def declare_from_schema(node, schema, ros_name=None):
     message naming the parameter. ``ros_name`` maps a field name to its ROS name (for example
     ``obstacles_x`` -> ``obstacles.x``); returned values are keyed by field name, arrays as
     tuples. An override (``-p`` or a params file) of a parameter the schema does not declare
-    raises ValueError naming it. A parameter already declared (a lifecycle node configured
+    raises ValueError naming it (and its new name if it is one a mission fact replaced),
+    except a mission fact this node does not read (:mod:`uav_common.facts`: one ``/**`` file
+    gives the facts to every node, as ROS ignores a wildcard parameter a node does not
+    declare). A parameter already declared (a lifecycle node configured
     again after a cleanup) keeps its declaration and current value.
 
     """
@@ -99,10 +104,11 @@ def declare_from_schema(node, schema, ros_name=None):
     # a parameter this node does not have (``-p spede:=40``, a typo in a params file) is an
     # error, not a silent no-op; rclpy keeps the overrides in a private attribute only
     overrides = getattr(node, '_parameter_overrides', None) or {}
-    unknown = sorted(n for n in overrides if not node.has_parameter(n))
+    unknown = sorted(n for n in overrides if not node.has_parameter(n) and n not in FACTS)
     if unknown:
         known = sorted(ros_name(f.name) if ros_name is not None else f.name
                        for f in fields(schema))
-        raise ValueError(f'unknown parameter(s) {", ".join(unknown)} for {node.get_name()} '
+        named = ', '.join(n + renamed_hint(n) for n in unknown)
+        raise ValueError(f'unknown parameter(s) {named} for {node.get_name()} '
                          f'(its parameters: {", ".join(known)})')
     return values

@@ -168,7 +168,7 @@ def run_fleet_encounter(enc, dt=DT, traffic=True, intent=True):
     model = VehicleModel(yaw_rate_limit=YAW_RATE_LIMIT)
     acfg = AvoiderConfig(decision='bands', detection_range=DETECTION_RANGE,
                          safety_radius=SAFETY_RADIUS, kappa_max=KAPPA_MAX,
-                         yaw_rate_limit=YAW_RATE_LIMIT, speed=SPEED,
+                         yaw_rate_limit=YAW_RATE_LIMIT, cruise_speed=SPEED,
                          traffic_intent=bool(intent))
     tracks = [constant_velocity(i, (x, y), (vx, vy), r)
               for i, (x, y, vx, vy, r) in enumerate(enc.intruders)]
@@ -183,8 +183,8 @@ def run_fleet_encounter(enc, dt=DT, traffic=True, intent=True):
         specs.append(MissionSpec((v.goal[0], v.goal[1]), GOAL_TOLERANCE, SAFETY_RADIUS,
                                  enc.timeout))
         fleet.append({'planner': planner, 'avoider': Avoider(acfg, planning), 'fresh': True,
-                      'tracker': Tracker(TrackerConfig(speed=v.speed,
-                                                       omega_max=YAW_RATE_LIMIT),
+                      'tracker': Tracker(TrackerConfig(cruise_speed=v.speed,
+                                                       yaw_rate_limit=YAW_RATE_LIMIT),
                                          ExactPath(first.path)),
                       'sim': SimVehicle(model, v.start, v.speed, dt)})
     # the simulator node's world step; fly_through: a vehicle that met an intruder flies on

@@ -198,7 +198,7 @@ def avoider_config(encounter, mode='bands', stress=NO_STRESS):
                          g2_join_cost=planning.g2_join_cost,
                          bound_segment_rates=planning.bound_segment_rates,
                          safety_radius=encounter.safety_radius, kappa_max=encounter.kappa_max,
-                         yaw_rate_limit=encounter.yaw_rate_limit, speed=encounter.speed,
+                         yaw_rate_limit=encounter.yaw_rate_limit, cruise_speed=encounter.speed,
                          verify=(mode != 'printed'),
                          # the records do not carry the printed report: no work for it (the
                          # decisions are the same either way; the replayed node reports it)
@@ -232,7 +232,8 @@ def tracker_config(encounter, law='backstepping_tuned', stress=NO_STRESS):
     16 of 260 replans started beyond kappa_max without it, none with it; the cross-track RMS
     went from 0.35 to 0.41 m (the tracker has no authority left beyond a kappa_max arc).
     """
-    return TrackerConfig(law=law, speed=encounter.speed, omega_max=encounter.yaw_rate_limit,
+    return TrackerConfig(law=law, cruise_speed=encounter.speed,
+                         yaw_rate_limit=encounter.yaw_rate_limit,
                          curvature_limit=(1.0 - CURVATURE_MARGIN) * encounter.kappa_max,
                          yaw_accel_limit=stress.yaw_accel_limit)
 

@@ -66,7 +66,7 @@ def mission_for(encounter, config='bands', gusts=False, config_dir=None):
     paper = base / 'paper'
     sx, sy, syaw = enc.start
     gx, gy, gyaw = enc.goal
-    sim = {'x0': sx, 'y0': sy, 'yaw0': syaw, 'speed': enc.speed,
+    sim = {'x0': sx, 'y0': sy, 'yaw0': syaw, 'cruise_speed': enc.speed,
            'yaw_rate_limit': enc.yaw_rate_limit, 'goal_x': gx, 'goal_y': gy,
            'goal_tolerance': enc.goal_tolerance, 'safety_radius': enc.safety_radius,
            'wind_x': enc.wind[0], 'wind_y': enc.wind[1], 'gust_std': enc.gust_std,
@@ -75,15 +75,16 @@ def mission_for(encounter, config='bands', gusts=False, config_dir=None):
            'sideslip_phase': enc.sideslip_phase}
     planner = {'start_x': sx, 'start_y': sy, 'start_yaw': syaw, 'goal_x': gx, 'goal_y': gy,
                'goal_yaw': gyaw, 'kappa_max': enc.kappa_max, 'cruise_speed': enc.speed,
-               'safety_radius': enc.safety_radius}
+               'safety_radius': enc.safety_radius, 'yaw_rate_limit': enc.yaw_rate_limit}
     acfg = avoider_config(enc, mode if mode != 'none' else 'bands')   # the batch's own
     avoider = {'decision': acfg.decision,
                'detection_range': acfg.detection_range if mode != 'none' else 1.0,
                'safety_radius': acfg.safety_radius, 'kappa_max': acfg.kappa_max,
-               'yaw_rate_limit': acfg.yaw_rate_limit, 'speed': acfg.speed,
+               'yaw_rate_limit': acfg.yaw_rate_limit, 'cruise_speed': acfg.cruise_speed,
                'verify': acfg.verify}
     tcfg = tracker_config(enc, law)                                  # the batch's own
-    tracker = {'law': tcfg.law, 'speed': tcfg.speed, 'omega_max': tcfg.omega_max,
+    tracker = {'law': tcfg.law, 'cruise_speed': tcfg.cruise_speed,
+               'yaw_rate_limit': tcfg.yaw_rate_limit,
                'curvature_limit': tcfg.curvature_limit}
     obstacles = {'x': [o.position[0] for o in enc.obstacles],
                  'y': [o.position[1] for o in enc.obstacles],

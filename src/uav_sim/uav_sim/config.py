@@ -23,7 +23,7 @@ import re
 
 import numpy as np
 
-from uav_common import schema
+from uav_common import facts, schema
 from uav_common.schema import choice, flag, number, numbers, strings, text
 from uav_sim.dynamics import MAX_DT_OVER_TAU, VehicleModel
 from uav_sim.scenario import MissionSpec, constant_velocity, scripted
@@ -41,12 +41,12 @@ class SimConfig:
     yaw0: float = number(math.pi / 9.0, -2 * math.pi, 2 * math.pi,
                          'initial course psi [rad], from +x anticlockwise', read_only=True)
     # Vehicle.
-    speed: float = number(50.0, 0.1, 500.0, 'air speed v [m/s] (the paper: 50)')
+    cruise_speed: float = facts.cruise_speed(doc='air speed v (the paper: 50)')
     speed_from_cmd: bool = flag(False, 'use uav/cmd linear.x as the speed command, clipped '
-                                         'to [speed_min, speed_max]; else fly at speed')
+                                         'to [speed_min, speed_max]; else fly at cruise_speed')
     speed_min: float = number(10.0, 0.1, 500.0, 'lowest speed command [m/s]')
     speed_max: float = number(100.0, 0.1, 500.0, 'highest speed command [m/s]')
-    yaw_rate_limit: float = number(0.5, 1e-3, 10.0, 'yaw-rate limit omega_max [rad/s]')
+    yaw_rate_limit: float = facts.yaw_rate_limit()
     yaw_rate_tau: float = number(0.0, 0.0, 10.0, 'yaw-rate first-order lag tau, 0 = none [s]')
     yaw_accel_limit: float = number(0.0, 0.0, 1000.0,
                                     'yaw-acceleration limit (roll-in: alpha_max = g p_max / v '
@@ -67,7 +67,7 @@ class SimConfig:
     goal_x: float = number(200.0, -1e5, 1e5, 'goal x [m] (the paper: 200)')
     goal_y: float = number(500.0, -1e5, 1e5, 'goal y [m] (the paper: 500)')
     goal_tolerance: float = number(10.0, 0.01, 1e4, 'goal reached within this distance [m]')
-    safety_radius: float = number(5.0, 0.0, 1000.0, 'UAV safety radius R_s [m]')
+    safety_radius: float = facts.safety_radius()
     timeout: float = number(60.0, 0.1, 1e5, 'mission timeout, simulated time [s]')
     # Obstacles and their feed.
     obstacles_x: tuple = numbers((), 'obstacle start x [m], one per obstacle')
@@ -139,8 +139,9 @@ class SimConfig:
         schema.validate(self, ros_name)
         if self.speed_min > self.speed_max:
             raise ValueError(f'speed_min={self.speed_min} must be <= speed_max={self.speed_max}')
-        if not self.speed_min <= self.speed <= self.speed_max:
-            raise ValueError(f'speed={self.speed} is outside [speed_min, speed_max] = '
+        if not self.speed_min <= self.cruise_speed <= self.speed_max:
+            raise ValueError(f'cruise_speed={self.cruise_speed} is outside [speed_min, '
+                             'speed_max] = '
                              f'[{self.speed_min}, {self.speed_max}]')
         if self.yaw_rate_tau > 0.0 and self.dt > MAX_DT_OVER_TAU * self.yaw_rate_tau:
             raise ValueError(f'dt={self.dt} must be <= {MAX_DT_OVER_TAU} * yaw_rate_tau '
@@ -202,10 +203,11 @@ class SimConfig:
         Return [(name, (x0, y0, yaw0), speed, MissionSpec)] of every simulated vehicle.
 
         Without a fleet: one vehicle named '' (topics without a prefix) from x0, y0, yaw0,
-        speed and goal_x, goal_y.
+        cruise_speed and goal_x, goal_y.
         """
         if not self.fleet_names:
-            return [('', (self.x0, self.y0, self.yaw0), self.speed, self.mission_spec())]
+            return [('', (self.x0, self.y0, self.yaw0), self.cruise_speed,
+                     self.mission_spec())]
         return [(name, (self.fleet_x0[i], self.fleet_y0[i], self.fleet_yaw0[i]),
                  self.fleet_speed[i],
                  MissionSpec((self.fleet_goal_x[i], self.fleet_goal_y[i]), self.goal_tolerance,

@@ -427,7 +427,7 @@ class Avoider:
         """
         cfg = self.config
         self.intent_along = 0
-        speed = state.ground_speed if state.ground_speed >= cfg.min_speed else cfg.speed
+        speed = state.ground_speed if state.ground_speed >= cfg.min_speed else cfg.cruise_speed
         tracked = self.feed.update(state.t, obstacles)
         near = in_range(state.position, tracked, cfg.detection_range, cfg.max_obstacles)
         path = self._current(state.t, path, path_fresh)

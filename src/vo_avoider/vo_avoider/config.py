@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import math
 
 from ph_planner.design import OBJECTIVES
-from uav_common import schema
+from uav_common import facts, schema
 from uav_common.schema import choice, flag, number, strings, text
 from uav_common.topics import MAP_FRAME
 
@@ -31,15 +31,14 @@ class AvoiderConfig:
     decision: str = choice('bands', DECISIONS,
                             'decision rule: conflict-free heading bands, or the paper (2.3)')
     detection_range: float = number(100.0, 1.0, 1.0e5, 'sensor detection range r [m]')
-    safety_radius: float = number(5.0, 0.0, 1.0e4,
-                                  'UAV safety radius R_s; R_i = R_obstacle + R_s [m]')
-    kappa_max: float = number(0.01, 1e-5, 10.0, 'curvature bound of replanned paths [1/m]')
-    yaw_rate_limit: float = number(0.5, 1e-3, 10.0,
-                                   'yaw-rate limit omega_max of the vehicle [rad/s]')
-    speed: float = number(50.0, 0.1, 500.0,
-                          'UAV speed used when odometry reports less than min_speed [m/s]')
+    safety_radius: float = facts.safety_radius()
+    kappa_max: float = facts.kappa_max()
+    yaw_rate_limit: float = facts.yaw_rate_limit(
+        doc="the vehicle's yaw-rate limit: turns at min(it, kappa_max v)")
+    cruise_speed: float = facts.cruise_speed(
+        doc='the UAV speed used when odometry reports less than min_speed')
     min_speed: float = number(1.0, 0.0, 500.0,
-                              'odometry speed below this is replaced by speed [m/s]')
+                              'odometry speed below this is replaced by cruise_speed [m/s]')
     # the planner's path shaping, which the avoider needs to verify exactly the planner's path
     objective: str = choice('length', OBJECTIVES,
                              "planner's tangent-length objective (must equal ph_planner's)")

@@ -123,6 +123,17 @@ def as_obstacles(array):
     return out
 
 
+def _row_faults(array):
+    """Return (non_finite, bad_radius): the two disjoint row masks of what makes a row bad."""
+    array = as_obstacles(array)
+    finite = np.ones(array.size, dtype=bool)
+    for name in _FLOAT_FIELDS:
+        finite &= np.isfinite(array[name])
+    bad_radius = np.zeros(array.size, dtype=bool)
+    bad_radius[finite] = ~(array['radius'][finite] > 0.0)
+    return ~finite, bad_radius
+
+
 def bad_row_mask(array):
     """
     Return a boolean mask of the rows that are not usable obstacle states.
@@ -140,23 +151,13 @@ def bad_row_mask(array):
     ndarray of bool, shape (n,)
 
     """
-    array = as_obstacles(array)
-    finite = np.ones(array.size, dtype=bool)
-    for name in _FLOAT_FIELDS:
-        finite &= np.isfinite(array[name])
-    positive = np.zeros(array.size, dtype=bool)
-    positive[finite] = array['radius'][finite] > 0.0
-    return ~(finite & positive)
+    non_finite, bad_radius = _row_faults(array)
+    return non_finite | bad_radius
 
 
 def split_valid(array):
     """
-    Split an obstacle array into its good rows and its bad rows.
-
-    Parameters
-    ----------
-    array : ndarray of OBSTACLE_DTYPE (or with those fields)
-        Obstacle states.
+    Split an obstacle array into its good rows and its bad rows (:func:`bad_row_mask`).
 
     Returns
     -------
@@ -180,11 +181,7 @@ def count_bad(array):
         radius <= 0) and ``total`` (rows that are bad for either reason).
 
     """
-    array = as_obstacles(array)
-    finite = np.ones(array.size, dtype=bool)
-    for name in _FLOAT_FIELDS:
-        finite &= np.isfinite(array[name])
-    bad_radius = finite & ~(np.where(finite, array['radius'], 1.0) > 0.0)
-    return {'non_finite': int(np.count_nonzero(~finite)),
+    non_finite, bad_radius = _row_faults(array)
+    return {'non_finite': int(np.count_nonzero(non_finite)),
             'bad_radius': int(np.count_nonzero(bad_radius)),
-            'total': int(np.count_nonzero(~finite | bad_radius))}
+            'total': int(np.count_nonzero(non_finite | bad_radius))}

@@ -96,3 +96,18 @@ def test_bad_plan_files_are_one_line_and_exit_2(tmp_path, capsys, text, match):
     assert main([str(f)]) == 2
     err = capsys.readouterr().err
     assert match in err and 'Traceback' not in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_figure_is_saved_into_a_new_folder_and_closed(tmp_path):
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    from ph_planner.cli import _save_figure
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    png = tmp_path / 'new' / 'folder' / 'f.png'
+    _save_figure(fig, png)
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    assert not plt.fignum_exists(fig.number)

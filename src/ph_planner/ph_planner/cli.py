@@ -167,6 +167,16 @@ def _print_report(r, out):
         out.write(f'  curvature jump at join {k + 1}: {jump:.6g} 1/m\n')
 
 
+def _save_figure(fig, filename):
+    """Write ``fig`` to ``filename`` (laid out, at 110 dpi, its folder made) and close it."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    Path(filename).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(filename, dpi=110)
+    plt.close(fig)
+
+
 def plot_path(path, report, filename):
     """Draw the path with its control polygons (left) and kappa(s) with the bound (right)."""
     import matplotlib
@@ -204,10 +214,7 @@ def plot_path(path, report, filename):
     axk.set_title(f"max |kappa| = {report['max_curvature']:.5f} 1/m")
     axk.grid(alpha=0.3)
     axk.legend(loc='best', fontsize=8)
-    fig.tight_layout()
-    Path(filename).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(filename, dpi=110)
-    plt.close(fig)
+    _save_figure(fig, filename)
 
 
 def load_fleet(path):
@@ -313,10 +320,7 @@ def plot_fleet(plan, report, filename):
     axs.set_title('separation over time (every vehicle from t = 0 at its speed)')
     axs.grid(alpha=0.3)
     axs.legend(fontsize=8)
-    fig.tight_layout()
-    Path(filename).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(filename, dpi=110)
-    plt.close(fig)
+    _save_figure(fig, filename)
 
 
 def fleet_main(args):

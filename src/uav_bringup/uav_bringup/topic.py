@@ -297,6 +297,19 @@ def _spin_arg(p, default=DEFAULT_SPIN_TIME):
                    help=f'discovery wait [s] (default {default})')
 
 
+def _subscription_args(p, timeout_help):
+    """
+    Add the options of a verb that subscribes until done: --timeout, the QoS, --spin-time.
+
+    ``echo`` and ``hz`` read them alike (:func:`_sub_qos`, then :func:`spin_until` for at most
+    ``--timeout``); ``timeout_help`` says what the timeout ends.
+
+    """
+    p.add_argument('--timeout', type=float, default=None, metavar='S', help=timeout_help)
+    _qos_args(p)
+    _spin_arg(p)
+
+
 def _parser():
     p = argparse.ArgumentParser(prog=PROG, description='Inspect and publish ROS 2 topics '
                                 '(the verbs of `ros2 topic`).')
@@ -325,10 +338,7 @@ def _parser():
     s.add_argument('--field', default=None, metavar='A.B', help='print only this field')
     s.add_argument('--truncate-length', type=int, default=None, metavar='N',
                    help='shorten arrays and strings longer than N')
-    s.add_argument('--timeout', type=float, default=None, metavar='S',
-                   help='give up after S seconds (exit 1 if fewer messages than asked)')
-    _qos_args(s)
-    _spin_arg(s)
+    _subscription_args(s, 'give up after S seconds (exit 1 if fewer messages than asked)')
     s.set_defaults(func=cmd_echo)
 
     s = sub.add_parser('hz', help='print the publishing rate',
@@ -339,10 +349,7 @@ def _parser():
     s.add_argument('-w', '--window', type=int, default=10000, help='messages (default 10000)')
     s.add_argument('--count', type=int, default=None, metavar='N',
                    help='exit after N reports')
-    s.add_argument('--timeout', type=float, default=None, metavar='S',
-                   help='exit after S seconds')
-    _qos_args(s)
-    _spin_arg(s)
+    _subscription_args(s, 'exit after S seconds')
     s.set_defaults(func=cmd_hz)
 
     s = sub.add_parser('info', help='print type, publishers and subscribers with QoS')

@@ -112,24 +112,22 @@ class Watcher:
         def mine(ns, topic):
             return f'{ns}/{topic}' if ns else topic
 
+        # each vehicle's topics: (type, topic, callback(msg, namespace), QoS), in this order
+        per_vehicle = (
+            (Odometry, topics.ODOM, self._on_odom, deep),
+            (Float64MultiArray, topics.TRACKING_ERROR, self._on_error,
+             profile(topics.RECORD, 100000)),
+            (PathMsg, topics.INTERRUPT_POINT, self._on_interrupt, profile(topics.LATCHED, 100)),
+            (PathMsg, topics.PLANNED_PATH, self._on_path, profile(topics.LATCHED, 100)),
+            (DiagnosticArray, topics.PLANNER_STATUS, self._on_planner_status,
+             profile(topics.LATCHED, 100)),
+            (DiagnosticArray, topics.AVOIDER_STATUS, self._on_avoider_status,
+             profile(topics.STATUS, 1000)),
+        )
         for ns in self.namespaces:
-            n.create_subscription(Odometry, mine(ns, topics.ODOM),
-                                  lambda m, ns=ns: self._on_odom(m, ns), deep)
-            n.create_subscription(Float64MultiArray, mine(ns, topics.TRACKING_ERROR),
-                                  lambda m, ns=ns: self._on_error(m, ns),
-                                  profile(topics.RECORD, 100000))
-            n.create_subscription(PathMsg, mine(ns, topics.INTERRUPT_POINT),
-                                  lambda m, ns=ns: self._on_interrupt(m, ns),
-                                  profile(topics.LATCHED, 100))
-            n.create_subscription(PathMsg, mine(ns, topics.PLANNED_PATH),
-                                  lambda m, ns=ns: self._on_path(m, ns),
-                                  profile(topics.LATCHED, 100))
-            n.create_subscription(DiagnosticArray, mine(ns, topics.PLANNER_STATUS),
-                                  lambda m, ns=ns: self._on_planner_status(m, ns),
-                                  profile(topics.LATCHED, 100))
-            n.create_subscription(DiagnosticArray, mine(ns, topics.AVOIDER_STATUS),
-                                  lambda m, ns=ns: self._on_avoider_status(m, ns),
-                                  profile(topics.STATUS, 1000))
+            for msg_type, topic, on_msg, qos in per_vehicle:
+                n.create_subscription(msg_type, mine(ns, topic),
+                                      lambda m, ns=ns, on_msg=on_msg: on_msg(m, ns), qos)
         n.create_subscription(PointCloud2, topics.OBSTACLES, self._on_obstacles,
                               profile(topics.SENSOR, 100000))
         n.create_subscription(DiagnosticArray, topics.MISSION_STATUS, self._on_status,

@@ -49,15 +49,19 @@ def _parser():
                    help='period of the progress line on stderr [s] (default 1.0)')
     r.add_argument('-q', '--quiet', action='store_true', help='no progress line')
 
-    i = sub.add_parser('info', help='print a bag summary (like ros2 bag info)',
-                       description='Print duration, start, end, message count and, per topic, '
-                       'type, count, serialization format and offered QoS.')
-    i.add_argument('bag', help='bag directory')
+    def on_a_bag(verb, **kwargs):
+        """Add ``verb``, whose first argument is the directory of an existing bag."""
+        parser = sub.add_parser(verb, **kwargs)
+        parser.add_argument('bag', help='bag directory')
+        return parser
 
-    pl = sub.add_parser('play', help='republish a bag with its timing and QoS',
-                        description='Republish the messages of a bag raw, with the original '
-                        'timing and QoS; latched topics are re-offered transient-local.')
-    pl.add_argument('bag', help='bag directory')
+    on_a_bag('info', help='print a bag summary (like ros2 bag info)',
+             description='Print duration, start, end, message count and, per topic, type, '
+             'count, serialization format and offered QoS.')
+
+    pl = on_a_bag('play', help='republish a bag with its timing and QoS',
+                  description='Republish the messages of a bag raw, with the original timing '
+                  'and QoS; latched topics are re-offered transient-local.')
     pl.add_argument('-r', '--rate', type=float, default=1.0, help='speed factor (default 1.0)')
     pl.add_argument('--topics', nargs='+', default=(), help='play only these topics')
     pl.add_argument('-l', '--loop', action='store_true', help='play again at the end')
@@ -68,15 +72,13 @@ def _parser():
                     help='wait S seconds before the first message')
     pl.add_argument('-q', '--quiet', action='store_true', help='no progress lines')
 
-    x = sub.add_parser('reindex', aliases=['repair'], help='rebuild a bag a crash left open',
-                       description='Rebuild metadata.yaml and the MCAP summary from the '
-                       'messages in the .mcap file(s), e.g. after the recorder was SIGKILLed.')
-    x.add_argument('bag', help='bag directory')
+    on_a_bag('reindex', aliases=['repair'], help='rebuild a bag a crash left open',
+             description='Rebuild metadata.yaml and the MCAP summary from the messages in the '
+             '.mcap file(s), e.g. after the recorder was SIGKILLed.')
 
-    g = sub.add_parser('plot', help="draw the paper's figures 3-8 as PNG",
-                       description="Draw the paper's figures 3-8 from a mission bag as six PNG "
-                       'files (no ROS needed).')
-    g.add_argument('bag', help='bag directory')
+    g = on_a_bag('plot', help="draw the paper's figures 3-8 as PNG",
+                 description="Draw the paper's figures 3-8 from a mission bag as six PNG files "
+                 '(no ROS needed).')
     g.add_argument('-o', '--output', required=True, help='folder for the PNG files')
     g.add_argument('--safety-radius', type=float, default=5.0, metavar='M',
                    help='R_s added to the obstacle radius for the safety circle [m] '

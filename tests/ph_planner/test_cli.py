@@ -104,10 +104,11 @@ def test_a_figure_is_saved_into_a_new_folder_and_closed(tmp_path):
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    from ph_planner.cli import _save_figure
-    fig, ax = plt.subplots()
-    ax.plot([0, 1], [0, 1])
-    png = tmp_path / 'new' / 'folder' / 'f.png'
-    _save_figure(fig, png)
-    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
-    assert not plt.fignum_exists(fig.number)
+    from ph_planner.cli import main
+    fleet = Path(__file__).resolve().parents[2] / 'config' / 'fleet_swap4.yaml'
+    for args, png in ((['--plot'], tmp_path / 'new' / 'a' / 'path.png'),
+                      (['--fleet', str(fleet), '--plot'], tmp_path / 'new' / 'b' / 'fleet.png')):
+        before = set(plt.get_fignums())
+        assert main([*args, str(png)]) == 0
+        assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+        assert set(plt.get_fignums()) == before          # the figure was closed

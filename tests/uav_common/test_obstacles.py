@@ -121,16 +121,14 @@ def test_split_valid_separates_nan_inf_and_non_positive_radius():
     assert count_bad(arr) == {'non_finite': 3, 'bad_radius': 2, 'total': 5}
 
 
-def test_row_faults_are_disjoint_and_a_non_finite_radius_is_non_finite():
-    from uav_common.obstacles import _row_faults
+def test_a_row_is_counted_once_and_a_non_finite_radius_is_non_finite():
     arr = _sample(4)
     arr['radius'][1] = np.nan
     arr['radius'][2] = -1.0
     arr['x'][3] = np.inf
     arr['radius'][3] = 0.0
-    non_finite, bad_radius = _row_faults(arr)
-    assert non_finite.tolist() == [False, True, False, True]
-    assert bad_radius.tolist() == [False, False, True, False]
+    assert count_bad(arr) == {'non_finite': 2, 'bad_radius': 1, 'total': 3}
+    assert bad_row_mask(arr).tolist() == [False, True, True, True]
 
 
 def test_make_obstacles_checks_shapes_and_ids():

@@ -34,6 +34,7 @@ virtual target):
 import argparse
 import math
 import os
+from pathlib import Path
 import sys
 import time
 
@@ -49,12 +50,22 @@ from backstep_tracker.reference import CircleCurve, ExactPath
 from ph_planner.design import InfeasibleCurvatureError
 from ph_planner.path import plan_path
 
-#: Paper section 5 scenario.
-PAPER_START = (0.0, 0.0, math.pi / 9.0)
-PAPER_Q = (215.0, 200.0)
-PAPER_TURN_DEG = 76.4
-PAPER_GOAL = (200.0, 500.0, 17.0 * math.pi / 18.0)
-KAPPA_MAX = 0.01
+
+def _paper():
+    """Return tests/paper_scenario.py's scenario (config/mission_paper.yaml's numbers)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # the repository root
+    from tests.paper_scenario import paper_scenario
+
+    return paper_scenario()
+
+
+#: Paper section 5 scenario, from its mission file (start, the printed Q and alpha, goal).
+_SC = _paper()
+PAPER_START = tuple(_SC.start)
+PAPER_Q = tuple(_SC.paper_q)
+PAPER_TURN_DEG = math.degrees(_SC.paper_alpha)
+PAPER_GOAL = tuple(_SC.goal)
+KAPPA_MAX = _SC.config.kappa_max
 #: Simulation.
 DT = 0.02
 WIND = (0.0, 5.0)

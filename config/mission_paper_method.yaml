@@ -5,6 +5,8 @@
 name: paper_section5_paper_method
 description: Section 5 of the paper flown with the paper's own decision (section 2.3, verified), four nodes in lockstep.
 facts: paper/facts.yaml   # R_s, kappa_max, cruise_speed, yaw_rate_limit, for every node
+# The printed decision of section 5 that the result and its table show beside ours.
+reference: {source: "paper, section 5", interrupt_point: [215.0, 200.0], turn_angle_deg: 76.4}
 nodes:
   uav_sim:
     package: uav_sim

@@ -39,9 +39,9 @@ class PaperScenario:
         The mission's avoider: detection_range = 100, kappa_max, safety_radius R_s, q_margin
         (R = R_i + q_margin), turn_side_rule.
     paper_q : tuple of float
-        The paper's interrupt point (215, 200) [m].
+        The paper's interrupt point (215, 200) [m] (the mission's ``reference``).
     paper_alpha : float
-        The paper's anticlockwise turn angle, 76.4 deg [rad].
+        The paper's anticlockwise turn angle, 76.4 deg [rad] (the mission's ``reference``).
 
     """
 
@@ -52,8 +52,8 @@ class PaperScenario:
     obstacle_velocity: tuple
     obstacle_radius: float
     config: AvoiderConfig
-    paper_q: tuple = (215.0, 200.0)
-    paper_alpha: float = math.radians(76.4)
+    paper_q: tuple
+    paper_alpha: float
 
     @property
     def combined_radius(self):
@@ -81,4 +81,6 @@ def paper_scenario(turn_side_rule=None, mission=MISSION):
         speed=float(planner['cruise_speed']),
         obstacle_start=(sim['obstacles.x'][0], sim['obstacles.y'][0]),
         obstacle_velocity=(sim['obstacles.vx'][0], sim['obstacles.vy'][0]),
-        obstacle_radius=float(sim['obstacles.radius'][0]), config=config)
+        obstacle_radius=float(sim['obstacles.radius'][0]), config=config,
+        paper_q=tuple(m.reference['interrupt_point']),
+        paper_alpha=math.radians(m.reference['turn_angle_deg']))

@@ -411,3 +411,29 @@ def test_inline_parameters_may_not_set_a_fact_and_an_old_name_is_hinted(tmp_path
                                              'tracker.yaml': FACTS})
     m = load_mission(path, known=KNOWN)
     assert node_parameters(m, m.node('backstep_tracker'))['yaw_rate_limit'] == 0.55
+
+
+def test_the_paper_decision_compared_with_is_the_mission_files_reference(tmp_path):
+    from uav_bringup.report import result_table
+
+    m = load_mission(PAPER)
+    assert m.reference == {'source': 'paper, section 5', 'interrupt_point': [215.0, 200.0],
+                           'turn_angle_deg': 76.4}
+    assert load_mission(ROOT / 'config' / 'mission_fleet4.yaml').reference == {}
+    for ref, named in (('{interrupt_point: [1.0]}', 'reference.interrupt_point'),
+                       ('{turn_angle_deg: ten}', 'reference.turn_angle_deg'),
+                       ('{alpha: 3}', 'reference.alpha')):
+        msg, _ = _error(tmp_path, f'reference: {ref}\n' + GOOD)
+        assert named in msg, msg
+    res = {'outcome': 'goal_reached', 'interrupt_points': [], 'turn_angles_deg': [],
+           'min_center_distance_m': 1.0, 'min_clearance_m': 1.0, 'cross_track_rms_m': 0.1,
+           'cross_track_max_m': 0.2, 'max_curvature_planned': 0.01,
+           'max_curvature_flown': 0.01, 'replan_latency_ms': None, 'real_time_factor': 5.0,
+           'sim_time_s': 1.0, 'steps': 50, 'lockstep': {},
+           'paper_method': {'interrupt_point': [214.0, 199.0], 'turn_angle_deg': 75.0,
+                            'side': 'left', 'paper_interrupt_point': [215.0, 200.0],
+                            'paper_turn_angle_deg': 76.4}}
+    table = result_table(res)
+    assert '(214.0, 199.0)  (paper (215, 200))' in table and '(paper 76.4 deg)' in table
+    res['paper_method'].update(paper_interrupt_point=None, paper_turn_angle_deg=None)
+    assert '(paper' not in result_table(res)

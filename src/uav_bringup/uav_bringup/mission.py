@@ -60,7 +60,9 @@ FLEET_PLAN_MARGIN = 1.0
 SAFETY_RADIUS_PACKAGES = ('uav_sim', 'ph_planner', 'vo_avoider')
 RECORDING_KEYS = {'enabled', 'dir', 'topics', 'exclude'}
 TOP_KEYS = {'name', 'description', 'nodes', 'scenario', 'recording', 'result', 'vehicles',
-            'process', 'facts'}
+            'process', 'facts', 'reference'}
+#: What a mission's ``reference`` may hold: a published decision it is compared with.
+REFERENCE_KEYS = {'source', 'interrupt_point', 'turn_angle_deg'}
 #: How nodes map to processes: one each (default), the simulator alone and one per vehicle,
 #: or all in one (uav-container).
 PROCESS_MODES = ('per_node', 'per_vehicle', 'single')
@@ -227,6 +229,7 @@ class Mission:
     fleet: object = None
     process: str = 'per_node'
     facts: Path = None
+    reference: dict = field(default_factory=dict)
 
     def process_groups(self, process=None):
         """
@@ -501,6 +504,29 @@ def _facts(value, path, base):
     return p.resolve()
 
 
+def _reference(data, path):
+    """Return the mission's published reference decision ({} without one), validated."""
+    if data is None:
+        return {}
+    _expect(isinstance(data, dict), path, 'reference', data, 'must be a mapping')
+    _unknown_keys(data, REFERENCE_KEYS, path, 'reference.')
+    out = {}
+    if 'source' in data:
+        _expect(isinstance(data['source'], str), path, 'reference.source', data['source'],
+                'must be a string')
+        out['source'] = data['source']
+    if 'interrupt_point' in data:
+        q = data['interrupt_point']
+        _expect(isinstance(q, list) and len(q) == 2, path, 'reference.interrupt_point', q,
+                'must be [x, y] in metres')
+        out['interrupt_point'] = [_number(v, path, 'reference.interrupt_point', -1e5, 1e5)
+                                  for v in q]
+    if 'turn_angle_deg' in data:
+        out['turn_angle_deg'] = _number(data['turn_angle_deg'], path, 'reference.turn_angle_deg',
+                                        -360.0, 360.0)
+    return out
+
+
 def _with_facts(spec, facts, path):
     """Return ``spec`` reading the facts file first; refuse a fact it sets itself."""
     sources = [(str(p), read_params_file(p, spec.fqn)) for p in spec.params]
@@ -643,7 +669,8 @@ def parse_mission(data, path, known=None):
     mission = Mission(path=path, name=name, nodes=tuple(nodes), scenario=scenario,
                       recording=recording, result=result,
                       description=str(data.get('description', '')), vehicles=vehicles,
-                      fleet=fleet, process=process, facts=facts)
+                      fleet=fleet, process=process, facts=facts,
+                      reference=_reference(data.get('reference'), path))
     check_mission_parameters(mission)
     return mission
 

@@ -520,7 +520,7 @@ class Orchestrator:
         self.term.say(f'[uav-mission] mission {m.name} ({m.path}), mode {self.mode}, '
                       f'ROS_DOMAIN_ID={self.domain_id}, discovery {self.args.discovery_range}, '
                       f'run folder {self.run_dir}')
-        watcher = Watcher(goal3, m.namespaces)
+        watcher = Watcher(goal3, m.namespaces, m.reference)
         self.watcher = watcher
         from uav_bringup.lifecycle import LifecycleManager
         self.lifecycle = LifecycleManager(watcher.node, watcher.spin_once)

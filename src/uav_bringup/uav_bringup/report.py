@@ -6,9 +6,6 @@ import math
 #: Exit status of ``uav-mission`` per outcome (docs/uav_bringup.md).
 EXIT_CODES = {'goal_reached': 0, 'collision': 1, 'usage': 2, 'timeout': 3, 'node_failed': 4,
               'startup_failed': 5, 'interrupted': 130}
-#: The paper's interrupt point Q [m] and turn angle alpha [deg] (section 5), printed beside ours.
-PAPER_Q = (215.0, 200.0)
-PAPER_ALPHA_DEG = 76.4
 
 
 def _fmt(v, unit='', digits=3):
@@ -22,15 +19,19 @@ def _fmt(v, unit='', digits=3):
 def result_table(res):
     """Return the result as an aligned text table (the JSON has everything)."""
     pm = res.get('paper_method') or {}
+    q_ref, alpha_ref = pm.get('paper_interrupt_point'), pm.get('paper_turn_angle_deg')
     rows = [
         ('outcome', res['outcome']),
         ('interrupt points', ', '.join(f'({x:.1f}, {y:.1f})' for x, y in
                                        res['interrupt_points']) or 'none'),
         ('turn angles', ', '.join(_fmt(a, ' deg', 1) for a in res['turn_angles_deg']) or '-'),
         ('paper method: Q', (f'({pm["interrupt_point"][0]:.1f}, {pm["interrupt_point"][1]:.1f})'
-                             if pm.get('interrupt_point') else '-') + f'  (paper {PAPER_Q})'),
+                             if pm.get('interrupt_point') else '-')
+         + (f'  (paper ({q_ref[0]:g}, {q_ref[1]:g}))' if q_ref else '')),
         ('paper method: alpha', f'{_fmt(pm.get("turn_angle_deg"), " deg", 1)} '
-                                f'{pm.get("side", "")}  (paper {PAPER_ALPHA_DEG} deg)'),
+                                f'{pm.get("side", "")}'
+                                + (f'  (paper {alpha_ref:g} deg)' if alpha_ref is not None
+                                   else '')),
         ('paper method: predicted clearance', _fmt(pm.get('predicted_clearance_m'), ' m', 2)),
         ('min centre distance', _fmt(res['min_center_distance_m'], ' m', 2)),
         ('min clearance (- R_obstacle - R_s)', _fmt(res['min_clearance_m'], ' m', 2)),

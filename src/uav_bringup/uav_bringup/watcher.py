@@ -15,7 +15,6 @@ import signal
 import threading
 import time
 
-from uav_bringup.report import PAPER_ALPHA_DEG, PAPER_Q
 from uav_common import topics
 from uav_common.angles import wrap_angle
 from uav_common.avoider_status import from_status_values
@@ -58,10 +57,12 @@ class Watcher:
     The orchestrator's own rclpy node: graph checks, the start signal, and what the result needs.
 
     All message callbacks only store data; :meth:`result` computes the figures at the end.
+    ``reference`` is the mission's ``reference`` (the paper's printed Q and alpha, copied beside
+    the avoider's report in ``paper_method``; None without one).
 
     """
 
-    def __init__(self, goal, namespaces=('',)):
+    def __init__(self, goal, namespaces=('',), reference=None):
         from diagnostic_msgs.msg import DiagnosticArray
         from nav_msgs.msg import Odometry
         from nav_msgs.msg import Path as PathMsg
@@ -82,6 +83,7 @@ class Watcher:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.goal = goal
+        self.reference = dict(reference or {})
         # Deep queues: the orchestrator is not in the lockstep handshake and must lose nothing.
         deep = profile(topics.STATE, 100000)
         self.odom_wall = []
@@ -441,8 +443,10 @@ class Watcher:
         """Return the main vehicle's avoider's printed decision report (None without one)."""
         out = from_status_values(self.avoider_last.get(self.namespaces[0], {}))
         if out is not None:
-            out.update({'paper_interrupt_point': list(PAPER_Q),
-                        'paper_turn_angle_deg': PAPER_ALPHA_DEG})
+            ref = self.reference or {}
+            q = ref.get('interrupt_point')
+            out.update({'paper_interrupt_point': list(q) if q is not None else None,
+                        'paper_turn_angle_deg': ref.get('turn_angle_deg')})
         return out
 
     def _fleet_result(self, num, flights):

@@ -236,5 +236,7 @@ def test_a_bad_runtime_parameter_is_refused_with_its_reason(planner, probe):
     assert not bad.successful and 'kappa_max' in bad.reason
     bad = set_double('eps_min_ratio', 5.0)         # in range, but >= eps_max_ratio (schema)
     assert not bad.successful and 'eps_min_ratio' in bad.reason
-    good = set_double('kappa_max', 0.02)
+    bad = set_double('kappa_max', 0.02)            # 1 rad/s at 50 m/s: above yaw_rate_limit
+    assert not bad.successful and 'more than the yaw_rate_limit 0.5' in bad.reason
+    good = set_double('kappa_max', 0.008)
     assert good.successful, good.reason

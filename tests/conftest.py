@@ -31,3 +31,22 @@ os.environ.update(_ENV)
 settings.register_profile('ci', max_examples=300, deadline=None, derandomize=True)
 settings.register_profile('dev', max_examples=50, deadline=None)
 settings.load_profile(PROFILE)
+
+
+def pytest_addoption(parser):
+    """Add ``--run-slow``: the long sets marked ``slow`` (minutes; run by hand, not in CI)."""
+    parser.addoption('--run-slow', action='store_true',
+                     help='also run the tests marked slow (for example the 20 seeded '
+                          'encounters flown over DDS and in the batch)')
+
+
+def pytest_collection_modifyitems(config, items):
+    """Skip the ``slow`` tests unless ``--run-slow`` is given."""
+    if config.getoption('--run-slow'):
+        return
+    import pytest
+
+    skip = pytest.mark.skip(reason='slow: run with --run-slow')
+    for item in items:
+        if 'slow' in item.keywords:
+            item.add_marker(skip)

@@ -279,3 +279,27 @@ def test_scalar_and_array_evaluation_agree():
     assert np.allclose(scalars[:2], arrays[:2], rtol=0, atol=1e-9 * p.length)
     assert np.allclose(scalars[2:], arrays[2:], rtol=0, atol=1e-12)
     assert all(isinstance(v, float) for v in p.evaluate(12.5))
+
+
+#: A straight leg of a replan of encounter 1:2 (detection pose -> Q, both on their chord), and
+#: the same leg as the nodes over DDS computed it (the last bits differ).
+TIE_LEG = ((75.87875077080767, 263.939501119661, 0.9009178977417308),
+           (202.41889527297917, 423.7010567227054, 0.9009178977417308))
+TIE_LEG_DDS = ((75.87875077080763, 263.939501119661, 0.9009178977417323),
+               (202.41889527297903, 423.70105672270574, 0.9009178977417323))
+
+
+@pytest.mark.parametrize('objective', ['length', 'bending_energy'])
+def test_a_flat_objective_is_decided_by_the_tie_break_not_by_rounding(objective):
+    # every tangent length gives that line: before the tie-break the two picked 20/20 m and
+    # 63/40 m; now both the tangent lengths closest to the chord (|r'| of uniform speed)
+    a = design_segment(*TIE_LEG, 0.01, objective=objective)
+    b = design_segment(*TIE_LEG_DDS, 0.01, objective=objective)
+    chord = math.dist(TIE_LEG[0][:2], TIE_LEG[1][:2])
+    assert a.eps_start == pytest.approx(b.eps_start, rel=1e-9)
+    assert a.eps_goal == pytest.approx(b.eps_goal, rel=1e-9)
+    assert a.eps_start == pytest.approx(chord, rel=0.01)
+    assert a.eps_goal == pytest.approx(chord, rel=0.01)
+    assert np.allclose(a.curve.control_points, b.curve.control_points, atol=1e-9)
+    # and what the tie-break costs a length objective: nothing measurable (a line is a line)
+    assert a.length == pytest.approx(chord, rel=1e-12)

@@ -65,3 +65,16 @@ def test_textbook_encounters_are_avoided_over_dds(kind, tmp_path):
 def test_batch_and_dds_agree_on_an_encounter(index, config, tmp_path):
     dds, run = _fly(['--encounter', f'0:{index}', '--encounter-config', config], tmp_path)
     _agree(dds, run_encounter(batch_twin(generate(0, index)), config), run)
+
+
+#: The slow set (issue 11): 20 seeded encounters of seed 1, flown by the nodes and the batch.
+SLOW_SEED = 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('index', range(20))
+def test_twenty_seeded_encounters_agree_over_dds_and_in_the_batch(index, tmp_path):
+    # ``python -m pytest --run-slow -m slow tests/ros/test_eval_replay.py`` (about 10 min)
+    dds, run = _fly(['--encounter', f'{SLOW_SEED}:{index}', '--encounter-config', 'bands',
+                     '--process', 'per_vehicle'], tmp_path)
+    _agree(dds, run_encounter(batch_twin(generate(SLOW_SEED, index)), 'bands'), run)

@@ -16,6 +16,16 @@ search the box [eps_min, eps_max]^2 in two dimensions:
 It is a grid-and-zoom search, not a global optimizer: on the tests' poses its length is within
 0.5 % of a 60 x 60 dense scan.
 
+**Ties.** The objective can be flat: every pair of tangent lengths gives the same straight line
+between two poses on their chord, and a nearly straight leg's length hardly depends on them.
+The choice among such candidates was then decided by rounding (a pose moved by 1e-13 m picked
+tangent lengths 63/40 m instead of 20/20 m), so two runs of one flight whose inputs differed in
+the last bit flew paths a few micrometres apart (issue 11: nodes over DDS against the batch).
+Every candidate's cost therefore carries a tie-break, TIE_BREAK x scale x ((ln eps_s/c)^2 +
+2 (ln eps_f/c)^2), c the chord (the uniform-speed line's |r'|), scale the chord for length and
+1/chord for bending energy: it makes the minimizer unique and moves a returned length by at
+most ~4e-7 of the chord (0.1 mm on 300 m), far below anything the bound or a flight resolves.
+
 The objective among feasible candidates is the **length** by default: the shortest flyable path
 is the usual planning cost (time and fuel at constant speed) and it is what Dubins-type planners
 minimize; ``objective='bending_energy'`` is the alternative, which gives rounder, less
@@ -180,6 +190,9 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
     u0 = complex(math.cos(start[2]), math.sin(start[2]))
     u1 = complex(math.cos(goal[2]), math.sin(goal[2]))
     pool['p0'] = p0
+    log_c = math.log(math.hypot(goal[0] - start[0], goal[1] - start[1]))
+    chord = math.exp(log_c)
+    tie_scale = TIE_BREAK * (chord if objective == 'length' else 1.0 / chord)
 
     def measure(le_s, le_f):
         n = le_s.size
@@ -193,6 +206,8 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
                     + (w1 * np.conj(w2)).real + a2) / 5.0
         else:
             cost = batch_bending_energy(w0, w1, w2)
+        # a unique minimizer where the objective is flat (module docstring, Ties)
+        cost = cost + tie_scale * ((le_s - log_c) ** 2 + 2.0 * (le_f - log_c) ** 2)
         if rate_bound > 0.0:    # rate-feasible candidates first: a large cost for the others
             cost = cost + penalty * (batch_screen_curvature_rate(w0, w1, w2, screen_t)
                                      > rate_bound)
@@ -231,6 +246,8 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
 
 #: Each zoom level's grid step relative to the previous level's.
 ZOOM_SHRINK = 1.0 / 3.0
+#: Weight of the tie-break on the tangent lengths (module docstring, Ties) [-].
+TIE_BREAK = 1e-8
 #: Parameter samples per segment for the screening of max|kappa| in the search.
 SCREEN_POINTS = 65
 

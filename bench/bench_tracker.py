@@ -78,7 +78,7 @@ PROJECTION_WINDOW = 60.0
 
 CONDITIONS = {
     'none': {},
-    'sideslip': {'beta': lambda t: BETA_AMPLITUDE * math.sin(2.0 * math.pi * BETA_FREQUENCY * t)},
+    'sideslip': {'sideslip': (BETA_AMPLITUDE, BETA_FREQUENCY, 0.0)},
     'wind': {'wind': WIND},
     'speed +10%': {'speed_error': 0.1},
     'speed -10%': {'speed_error': -0.1},
@@ -213,7 +213,7 @@ def required_yaw_rate(path, condition, v_cmd=50.0):
     w_perp = -wx * np.sin(h) + wy * np.cos(h)
     va_cos = np.sqrt(va * va - w_perp ** 2)
     need = np.abs(c) * (va_cos + w_par) ** 2 / va_cos
-    beta_rate = 2.0 * math.pi * BETA_FREQUENCY * BETA_AMPLITUDE if 'beta' in kw else 0.0
+    beta_rate = 2.0 * math.pi * BETA_FREQUENCY * BETA_AMPLITUDE if 'sideslip' in kw else 0.0
     return float(np.max(need)) + beta_rate
 
 

@@ -54,7 +54,7 @@ def test_yaw_rate_limit_and_wind_drift():
 def test_rk4_order_with_sideslip():
     def run(dt):
         r = fly(_tracker(0.1), (0.0, 0.0, 0.0), 10.0, dt=dt,
-                     beta=lambda t: 0.05 * math.sin(t))
+                sideslip=(0.05, 1.0 / (2.0 * math.pi), 0.0))
         return np.array([r.x[-1], r.y[-1]])
 
     ref = run(0.0025)
@@ -67,3 +67,24 @@ def test_rk4_order_with_sideslip():
 def test_bad_simulation_arguments(kw, match):
     with pytest.raises(ValueError, match=match):
         fly(_tracker(0.0), (0.0, 0.0, 0.0), 1.0, **kw)
+
+
+def test_the_closed_loop_flies_the_simulators_vehicle():
+    # one stepper (issue 11): the same commands through uav_sim's Vehicle, as the sim node and
+    # the evaluation step it, give the same states to the bit, wind and sideslip included
+    from uav_sim.dynamics import VehicleModel
+    from uav_sim.stepper import Vehicle
+
+    r = fly(_tracker(0.3), (5.0, -2.0, 0.4), 4.0, wind=(1.0, -2.0), sideslip=(0.05, 0.3, 0.2),
+            speed_error=0.1)
+    model = VehicleModel(yaw_rate_limit=0.5, speed_error=0.1, sideslip_amplitude=0.05,
+                         sideslip_frequency=0.3, sideslip_phase=0.2)
+    vehicle = Vehicle(model, (5.0, -2.0, 0.4), 50.0, 0.02, wind=(1.0, -2.0))
+    for k in range(len(r.t)):
+        odom = vehicle.odometry()
+        assert (odom.t, odom.x, odom.y, float(vehicle.state[2])) == \
+            (r.t[k], r.x[k], r.y[k], r.psi[k])
+        vehicle.step(0.3)
+    assert r.omega.max() == 0.3
+    # a command beyond the limit is applied at the limit, as the vehicle does
+    assert np.all(fly(_tracker(2.0), (0.0, 0.0, 0.0), 1.0).omega == 0.5)

@@ -1,15 +1,14 @@
 """
-A small pure closed-loop simulator of a tracker and the planar kinematics, for tests and runs.
+A small pure closed-loop simulation of a tracker and the simulator's vehicle, for tests and runs.
 
-Kinematics (paper (6) in REP-103, see :mod:`backstep_tracker.frenet`) with disturbances:
-
-    p' = v_true (cos psi, sin psi) + wind,   psi' = omega_applied + beta'(t)
-
-psi is the air-relative course (direction of the air velocity; yaw + sideslip), v_true =
-(1 + speed_error) v_cmd. omega_applied = clip(omega, +-omega_limit) is held over each step
-(zero-order hold, like a 50 Hz command) and the state is integrated with fixed-step RK4.
-The tracker sees what odometry would give: the position, the ground course and ground speed
-(the direction and norm of p'), and the sideslip rate beta'(t).
+The vehicle is the simulator's own, :class:`uav_sim.stepper.Vehicle` (the paper's (6) in
+REP-103, :mod:`uav_sim.dynamics`, one RK4 for the node, the evaluation and this loop): the
+command is clipped to the yaw-rate limit and held over each step (zero-order hold, a 50 Hz
+command), with a constant wind, a speed error and a sinusoidal sideslip
+beta(t) = A sin(2 pi f t + phase) whose rate enters psi'. psi is the air-relative course
+(direction of the air velocity; yaw + sideslip). The tracker sees what odometry gives: the
+position, the ground course and ground speed (the direction and norm of the ground velocity),
+and the sideslip rate beta'(t).
 """
 
 from dataclasses import dataclass
@@ -18,6 +17,9 @@ import math
 import numpy as np
 
 from backstep_tracker.laws import VehicleState
+from uav_sim.disturbances import sideslip as sideslip_angle
+from uav_sim.dynamics import VehicleModel, limit_yaw_rate
+from uav_sim.stepper import Vehicle
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,17 +66,10 @@ class SimResult:
             object.__setattr__(self, name, arr)
 
 
-def _beta_rate(beta, t):
-    if beta is None:
-        return 0.0
-    h = 1e-4
-    return (beta(t + h) - beta(t - h)) / (2.0 * h)
-
-
 def fly(tracker, start, duration, dt=0.02, speed=None, omega_limit=None,
-             wind=(0.0, 0.0), beta=None, speed_error=0.0, stop_at_goal=False):
+        wind=(0.0, 0.0), sideslip=(0.0, 0.0, 0.0), speed_error=0.0, stop_at_goal=False):
     """
-    Fly ``tracker`` from ``start`` for ``duration`` seconds.
+    Fly ``tracker`` from ``start`` for ``duration`` seconds on the simulator's vehicle.
 
     Parameters
     ----------
@@ -92,10 +87,10 @@ def fly(tracker, start, duration, dt=0.02, speed=None, omega_limit=None,
         Vehicle yaw-rate limit [rad/s]; default ``tracker.config.yaw_rate_limit``.
     wind : array_like, shape (2,)
         Constant wind [m/s], added to the ground velocity.
-    beta : callable, optional
-        Sideslip beta(t) [rad]; its rate (central difference) enters psi'.
+    sideslip : (float, float, float)
+        Sideslip amplitude A [rad], frequency f [Hz] and phase [rad] (uav_sim's sideslip).
     speed_error : float
-        Relative speed error, v_true = (1 + speed_error) v_cmd, in (-1, 1).
+        Relative speed error, v_true = (1 + speed_error) v_cmd, in [-0.9, 1].
     stop_at_goal : bool
         End the run at the first step where the tracker reports the goal.
 
@@ -119,37 +114,33 @@ def fly(tracker, start, duration, dt=0.02, speed=None, omega_limit=None,
         raise ValueError(f'duration must be > 0 [s], got {duration!r}')
     if not (math.isfinite(dt) and dt > 0.0):
         raise ValueError(f'dt must be > 0 [s], got {dt!r}')
-    if not (-1.0 < speed_error < 1.0):
-        raise ValueError(f'speed_error must be in (-1, 1), got {speed_error!r}')
+    if len(tuple(sideslip)) != 3:
+        raise ValueError(f'sideslip must be (amplitude, frequency, phase), got {sideslip!r}')
+    amplitude, frequency, phase = (float(v) for v in sideslip)
     v_cmd = tracker.config.cruise_speed if speed is None else float(speed)
     w_lim = tracker.config.yaw_rate_limit if omega_limit is None else float(omega_limit)
-    v_true = (1.0 + speed_error) * v_cmd
-
-    def rhs(t, z, omega):
-        _, _, psi = z
-        return np.array([v_true * math.cos(psi) + w[0], v_true * math.sin(psi) + w[1],
-                         omega + _beta_rate(beta, t)])
-
+    # the simulator's vehicle (its schema checks speed_error, sideslip and the limit)
+    model = VehicleModel(yaw_rate_limit=w_lim, speed_error=float(speed_error),
+                         speed_min=min(VehicleModel.speed_min, v_cmd),
+                         speed_max=max(VehicleModel.speed_max, v_cmd),
+                         sideslip_amplitude=amplitude, sideslip_frequency=frequency,
+                         sideslip_phase=phase)
+    vehicle = Vehicle(model, x0, v_cmd, dt, wind=w)
     n = int(round(duration / dt)) + 1
     rows = []
-    z = x0.copy()
-    for i in range(n):
-        t = i * dt
-        gv = rhs(t, z, 0.0)[:2]
-        state = VehicleState(float(z[0]), float(z[1]), math.atan2(gv[1], gv[0]),
-                             math.hypot(gv[0], gv[1]), _beta_rate(beta, t))
+    for _ in range(n):
+        odom = vehicle.odometry()
+        t = odom.t
+        beta_dot = float(sideslip_angle(t, amplitude, frequency, phase)[1])
+        state = VehicleState(odom.x, odom.y, odom.course, odom.ground_speed, beta_dot)
         cmd = tracker.step(state, t)
-        omega = min(max(cmd.omega, -w_lim), w_lim)
-        rows.append((t, z[0], z[1], z[2], omega, cmd.omega_raw, cmd.s, cmd.x_e, cmd.y_e,
-                     cmd.psi_e, cmd.diagnostics.get('V2', 0.0), cmd.saturated,
-                     cmd.goal_reached))
+        omega = float(limit_yaw_rate(cmd.omega, model))     # what the vehicle applies
+        rows.append((t, odom.x, odom.y, float(vehicle.state[2]), omega, cmd.omega_raw, cmd.s,
+                     cmd.x_e, cmd.y_e, cmd.psi_e, cmd.diagnostics.get('V2', 0.0),
+                     cmd.saturated, cmd.goal_reached))
         if stop_at_goal and cmd.goal_reached:
             break
-        k1 = rhs(t, z, omega)
-        k2 = rhs(t + 0.5 * dt, z + 0.5 * dt * k1, omega)
-        k3 = rhs(t + 0.5 * dt, z + 0.5 * dt * k2, omega)
-        k4 = rhs(t + dt, z + dt * k3, omega)
-        z = z + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        vehicle.step(cmd.omega)
     cols = list(zip(*rows, strict=True))
     return SimResult(*(np.asarray(c, dtype=bool if j >= 11 else float)
                        for j, c in enumerate(cols)))

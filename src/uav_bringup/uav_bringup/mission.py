@@ -488,7 +488,8 @@ def _facts(value, path, base):
     _expect(isinstance(data, dict) and list(data) == ['/**']
             and isinstance(data['/**'], dict) and list(data['/**']) == ['ros__parameters']
             and isinstance(data['/**']['ros__parameters'], dict), p, '<top level>',
-            '...', 'a facts file is "/**: ros__parameters: {fact: value}" and nothing else')
+            sorted(map(str, data)) if isinstance(data, dict) else data,
+            'a facts file is "/**: ros__parameters: {fact: value}" and nothing else')
     values = data['/**']['ros__parameters']
     for key, v in values.items():
         _expect(key in FACTS, p, f'/**.ros__parameters.{key}', v,

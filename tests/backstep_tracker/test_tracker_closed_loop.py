@@ -88,3 +88,17 @@ def test_the_closed_loop_flies_the_simulators_vehicle():
     assert r.omega.max() == 0.3
     # a command beyond the limit is applied at the limit, as the vehicle does
     assert np.all(fly(_tracker(2.0), (0.0, 0.0, 0.0), 1.0).omega == 0.5)
+
+
+def test_the_tracker_state_from_odometry_is_the_twist_course_and_its_sideslip_rate():
+    from backstep_tracker.laws import odometry_state
+
+    # course from the twist, not the yaw; beta wraps across +-pi; its rate by difference
+    s0, b0 = odometry_state(0.0, 1.0, 2.0, math.pi - 0.01, -math.pi + 0.01, 40.0)
+    assert (s0.x, s0.y, s0.psi, s0.v, s0.beta_dot) == (1.0, 2.0, -math.pi + 0.01, 40.0, 0.0)
+    assert b0 == pytest.approx(0.02, abs=1e-12)
+    s1, b1 = odometry_state(0.02, 1.0, 2.0, math.pi - 0.01, -math.pi + 0.03, 40.0, (0.0, b0))
+    assert b1 == pytest.approx(0.04, abs=1e-12)
+    assert s1.beta_dot == pytest.approx(1.0, abs=1e-9)            # 0.02 rad in 0.02 s
+    # the same stamp again gives no rate (no division by zero)
+    assert odometry_state(0.02, 0.0, 0.0, 0.0, 0.1, 1.0, (0.02, 0.0))[0].beta_dot == 0.0

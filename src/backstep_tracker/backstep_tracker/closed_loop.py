@@ -6,9 +6,10 @@ REP-103, :mod:`uav_sim.dynamics`, one RK4 for the node, the evaluation and this 
 command is clipped to the yaw-rate limit and held over each step (zero-order hold, a 50 Hz
 command), with a constant wind, a speed error and a sinusoidal sideslip
 beta(t) = A sin(2 pi f t + phase) whose rate enters psi'. psi is the air-relative course
-(direction of the air velocity; yaw + sideslip). The tracker sees what odometry gives: the
+(direction of the air velocity; yaw + sideslip). The tracker sees what odometry gives, built
+as the node and the evaluation build it (:func:`backstep_tracker.laws.odometry_state`): the
 position, the ground course and ground speed (the direction and norm of the ground velocity),
-and the sideslip rate beta'(t).
+and the rate of beta = course - yaw by difference quotient.
 """
 
 from dataclasses import dataclass
@@ -16,8 +17,7 @@ import math
 
 import numpy as np
 
-from backstep_tracker.laws import VehicleState
-from uav_sim.disturbances import sideslip as sideslip_angle
+from backstep_tracker.laws import odometry_state
 from uav_sim.dynamics import VehicleModel, limit_yaw_rate
 from uav_sim.stepper import Vehicle
 
@@ -128,11 +128,13 @@ def fly(tracker, start, duration, dt=0.02, speed=None, omega_limit=None,
     vehicle = Vehicle(model, x0, v_cmd, dt, wind=w)
     n = int(round(duration / dt)) + 1
     rows = []
+    previous = None
     for _ in range(n):
         odom = vehicle.odometry()
         t = odom.t
-        beta_dot = float(sideslip_angle(t, amplitude, frequency, phase)[1])
-        state = VehicleState(odom.x, odom.y, odom.course, odom.ground_speed, beta_dot)
+        state, beta = odometry_state(t, odom.x, odom.y, odom.yaw, odom.course,
+                                     odom.ground_speed, previous)
+        previous = (t, beta)
         cmd = tracker.step(state, t)
         omega = float(limit_yaw_rate(cmd.omega, model))     # what the vehicle applies
         rows.append((t, odom.x, odom.y, float(vehicle.state[2]), omega, cmd.omega_raw, cmd.s,

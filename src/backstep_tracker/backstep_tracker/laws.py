@@ -62,6 +62,23 @@ class VehicleState:
             raise ValueError(f'state.v must be >= 0 [m/s], got {self.v!r}')
 
 
+def odometry_state(t, x, y, yaw, course, ground_speed, previous=None):
+    """
+    Return (VehicleState, beta): what the tracker takes from one odometry sample.
+
+    The course and the speed are the direction and norm of the ground velocity (the odometry
+    twist), not the body yaw: with wind or sideslip they differ by beta = course - yaw, whose
+    difference quotient against ``previous`` = (t, beta) of the sample before is the sideslip
+    rate estimate (0 without one; used only with ``use_beta_dot``). The tracker node, the
+    evaluation and :func:`backstep_tracker.closed_loop.fly` all build the tracker's state here.
+    """
+    beta = float(wrap_angle(course - yaw))
+    beta_dot = 0.0
+    if previous is not None and t > previous[0]:
+        beta_dot = float(wrap_angle(beta - previous[1])) / (t - previous[0])
+    return VehicleState(float(x), float(y), float(course), float(ground_speed), beta_dot), beta
+
+
 @dataclass(frozen=True)
 class LawOutput:
     """

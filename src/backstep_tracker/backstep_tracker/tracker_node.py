@@ -44,7 +44,7 @@ from std_msgs.msg import Float64MultiArray, Header
 
 from backstep_tracker.config import TrackerConfig
 from backstep_tracker.frenet import wrap_angle
-from backstep_tracker.laws import Tracker, VehicleState
+from backstep_tracker.laws import Tracker, odometry_state
 from backstep_tracker.reference import ExactPath, PolylinePath
 from uav_common import convert_ros, topics
 from uav_common.managed_ros import ManagedNode
@@ -77,17 +77,16 @@ def odometry_to_vehicle(msg, previous):
     """
     Return (t, VehicleState, beta) from nav_msgs/Odometry.
 
-    The course is yaw + beta, beta = atan2(v_y, v_x) of the body twist (0 below 0.5 m/s);
-    beta_dot is the difference quotient against ``previous`` (t, beta) when given.
+    The course is yaw + atan2(v_y, v_x) of the body twist (the yaw below 0.5 m/s); the state
+    is :func:`backstep_tracker.laws.odometry_state`'s (beta and its rate against ``previous``
+    (t, beta) when given), as the evaluation builds it.
 
     """
     t, x, y, yaw, speed, _ = convert_ros.odometry_to_state(msg)
     lin = msg.twist.twist.linear
-    beta = math.atan2(lin.y, lin.x) if speed > 0.5 else 0.0
-    beta_dot = 0.0
-    if previous is not None and t > previous[0]:
-        beta_dot = float(wrap_angle(beta - previous[1])) / (t - previous[0])
-    return t, VehicleState(x, y, float(wrap_angle(yaw + beta)), speed, beta_dot), beta
+    course = float(wrap_angle(yaw + math.atan2(lin.y, lin.x))) if speed > 0.5 else yaw
+    state, beta = odometry_state(t, x, y, yaw, course, speed, previous)
+    return t, state, beta
 
 
 def _ns(stamp):

@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-from backstep_tracker.laws import Tracker, VehicleState
+from backstep_tracker.laws import Tracker, odometry_state
 from backstep_tracker.reference import ExactPath
 from uav_sim.scenario import track_positions
 from uav_sim.stepper import Vehicle
@@ -118,6 +118,7 @@ def detection_state(encounter, tracks, dt=FLIGHT_DT, stress=None, with_rate=Fals
     goal = np.array(enc.goal[:2])
     steps = np.arange(0.0, enc.timeout + dt, dt)
     paths = [track_positions(tr, steps) for tr in tracks]
+    previous = None                   # (t, beta) of the odometry before (odometry_state)
     while vehicle.t <= enc.timeout:
         o = vehicle.odometry()
         k = min(vehicle.k, steps.size - 1)
@@ -127,7 +128,9 @@ def detection_state(encounter, tracks, dt=FLIGHT_DT, stress=None, with_rate=Fals
             return out + (float(vehicle.state[3]),) if with_rate else out
         if math.hypot(o.x - goal[0], o.y - goal[1]) <= enc.goal_tolerance:
             return None
-        cmd = tracker.step(VehicleState(o.x, o.y, o.course, o.ground_speed, 0.0), o.t)
+        state, beta = odometry_state(o.t, o.x, o.y, o.yaw, o.course, o.ground_speed, previous)
+        previous = (o.t, beta)
+        cmd = tracker.step(state, o.t)
         vehicle.step(cmd.omega)
     return None
 

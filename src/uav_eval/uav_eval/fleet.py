@@ -37,7 +37,7 @@ import time
 import numpy as np
 
 from backstep_tracker.config import TrackerConfig
-from backstep_tracker.laws import Tracker, VehicleState
+from backstep_tracker.laws import Tracker, odometry_state
 from backstep_tracker.reference import ExactPath
 from ph_planner.fleet import FleetPlanningError, Vehicle, plan_fleet
 from ph_planner.replan import Planner, PlanningConfig
@@ -203,7 +203,9 @@ def run_fleet_encounter(enc, dt=DT, traffic=True, intent=True):
             if not flying[i]:
                 continue
             o = odom[i]
-            vstate = VehicleState(o.x, o.y, o.course, o.ground_speed, 0.0)
+            vstate, beta = odometry_state(o.t, o.x, o.y, o.yaw, o.course, o.ground_speed,
+                                          f.get('odom'))
+            f['odom'] = (o.t, beta)
             cmd = f['tracker'].step(vstate, o.t)
             feed = np.concatenate([truth, traffic[i]]) if with_traffic else truth
             step = f['avoider'].step(UavState(o.t, o.x, o.y, o.course, o.ground_speed,

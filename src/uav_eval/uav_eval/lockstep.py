@@ -41,7 +41,7 @@ import time
 import numpy as np
 
 from backstep_tracker.config import LAWS, TrackerConfig
-from backstep_tracker.laws import Tracker, VehicleState
+from backstep_tracker.laws import Tracker, odometry_state
 from backstep_tracker.reference import ExactPath
 from ph_planner.path import G2_TOL
 from ph_planner.replan import Planner, PlanningConfig
@@ -463,11 +463,14 @@ def run_encounter(encounter, config_name, record_trajectory=False, dt=DT, stress
     detection2 = enc.detection_range ** 2
     metrics = FlightMetrics()
     metrics.position(float(xy0[0]), float(xy0[1]))
+    previous = None                     # (t, beta) of the odometry before (odometry_state)
     while not flight.status.finished:
         odom = vehicle.odometry()
         t = odom.t
         course, ground_speed = odom.course, odom.ground_speed
-        vstate = VehicleState(odom.x, odom.y, course, ground_speed, 0.0)
+        vstate, beta = odometry_state(t, odom.x, odom.y, odom.yaw, course, ground_speed,
+                                      previous)
+        previous = (t, beta)
         cmd = tracker.step(vstate, t)
         omega_cmd = cmd.omega
         feed = truth if f_rng is None else measure(truth, f_rng, stress.position_std,

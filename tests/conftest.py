@@ -48,5 +48,5 @@ def pytest_collection_modifyitems(config, items):
 
     skip = pytest.mark.skip(reason='slow: run with --run-slow')
     for item in items:
-        if 'slow' in item.keywords:
+        if item.get_closest_marker('slow') is not None:
             item.add_marker(skip)

@@ -69,6 +69,9 @@ def paper_scenario(turn_side_rule=None, mission=MISSION):
     ``vo_avoider.config.TURN_SIDE_RULES``).
     """
     m = load_mission(mission)
+    if not {'interrupt_point', 'turn_angle_deg'} <= set(m.reference):
+        raise ValueError(f'{mission}: needs reference.interrupt_point and .turn_angle_deg (the '
+                         "paper's printed Q and alpha)")
     params = {spec.package: node_parameters(m, spec) for spec in m.nodes}
     planner, sim = params['ph_planner'], params['uav_sim']
     config = AvoiderConfig().updated({k: v for k, v in params['vo_avoider'].items()

@@ -380,13 +380,11 @@ def test_the_paper_missions_set_each_fact_once(tmp_path):
 
 @pytest.mark.parametrize('where, body, named', [
     ('sim.yaml', '/**:\n  ros__parameters:\n    safety_radius: 4.0\n',
-     ['sim.yaml', 'sets safety_radius, a mission fact', 'facts.yaml']),
+     ['sim.yaml', 'sets safety_radius for node uav_sim', 'is a mission fact', 'facts.yaml']),
     ('facts.yaml', FACTS + '    goal_x: 3.0\n',
      ['facts.yaml', 'goal_x', 'not a mission fact']),
     ('facts.yaml', FACTS.replace('cruise_speed', 'speed'),
      ['facts.yaml', 'speed', 'not a mission fact (renamed cruise_speed)']),
-    ('facts.yaml', FACTS.replace('0.55', '0.3'),
-     ['facts.yaml', 'kappa_max 0.008', 'yaw_rate_limit 0.3', '<= 0.00666667']),
     ('facts.yaml', 'uav_sim:\n  ros__parameters:\n    safety_radius: 4.0\n',
      ['facts.yaml', '/**: ros__parameters']),
 ])
@@ -403,7 +401,7 @@ def test_inline_parameters_may_not_set_a_fact_and_an_old_name_is_hinted(tmp_path
     text = 'facts: facts.yaml\n' + GOOD.replace('params: [sim.yaml]', inline)
     msg, _ = _error(tmp_path, text, {'facts.yaml': FACTS,
                                      'sim.yaml': '/**:\n  ros__parameters:\n    dt: 0.02\n'})
-    assert 'nodes.uav_sim.parameters' in msg and 'sets kappa_max, a mission fact' in msg
+    assert 'nodes.uav_sim.parameters sets kappa_max for node uav_sim' in msg
     msg, _ = _error(tmp_path, GOOD, {'sim.yaml': '/**:\n  ros__parameters:\n    speed: 50.0\n'})
     assert 'parameter speed = 50.0' in msg and '(renamed cruise_speed)' in msg
     # without facts, a fact a node does not read is ignored, as the node ignores it
@@ -437,3 +435,48 @@ def test_the_paper_decision_compared_with_is_the_mission_files_reference(tmp_pat
     assert '(214.0, 199.0)  (paper (215, 200))' in table and '(paper 76.4 deg)' in table
     res['paper_method'].update(paper_interrupt_point=None, paper_turn_angle_deg=None)
     assert '(paper' not in result_table(res)
+
+
+def test_facts_leave_the_rules_between_parameters_to_the_merged_values(tmp_path):
+    # a review's cases: each was refused although the mission is flyable
+    facts = ROOT / 'config' / 'paper' / 'facts.yaml'
+    paper = ROOT / 'config' / 'paper'
+
+    def fleet(speed, extra_files=None, planner_params=None, facts_file=facts):
+        planner = planner_params or f'{paper}/ph_planner.yaml'
+        text = f"""
+facts: {facts_file}
+nodes:
+  uav_sim: {{package: uav_sim, executable: uav_sim_node, params: [{paper}/uav_sim.yaml]}}
+  ph_planner: {{package: ph_planner, executable: ph_planner_node, params: [{planner}]}}
+vehicles:
+  - {{name: uav1, start: [0, 0, 0], goal: [600, 0, 0], speed: {speed}}}
+  - {{name: uav2, start: [0, 300, 0], goal: [600, 300, 0], speed: {speed}}}
+scenario: {{mode: lockstep, timeout: 30.0, fleet_plan: false}}
+"""
+        for name, body in (extra_files or {}).items():
+            (tmp_path / name).write_text(body)
+        path = tmp_path / 'fleet.yaml'
+        path.write_text(text)
+        return load_mission(path, known=None)
+
+    # a vehicle faster than cruise_speed but within the facts' yaw_rate_limit (0.55 <= 0.6)
+    m = fleet(55.0)
+    assert node_parameters(m, m.node('uav1.ph_planner'))['cruise_speed'] == 55.0
+    with pytest.raises(MissionError, match='more than the yaw_rate_limit 0.6'):
+        fleet(61.0)                                   # 0.61 rad/s: refused, with its limit
+    # facts whose cruise_speed no vehicle flies: the vehicles' 40 m/s is what counts
+    slow = tmp_path / 'slow_facts.yaml'
+    slow.write_text(facts.read_text().replace('yaw_rate_limit: 0.6', 'yaw_rate_limit: 0.45'))
+    fleet(40.0, facts_file=slow)
+    # a template params file with a namespaced section per vehicle
+    both = '\n'.join(f'/{v}/ph_planner:\n  ros__parameters:\n    g2_replan: true'
+                     for v in ('uav1', 'uav2'))
+    fleet(40.0, {'ns.yaml': both + '\n'}, planner_params=tmp_path / 'ns.yaml')
+
+
+def test_a_fact_written_for_a_node_that_does_not_read_it_is_refused(tmp_path):
+    text = WITH_TRACKER.replace('params: [tracker.yaml]',
+                                'params: [tracker.yaml]\n    parameters: {kappa_max: 0.008}')
+    msg, _ = _error(tmp_path, text, {'tracker.yaml': TRACKER_PARAMS})
+    assert 'parameter kappa_max = 0.008: not a parameter of backstep_tracker' in msg

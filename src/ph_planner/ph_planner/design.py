@@ -23,8 +23,10 @@ tangent lengths 63/40 m instead of 20/20 m), so two runs of one flight whose inp
 the last bit flew paths a few micrometres apart (issue 11: nodes over DDS against the batch).
 Every candidate's cost therefore carries a tie-break, TIE_BREAK x scale x ((ln eps_s/c)^2 +
 2 (ln eps_f/c)^2), c the chord (the uniform-speed line's |r'|), scale the chord for length and
-1/chord for bending energy: it makes the minimizer unique and moves a returned length by at
-most ~4e-7 of the chord (0.1 mm on 300 m), far below anything the bound or a flight resolves.
+1/chord for bending energy, in :func:`design_segment` and :func:`design_segment_g2` alike: it
+makes the minimizer unique and moves a returned length by at most 1.6e-7 of the chord with the
+default box [0.1, 3] x chord (0.05 mm on 300 m; 6.4e-7 with a box from 0.01), far below
+anything the bound or a flight resolves.
 
 The objective among feasible candidates is the **length** by default: the shortest flyable path
 is the usual planning cost (time and fuel at constant speed) and it is what Dubins-type planners
@@ -190,9 +192,6 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
     u0 = complex(math.cos(start[2]), math.sin(start[2]))
     u1 = complex(math.cos(goal[2]), math.sin(goal[2]))
     pool['p0'] = p0
-    log_c = math.log(math.hypot(goal[0] - start[0], goal[1] - start[1]))
-    chord = math.exp(log_c)
-    tie_scale = TIE_BREAK * (chord if objective == 'length' else 1.0 / chord)
 
     def measure(le_s, le_f):
         n = le_s.size
@@ -206,8 +205,7 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
                     + (w1 * np.conj(w2)).real + a2) / 5.0
         else:
             cost = batch_bending_energy(w0, w1, w2)
-        # a unique minimizer where the objective is flat (module docstring, Ties)
-        cost = cost + tie_scale * ((le_s - log_c) ** 2 + 2.0 * (le_f - log_c) ** 2)
+        cost = cost + _tie_break(np.exp(le_s), np.exp(le_f), start, goal, objective)
         if rate_bound > 0.0:    # rate-feasible candidates first: a large cost for the others
             cost = cost + penalty * (batch_screen_curvature_rate(w0, w1, w2, screen_t)
                                      > rate_bound)
@@ -248,6 +246,19 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
 ZOOM_SHRINK = 1.0 / 3.0
 #: Weight of the tie-break on the tangent lengths (module docstring, Ties) [-].
 TIE_BREAK = 1e-8
+
+
+def _tie_break(eps_s, eps_f, start, goal, objective):
+    """
+    Return the tie-break added to the cost of candidates (module docstring, Ties).
+
+    TIE_BREAK x scale x ((ln eps_s/c)^2 + 2 (ln eps_f/c)^2), c the chord, scale c [m] for the
+    length and 1/c [1/m] for the bending energy (the objective's unit). The weight 2 on the
+    goal side makes the term asymmetric, so that (a, b) and (b, a) never tie.
+    """
+    log_c = math.log(math.hypot(goal[0] - start[0], goal[1] - start[1]))
+    scale = math.exp(log_c) if objective == 'length' else math.exp(-log_c)
+    return TIE_BREAK * scale * ((np.log(eps_s) - log_c) ** 2 + 2.0 * (np.log(eps_f) - log_c) ** 2)
 #: Parameter samples per segment for the screening of max|kappa| in the search.
 SCREEN_POINTS = 65
 
@@ -507,6 +518,7 @@ def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
                 + (a1 * np.conj(a2)).real + np.abs(a2) ** 2) / 5.0
     else:
         cost = batch_bending_energy(a0, a1, a2)
+    cost = cost + _tie_break(es[idx], ef[idx], start, goal, objective)
     order = np.argsort(cost, kind='stable')
 
     def result(k):

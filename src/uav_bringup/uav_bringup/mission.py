@@ -42,6 +42,7 @@ import yaml
 from uav_common import facts as mission_facts
 from uav_common import topics
 from uav_common.facts import FACTS, renamed_hint
+from uav_common.schema import check as check_field
 from uav_common.yamlsafe import YamlFileError, load_file
 
 MODES = ('lockstep', 'realtime')
@@ -369,12 +370,16 @@ def _parameter_names(schema):
     return names | COMMON_PARAMETERS
 
 
-def check_parameters(package, values, where):
+def check_parameters(package, values, where, partial=False, explicit=False):
     """
     Check parameter values against the package's schema; raise MissionError naming ``where``.
 
     Unknown names are errors (a typo would otherwise be ignored silently by the node), except
-    a mission fact the package does not read (uav_common.facts; the node ignores it too).
+    a mission fact the package does not read (uav_common.facts; the node ignores it too, as a
+    ``/**`` parameter), unless ``explicit`` (values written for this node alone: a node's or a
+    vehicle's inline ``parameters``). ``partial`` checks each value alone (one params file or
+    the inline values: the rules between parameters, such as kappa_max cruise_speed <=
+    yaw_rate_limit, are checked on the merged parameters, where every value is known).
     Packages without a schema here are not checked.
 
     """
@@ -382,7 +387,7 @@ def check_parameters(package, values, where):
     if schema is None:
         return
     known = _parameter_names(schema)
-    values = {k: v for k, v in values.items() if k in known or k not in FACTS}
+    values = {k: v for k, v in values.items() if k in known or k not in FACTS or explicit}
     for key, value in values.items():
         if key not in known:
             raise MissionError(f'{where}: parameter {key} = {value!r}: not a parameter of '
@@ -390,9 +395,26 @@ def check_parameters(package, values, where):
                                f'{", ".join(sorted(known))})')
     mine = {k: v for k, v in values.items() if k not in COMMON_PARAMETERS}
     try:
-        schema().updated(mine)
+        if partial:
+            _check_each(schema, mine)
+        else:
+            schema().updated(mine)
     except (TypeError, ValueError) as err:
         raise MissionError(f'{where}: {err}') from None
+
+
+def _check_each(schema, values):
+    """Check each value against its own field of ``schema`` (ranges, kinds), not together."""
+    ros_name = getattr(importlib.import_module(schema.__module__), 'ros_name', None)
+    by_name = {}
+    for f in fields(schema):
+        by_name[f.name] = f
+        if ros_name is not None:
+            by_name[ros_name(f.name)] = f
+    for key, value in values.items():
+        f = by_name.get(key)
+        if f is not None and f.metadata.get('kind'):
+            check_field(f, value, key)
 
 
 def _str_list(value, path, key):
@@ -475,8 +497,7 @@ def _facts(value, path, base):
     Return the mission's facts file (absolute), or None: a ROS params file of ``/**`` only.
 
     It holds only the mission facts (uav_common.facts: safety_radius, kappa_max, cruise_speed,
-    yaw_rate_limit), numbers, and kappa_max cruise_speed <= yaw_rate_limit when it has all
-    three.
+    yaw_rate_limit), as numbers.
     """
     if value is None:
         return None
@@ -496,12 +517,8 @@ def _facts(value, path, base):
                 f'not a mission fact{renamed_hint(key)} (the facts: {", ".join(FACTS)}; '
                 "other parameters go in a node's params files)")
         _number(v, p, f'/**.ros__parameters.{key}', 0.0, 1e4)
-    if {'kappa_max', 'cruise_speed', 'yaw_rate_limit'} <= set(values):
-        try:
-            mission_facts.check_turn_rate(values['kappa_max'], values['cruise_speed'],
-                                          values['yaw_rate_limit'])
-        except ValueError as err:
-            raise MissionError(f'{p}: {err}') from None
+    # each node's merged parameters are checked against its schema later, the turn-rate rule
+    # with the speed each vehicle flies (a fleet's vehicles may fly another than cruise_speed)
     return p.resolve()
 
 
@@ -530,13 +547,20 @@ def _reference(data, path):
 
 def _with_facts(spec, facts, path):
     """Return ``spec`` reading the facts file first; refuse a fact it sets itself."""
-    sources = [(str(p), read_params_file(p, spec.fqn)) for p in spec.params]
-    sources.append((f'nodes.{spec.name}.parameters', spec.parameters))
+    sources = []
+    for p in spec.params:             # every section (a fleet template's may be namespaced)
+        data = load_yaml(p, 'params file')
+        for section in (data.values() if isinstance(data, dict) else ()):
+            if isinstance(section, dict) and isinstance(section.get('ros__parameters'), dict):
+                sources.append((str(p), _flatten(section['ros__parameters'])))
+    sources.append((f'{path}: nodes.{spec.name}.parameters', spec.parameters))
     for where, values in sources:
         for key in values:
-            _expect(key not in FACTS, path, f'nodes.{spec.name}', where,
-                    f'sets {key}, a mission fact: with facts: {facts.name} every node reads '
-                    'it from there (a vehicle of a fleet may override it in its parameters)')
+            if key in FACTS:
+                raise MissionError(
+                    f'{where} sets {key} for node {spec.name}; {key} is a mission fact, and '
+                    f'with facts: {facts} every node reads it from there (remove it here; a '
+                    "fleet vehicle's speed and parameters may still set it for that vehicle)")
     return replace(spec, params=(facts, *spec.params))
 
 
@@ -892,11 +916,12 @@ def check_mission_parameters(mission, mode=None):
     for spec in mission.nodes:
         for p in spec.params:
             check_parameters(spec.package, read_params_file(p, spec.fqn),
-                             f'{p} (node {spec.label})')
+                             f'{p} (node {spec.label})', partial=True)
         if spec.parameters:
             check_parameters(spec.package, spec.parameters,
                              f'{mission.path}: nodes.{spec.name}.parameters'
-                             + (f' (vehicle {spec.vehicle})' if spec.vehicle else ''))
+                             + (f' (vehicle {spec.vehicle})' if spec.vehicle else ''),
+                             partial=True, explicit=True)
         check_parameters(spec.package, node_parameters(mission, spec, mode),
                          f'{mission.path}: node {spec.label} (params files '
                          f'{[str(p) for p in spec.params]} with the scenario)')

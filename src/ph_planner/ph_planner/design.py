@@ -205,7 +205,7 @@ def design_segment(start, goal, kappa_max, eps_bounds=None, objective='length', 
                     + (w1 * np.conj(w2)).real + a2) / 5.0
         else:
             cost = batch_bending_energy(w0, w1, w2)
-        cost = cost + _tie_break(np.exp(le_s), np.exp(le_f), start, goal, objective)
+        cost = cost + _tie_break(le_s, le_f, start, goal, objective)
         if rate_bound > 0.0:    # rate-feasible candidates first: a large cost for the others
             cost = cost + penalty * (batch_screen_curvature_rate(w0, w1, w2, screen_t)
                                      > rate_bound)
@@ -248,17 +248,20 @@ ZOOM_SHRINK = 1.0 / 3.0
 TIE_BREAK = 1e-8
 
 
-def _tie_break(eps_s, eps_f, start, goal, objective):
+def _tie_break(log_eps_s, log_eps_f, start, goal, objective):
     """
     Return the tie-break added to the cost of candidates (module docstring, Ties).
 
-    TIE_BREAK x scale x ((ln eps_s/c)^2 + 2 (ln eps_f/c)^2), c the chord, scale c [m] for the
-    length and 1/c [1/m] for the bending energy (the objective's unit). The weight 2 on the
-    goal side makes the term asymmetric, so that (a, b) and (b, a) never tie.
+    TIE_BREAK x scale x ((ln eps_s/c)^2 + 2 (ln eps_f/c)^2) for arrays of ln eps, c the chord,
+    scale c [m] for the length and 1/c [1/m] for the bending energy (the objective's unit).
+    The weight 2 on the goal side makes the term asymmetric, so that (a, b) and (b, a) never
+    tie.
     """
     log_c = math.log(math.hypot(goal[0] - start[0], goal[1] - start[1]))
     scale = math.exp(log_c) if objective == 'length' else math.exp(-log_c)
-    return TIE_BREAK * scale * ((np.log(eps_s) - log_c) ** 2 + 2.0 * (np.log(eps_f) - log_c) ** 2)
+    return TIE_BREAK * scale * ((log_eps_s - log_c) ** 2 + 2.0 * (log_eps_f - log_c) ** 2)
+
+
 #: Parameter samples per segment for the screening of max|kappa| in the search.
 SCREEN_POINTS = 65
 
@@ -518,7 +521,7 @@ def design_segment_g2(start, goal, kappa_max, kappa_start, eps_bounds=None,
                 + (a1 * np.conj(a2)).real + np.abs(a2) ** 2) / 5.0
     else:
         cost = batch_bending_energy(a0, a1, a2)
-    cost = cost + _tie_break(es[idx], ef[idx], start, goal, objective)
+    cost = cost + _tie_break(np.log(es[idx]), np.log(ef[idx]), start, goal, objective)
     order = np.argsort(cost, kind='stable')
 
     def result(k):

@@ -443,10 +443,9 @@ class Watcher:
         """Return the main vehicle's avoider's printed decision report (None without one)."""
         out = from_status_values(self.avoider_last.get(self.namespaces[0], {}))
         if out is not None:
-            ref = self.reference or {}
-            q = ref.get('interrupt_point')
+            q = self.reference.get('interrupt_point')
             out.update({'paper_interrupt_point': list(q) if q is not None else None,
-                        'paper_turn_angle_deg': ref.get('turn_angle_deg')})
+                        'paper_turn_angle_deg': self.reference.get('turn_angle_deg')})
         return out
 
     def _fleet_result(self, num, flights):

@@ -5,6 +5,7 @@ Run it under ``farm-bench --vs`` against another checkout on ``PYTHONPATH`` to c
 design's cost between two versions of ``ph_planner.design`` (docs/BENCHMARKS.md, PH planner).
 """
 
+import argparse
 import math
 
 import numpy as np
@@ -27,4 +28,5 @@ def main():
 
 
 if __name__ == '__main__':
+    argparse.ArgumentParser(description=__doc__.strip().splitlines()[0]).parse_args()
     main()
